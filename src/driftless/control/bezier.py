@@ -1,0 +1,36 @@
+"""Bezier polynomials for the virtual constraints h_d(theta) (paper Section II, DESIGN §3).
+
+h_d(s) = sum_k alpha_k C(M, k) s^k (1 - s)^(M - k), s = (theta - theta+)/(theta- - theta+).
+Written with generic array arithmetic so the same code serves numpy and CasADi symbols.
+"""
+
+from __future__ import annotations
+
+from math import comb
+
+import numpy as np
+
+
+def bernstein(M: int, s, deriv: int = 0):
+    """The M+1 Bernstein basis polynomials of degree M (or their s-derivatives) at s."""
+    if deriv == 0:
+        return [comb(M, k) * s**k * (1 - s) ** (M - k) for k in range(M + 1)]
+    lower = bernstein(M - 1, s, deriv - 1) if M >= 1 else []
+    # d/ds B_{k,M} = M (B_{k-1,M-1} - B_{k,M-1})
+    out = []
+    for k in range(M + 1):
+        a = lower[k - 1] if 1 <= k <= M else 0.0
+        b = lower[k] if k <= M - 1 else 0.0
+        out.append(M * (a - b))
+    return out
+
+
+def bezier(alpha, s, deriv: int = 0):
+    """Rows of ``alpha`` (n x (M+1)) as Bezier polynomials in s; d^deriv/ds^deriv, shape (n,)."""
+    M = alpha.shape[1] - 1
+    basis = bernstein(M, s, deriv)
+    return sum(alpha[:, k] * basis[k] for k in range(M + 1))
+
+
+def bezier_np(alpha: np.ndarray, s: float, deriv: int = 0) -> np.ndarray:
+    return np.asarray(bezier(np.asarray(alpha, float), float(s), deriv), float)

@@ -1,0 +1,33 @@
+"""Typed errors. The CLI turns every DriftlessError into one line and exit code 2."""
+
+
+class DriftlessError(Exception):
+    """Base class of every error the package raises on purpose (bad input, failed stage)."""
+
+
+class ConfigError(DriftlessError, ValueError):
+    """A configuration or data file is invalid; the message names the field and the value."""
+
+    def __init__(self, message: str, field: str | None = None, value=None):
+        super().__init__(message)
+        self.field = field
+        self.value = value
+
+
+class DomainError(DriftlessError, ValueError):
+    """A state lies outside the domain where an approximation (AWAF fit) is valid."""
+
+
+class GaitFailure(DriftlessError):
+    """A walking step could not be completed: fall, friction, clearance, monotonicity, integration.
+
+    ``kind`` is one of ``normal_force``, ``friction``, ``impact_friction``, ``clearance``,
+    ``theta_monotonic``, ``liftoff``, ``integration``, ``no_impact``; ``where`` says when (time or
+    theta, and the step index).
+    """
+
+    def __init__(self, kind: str, message: str, step: int | None = None, at: float | None = None):
+        super().__init__(f"{kind}: {message}")
+        self.kind = kind
+        self.step = step
+        self.at = at
