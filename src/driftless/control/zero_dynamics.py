@@ -68,61 +68,69 @@ def zd_rhs_function(chain: Chain, M: int) -> ca.Function:
     return ca.Function("zd_rhs", [th, x, hc_on, P], [dx, diag]).expand()
 
 
-def _node_diag(x, diag):
+def _node_diag(x, diag, excl):
+    """Diagnostics at one node; ``excl`` = 1 leaves the node out of the clearance check."""
     u = diag[0:7]
     F = diag[7:10]
     fric = ca.sqrt(F[0] ** 2 + F[1] ** 2 + 1e-30) / F[2]
-    return ca.vertcat(x[1], F[2], fric, diag[10], ca.fabs(u[0]) / F[2], ca.fabs(u))
+    return ca.vertcat(x[1], F[2], fric, diag[10] + 1e9 * excl, ca.fabs(u[0]) / F[2], ca.fabs(u))
 
 
-def _merge(d, e):
-    """Fold node diagnostics: mins for (thetadot, Fz, clearance), max for the rest."""
-    return ca.vertcat(ca.fmin(d[0], e[0]), ca.fmin(d[1], e[1]), ca.fmax(d[2], e[2]),
-                      ca.fmin(d[3], e[3]), ca.fmax(d[4:12], e[4:12]))
+def _fold(d):
+    """Fold node diagnostics (12 x n): mins of (theta', F_z, clearance), max of the rest."""
+    rows = [ca.mmin(d[0, :]), ca.mmin(d[1, :]), ca.mmax(d[2, :]), ca.mmin(d[3, :])]
+    rows += [ca.mmax(d[i, :]) for i in range(4, 12)]
+    return ca.vertcat(*rows)
 
 
-def step_function(chain: Chain, M: int, n1: int, n2: int, rhs: ca.Function | None = None) -> ca.Function:
-    """One step of the zero dynamics from theta+ to theta- by RK4 (n1 + n2 steps).
+def rk4_function(rhs: ca.Function, M: int) -> ca.Function:
+    """One RK4 step in theta, with the diagnostics at its first node."""
+    x = ca.SX.sym("x", 4)
+    th, h, on, excl = ca.SX.sym("th"), ca.SX.sym("h"), ca.SX.sym("on"), ca.SX.sym("excl")
+    P = ca.SX.sym("P", n_path_params(M))
+    k1, dg = rhs(th, x, on, P)
+    k2, _ = rhs(th + h / 2, x + h / 2 * k1, on, P)
+    k3, _ = rhs(th + h / 2, x + h / 2 * k2, on, P)
+    k4, _ = rhs(th + h, x + h * k3, on, P)
+    xn = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    return ca.Function("zd_rk4", [x, th, h, on, excl, P], [xn, _node_diag(x, dg, excl)])
+
+
+def step_function(chain: Chain, M: int, n1: int, n2: int) -> ca.Function:
+    """One step of the zero dynamics from theta+ to theta- by RK4 (n1 + n2 steps, looped in C).
 
     Inputs: x0 = (q1', theta', 0, 0) just after impact, P (path parameters).
     Outputs: x at theta- and the folded diagnostics (12).
     """
-    rhs = rhs or zd_rhs_function(chain, M)
+    rhs = zd_rhs_function(chain, M)
+    rk = rk4_function(rhs, M)
     x0 = ca.MX.sym("x0", 4)
     P = ca.MX.sym("P", n_path_params(M))
     na = 7 * (M + 1)
     th_p, th_m, th_c = P[na], P[na + 1], P[na + 2]
     x = x0
-    d = None
+    ds = []
     for (a, b, n, on) in ((th_p, th_c, n1, 1.0), (th_c, th_m, n2, 0.0)):
         h = (b - a) / n
-        for k in range(n):
-            th = a + k * h
-            k1, dg = rhs(th, x, on, P)
-            nd = _node_diag(x, dg)
-            if k > 0 or on == 0.0:  # interior nodes only for the clearance (toe on the ground at theta+)
-                d = nd if d is None else _merge(d, nd)
-            else:
-                nd0 = ca.vertcat(nd[0:3], ca.inf, nd[4:12])
-                d = nd0 if d is None else _merge(d, nd0)
-            k2, _ = rhs(th + h / 2, x + h / 2 * k1, on, P)
-            k3, _ = rhs(th + h / 2, x + h / 2 * k2, on, P)
-            k4, _ = rhs(th + h, x + h * k3, on, P)
-            x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        ths = a + h * ca.DM(np.arange(n)).T
+        excl = ca.DM([[1.0 if (k == 0 and on) else 0.0 for k in range(n)]])
+        X, Dg = rk.mapaccum(n)(x, ths, h, on, excl, P)
+        x = X[:, -1]
+        ds.append(Dg)
     _, dg = rhs(th_m, x, 0.0, P)
-    d = _merge(d, ca.vertcat(_node_diag(x, dg)[0:3], ca.inf, _node_diag(x, dg)[4:12]))
-    return ca.Function("zd_step", [x0, P], [x, d])
+    ds.append(_node_diag(x, dg, 1.0))
+    return ca.Function("zd_step", [x0, P], [x, _fold(ca.horzcat(*ds))])
 
 
-def stride_function(chain: Chain, M: int, n1: int, n2: int) -> tuple[ca.Function, ca.Function]:
+def stride_function(chain: Chain, M: int, n1: int, n2: int) -> ca.Function:
     """rho_p: pre-impact z -> next stride's pre-impact z, with per-step yaw change and duration.
 
     Gait inputs G = (alpha (7(M+1)), theta+, theta-, theta_c, qa+ (7), D (9x2), hs (7)); the
     impact restricted to S cap Z is qd+ = D z; h_c's coefficients (y0, dy0) follow from the
     post-impact state so that the output and its theta-derivative vanish at theta+ (hybrid
     invariance). Left step: +hs; right step (mirrored coordinates): -hs.
-    Outputs: z+ (2), (dq1_L, dq1_R, T_L, T_R), diagnostics (2 x ND, one column per step).
-    Also returns the Jacobian d z+/d z as a second function.
+    Outputs: z+ (2), (dq1_L, dq1_R, T_L, T_R, z at the mid-stride impact (2)), diagnostics
+    (ND x 2, one column per step).
     """
     from .bezier import bezier
 
@@ -151,7 +159,5 @@ def stride_function(chain: Chain, M: int, n1: int, n2: int) -> tuple[ca.Function
         diags.append(ca.vertcat(d, ca.mmax(ca.fabs(dy0))))
         outs.append(xe)
         zi = xe[0:2]
-    meta = ca.vertcat(outs[0][2], outs[1][2], outs[0][3], outs[1][3])
-    f = ca.Function("zd_stride", [z, G], [zi, meta, ca.horzcat(*diags)])
-    jac = ca.Function("zd_stride_jac", [z, G], [zi, ca.jacobian(zi, z)])
-    return f, jac
+    meta = ca.vertcat(outs[0][2], outs[1][2], outs[0][3], outs[1][3], outs[0][0:2])
+    return ca.Function("zd_stride", [z, G], [zi, meta, ca.horzcat(*diags)])

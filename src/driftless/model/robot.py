@@ -58,6 +58,11 @@ class BipedModel:
         self.fid = {name: f(name) for name in self.chain.frames}
         self.body_fid = {j.child: f(j.child) for j in self.chain.joints if j.body is not None}
 
+    @cached_property
+    def params_hash(self) -> str:
+        from ..artifacts import content_hash
+        return content_hash({"params": self.params.to_dict(), "side": self.side})
+
     # --- helpers -------------------------------------------------------------------------------
     @staticmethod
     def ext(q: np.ndarray) -> np.ndarray:

@@ -1,0 +1,174 @@
+"""The three walking-arc action models of Section IV: NWA (16), WAF (17) and AWAF (18).
+
+All implement ``ActionModel.batch(p, Z) -> ArcBatch`` (``base.py``) for primitive index p = 0, 1, ...
+(the paper's R_1, R_2, ...). Actions are (z_next, dq1, l, s): the next pre-impact state, the
+heading change and the polar form (l, s) of the stride's CoM displacement in the heading frame.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+
+from ..errors import ConfigError, DriftlessError
+from .base import ArcBatch
+from .box import TOL, Box
+from .mesh import ExactMap, check_arcs
+from .polyfit import PolyFit
+
+FUNCTIONS = ("rho1", "rho2", "dq1", "l", "s")  # rho_p = (rho1, rho2): next (qdot1, thetadot)
+_SMALL = 8  # batches up to this size take the scalar path (numpy overhead dominates there)
+
+
+def _states(Z) -> np.ndarray:
+    Z = np.asarray(Z, dtype=float)
+    if Z.ndim != 2 or Z.shape[1] != 2:
+        raise ConfigError(f"Z: expected an (n, 2) array of states, got shape {Z.shape}", "Z")
+    return Z
+
+
+def _primitive(p: int, primitives: tuple[str, ...]) -> int:
+    if isinstance(p, bool) or not isinstance(p, (int, np.integer)) or not 0 <= p < len(primitives):
+        raise ConfigError(f"p: primitive index must be in 0..{len(primitives) - 1}, got {p!r}", "p", p)
+    return int(p)
+
+
+def default_primitives(n: int) -> tuple[str, ...]:
+    return tuple(f"R{p + 1}" for p in range(n))
+
+
+@dataclass(frozen=True)
+class NWA:
+    """Nominal walking arcs (16): the actions at the fixed points z*_p, whatever the state z.
+
+    For primitive p, ``batch`` returns z_next = z*_p, dq1_p(z*_p), l_p(z*_p), s_p(z*_p).
+    """
+
+    primitives: tuple[str, ...]
+    fixed_points: tuple[tuple[float, float], ...]
+    dq1: tuple[float, ...]
+    l: tuple[float, ...]
+    s: tuple[float, ...]
+    name: ClassVar[str] = "nwa"
+
+    def __post_init__(self):
+        n = len(self.primitives)
+        if not (len(self.fixed_points) == len(self.dq1) == len(self.l) == len(self.s) == n):
+            raise ConfigError("NWA: primitives, fixed_points, dq1, l and s must have one entry per primitive")
+
+    @classmethod
+    def from_exact(cls, exact: ExactMap, fixed_points, primitives: tuple[str, ...] | None = None,
+                   fixed_point_tol: float = 1e-6) -> "NWA":
+        """Evaluate (17) at each z*_p; DriftlessError if it falls there or rho_p(z*_p) != z*_p."""
+        zs = np.asarray(fixed_points, dtype=float).reshape(-1, 2)
+        primitives = default_primitives(len(zs)) if primitives is None else tuple(primitives)
+        arcs = [check_arcs(exact(p, zs[p:p + 1]), 1, p) for p in range(len(zs))]
+        for p, arc in enumerate(arcs):
+            err = float(np.max(np.abs(arc.z_next[0] - zs[p])))
+            if not arc.ok[0] or not err <= fixed_point_tol:
+                raise DriftlessError(f"NWA: z*_{p + 1} = {zs[p].tolist()} is not a fixed point of {primitives[p]} "
+                                     f"(ok={bool(arc.ok[0])}, |rho(z*) - z*|_inf = {err:.3g})")
+        return cls(primitives, tuple(map(tuple, zs.tolist())), *(tuple(float(getattr(a, f)[0]) for a in arcs)
+                                                                 for f in ("dq1", "l", "s")))
+
+    def batch(self, p: int, Z) -> ArcBatch:
+        p, n = _primitive(p, self.primitives), len(_states(Z))
+        return ArcBatch(z_next=np.tile(self.fixed_points[p], (n, 1)), dq1=np.full(n, self.dq1[p]),
+                        l=np.full(n, self.l[p]), s=np.full(n, self.s[p]), ok=np.ones(n, bool))
+
+    def to_dict(self) -> dict:
+        return {"primitives": list(self.primitives), "fixed_points": [list(z) for z in self.fixed_points],
+                "dq1": list(self.dq1), "l": list(self.l), "s": list(self.s)}
+
+    @classmethod
+    def from_dict(cls, data: dict) -> "NWA":
+        try:
+            return cls(tuple(data["primitives"]), tuple(tuple(map(float, z)) for z in data["fixed_points"]),
+                       *(tuple(map(float, data[k])) for k in ("dq1", "l", "s")))
+        except (KeyError, TypeError, ValueError) as exc:
+            raise ConfigError(f"NWA: invalid data ({exc})") from None
+
+
+@dataclass(frozen=True)
+class WAF:
+    """Walking arc functions (17): the exact map, tracking the low-level state z."""
+
+    exact: ExactMap
+    primitives: tuple[str, ...]
+    name: ClassVar[str] = "waf"
+
+    def batch(self, p: int, Z) -> ArcBatch:
+        p, Z = _primitive(p, self.primitives), _states(Z)
+        return check_arcs(self.exact(p, Z), len(Z), p)
+
+
+@dataclass(frozen=True)
+class AWAF:
+    """Approximate walking arc functions (18): polynomial fits of (17) on the box B_R (19).
+
+    ``fits[p][k]`` is the PolyFit of function ``FUNCTIONS[k]`` for primitive p; all share one box.
+    ``batch`` marks states outside the box ok=False (values NaN) so a planner can prune them;
+    ``strict`` and ``action`` raise DomainError there instead.
+    """
+
+    primitives: tuple[str, ...]
+    fits: tuple[tuple[PolyFit, ...], ...]
+    name: ClassVar[str] = "awaf"
+
+    def __post_init__(self):
+        if len(self.fits) != len(self.primitives) or any(len(f) != len(FUNCTIONS) for f in self.fits):
+            raise ConfigError(f"AWAF: need {len(FUNCTIONS)} fits {FUNCTIONS} per primitive")
+        if len({f.box for fp in self.fits for f in fp}) != 1:
+            raise ConfigError("AWAF: all fits must share one box B_R")
+
+    @property
+    def box(self) -> Box:
+        return self.fits[0][0].box
+
+    def action(self, p: int, z) -> tuple[float, float, float, float, float]:
+        """(z1_next, z2_next, dq1, l, s) at one state z (fast scalar path); DomainError outside B_R."""
+        (c1, c2), r = self.box.center, self.box.radius
+        u1, u2 = (z[0] - c1) / r, (z[1] - c2) / r
+        if abs(u1) > 1.0 + TOL or abs(u2) > 1.0 + TOL:
+            raise self.box.domain_error(z)
+        return tuple(f.eval_unit(u1, u2) for f in self.fits[p])
+
+    def batch(self, p: int, Z) -> ArcBatch:
+        p, Z = _primitive(p, self.primitives), _states(Z)
+        u1, u2, inside = self.box.scale(Z)
+        if len(Z) <= _SMALL:
+            rows = [[f.eval_unit(a, b) for f in self.fits[p]] for a, b in zip(u1.tolist(), u2.tolist())]
+            cols = np.array(rows, dtype=float).reshape(len(Z), len(FUNCTIONS)).T
+        else:
+            cols = [f.eval_unit(u1, u2) for f in self.fits[p]]
+        rho1, rho2, dq1, l, s = (np.where(inside, c, np.nan) for c in cols)
+        return ArcBatch(z_next=np.column_stack([rho1, rho2]), dq1=dq1, l=l, s=s, ok=inside)
+
+    def strict(self, p: int, Z) -> ArcBatch:
+        """As ``batch``, but DomainError if any state lies outside B_R."""
+        arc = self.batch(p, Z)
+        if not arc.ok.all():
+            raise self.box.domain_error(Z, arc.ok)
+        return arc
+
+    def fit_errors(self) -> dict:
+        """Held-out and node residuals {primitive: {function: {heldout_rms, heldout_max, train_rms,
+        train_max}}} of every fit."""
+        keys = ("heldout_rms", "heldout_max", "train_rms", "train_max")
+        return {name: {fn: {k: getattr(f, k) for k in keys} for fn, f in zip(FUNCTIONS, fp)}
+                for name, fp in zip(self.primitives, self.fits)}
+
+    def to_dict(self) -> dict:
+        return {"primitives": list(self.primitives),
+                "fits": [{fn: f.to_dict() for fn, f in zip(FUNCTIONS, fp)} for fp in self.fits]}
+
+    @classmethod
+    def from_dict(cls, data: dict) -> "AWAF":
+        try:
+            primitives, fits = tuple(data["primitives"]), data["fits"]
+            return cls(primitives, tuple(tuple(PolyFit.from_dict(fp[fn], f"fits[{p}].{fn}.") for fn in FUNCTIONS)
+                                         for p, fp in enumerate(fits)))
+        except (KeyError, TypeError) as exc:
+            raise ConfigError(f"AWAF: invalid data (missing or wrong {exc})") from None

@@ -1,0 +1,144 @@
+"""The mesh of B_R(z_bar) (19) and the evaluation of the exact walking-arc map (17) on it.
+
+The nodes are an n x n tensor grid covering the box edge to edge (the paper: 20 x 20 = 400, Fig. 3);
+the held-out check points are the (n-1)^2 cell centres, never used for the fit. Primitives are
+indexed p = 0, 1, ... (the paper's R_1, R_2, ...). ``exact(p, Z)`` is the vectorised exact map.
+"""
+
+from __future__ import annotations
+
+import pickle
+import warnings
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from functools import cached_property
+from typing import Callable
+
+import numpy as np
+from tqdm.auto import tqdm
+
+from ..errors import ConfigError, DriftlessError
+from .base import ArcBatch
+from .box import Box
+
+ExactMap = Callable[[int, np.ndarray], ArcBatch]
+_FIELDS = ("z_next", "dq1", "l", "s", "ok")
+
+
+@dataclass(frozen=True)
+class Mesh:
+    """n x n nodes on ``box`` and the (n-1)^2 cell centres as held-out check points."""
+
+    box: Box
+    n: int = 20
+
+    def __post_init__(self):
+        if isinstance(self.n, bool) or not isinstance(self.n, int) or self.n < 2:
+            raise ConfigError(f"mesh_n: expected an integer >= 2, got {self.n!r}", "mesh_n", self.n)
+
+    @cached_property
+    def nodes(self) -> np.ndarray:
+        return self._grid(np.linspace(-1.0, 1.0, self.n))
+
+    @cached_property
+    def check(self) -> np.ndarray:
+        g = np.linspace(-1.0, 1.0, self.n)
+        return self._grid(0.5 * (g[1:] + g[:-1]))
+
+    def _grid(self, g: np.ndarray) -> np.ndarray:
+        u1, u2 = np.meshgrid(g, g, indexing="ij")
+        return np.array(self.box.center) + self.box.radius * np.column_stack([u1.ravel(), u2.ravel()])
+
+
+def _concat(batches: list[ArcBatch]) -> ArcBatch:
+    return ArcBatch(*(np.concatenate([getattr(b, f) for b in batches]) for f in _FIELDS))
+
+
+def check_arcs(arc: ArcBatch, n: int, p: int) -> ArcBatch:
+    """An exact map's output for n states of primitive p as float/bool arrays, shapes checked."""
+    out = ArcBatch(z_next=np.asarray(arc.z_next, float).reshape(-1, 2), dq1=np.asarray(arc.dq1, float),
+                   l=np.asarray(arc.l, float), s=np.asarray(arc.s, float), ok=np.asarray(arc.ok, bool))
+    if any(len(getattr(out, f)) != n for f in _FIELDS):
+        raise DriftlessError(f"exact map for primitive {p} returned arrays of the wrong length (expected {n})")
+    return out
+
+
+def _picklable(obj) -> bool:
+    try:
+        pickle.dumps(obj)
+    except Exception:  # pickling can fail with many exception types
+        return False
+    return True
+
+
+def evaluate_mesh(exact: ExactMap, n_primitives: int, nodes, progress: bool = True,
+                  workers: int = 1) -> tuple[ArcBatch, ...]:
+    """Exact actions A_p(z) (17) at ``nodes`` ((n, 2)) for p = 0..n_primitives-1.
+
+    Nodes go to ``exact`` in chunks (a tqdm bar per primitive); with ``workers > 1`` the chunks are
+    spread over processes, provided ``exact`` can be pickled (otherwise a warning and serial).
+    """
+    nodes = np.asarray(nodes, dtype=float).reshape(-1, 2)
+    chunks = np.array_split(nodes, min(len(nodes), max(20, 4 * workers)))
+    if workers > 1 and not _picklable(exact):
+        warnings.warn("exact map cannot be pickled; evaluating the mesh serially", stacklevel=2)
+        workers = 1
+    pool = ProcessPoolExecutor(workers) if workers > 1 else None
+    try:
+        out = []
+        for p in range(n_primitives):
+            bar = tqdm(total=len(nodes), desc=f"mesh R{p + 1}", unit="node", disable=not progress)
+            if pool is None:
+                results = (exact(p, c) for c in chunks)
+            else:
+                results = pool.map(exact, [p] * len(chunks), chunks)
+            parts = []
+            for c, arc in zip(chunks, results):
+                parts.append(check_arcs(arc, len(c), p))
+                bar.update(len(c))
+            bar.close()
+            out.append(_concat(parts))
+        return tuple(out)
+    finally:
+        if pool is not None:
+            pool.shutdown()
+
+
+@dataclass(frozen=True)
+class MeshValues:
+    """Exact actions (17) per primitive at the mesh nodes and at the held-out check points."""
+
+    mesh: Mesh
+    primitives: tuple[str, ...]
+    nodes: tuple[ArcBatch, ...]
+    check: tuple[ArcBatch, ...]
+
+    def to_dict(self) -> dict:
+        def arcs(batches):
+            return [{f: getattr(b, f).tolist() for f in _FIELDS} for b in batches]
+        return {"center": list(self.mesh.box.center), "radius": self.mesh.box.radius, "n": self.mesh.n,
+                "primitives": list(self.primitives), "nodes": arcs(self.nodes), "check": arcs(self.check)}
+
+    @classmethod
+    def from_dict(cls, data: dict) -> "MeshValues":
+        try:
+            mesh = Mesh(Box(tuple(data["center"]), data["radius"]), data["n"])
+            arcs = {k: tuple(check_arcs(ArcBatch(**{f: np.array(b[f]) for f in _FIELDS}), len(pts), p)
+                             for p, b in enumerate(data[k]))
+                    for k, pts in (("nodes", mesh.nodes), ("check", mesh.check))}
+            primitives = tuple(data["primitives"])
+        except (KeyError, TypeError, ValueError, DriftlessError) as exc:
+            raise ConfigError(f"mesh values: invalid data ({exc})") from None
+        if not len(primitives) == len(arcs["nodes"]) == len(arcs["check"]):
+            raise ConfigError("mesh values: primitives, nodes and check disagree in length")
+        return cls(mesh, primitives, arcs["nodes"], arcs["check"])
+
+
+def sample_mesh(exact: ExactMap, mesh: Mesh, primitives: tuple[str, ...], progress: bool = True,
+                workers: int = 1) -> MeshValues:
+    """Evaluate (17) at the nodes and check points of ``mesh`` for every primitive (one pass each)."""
+    n = len(mesh.nodes)
+    both = evaluate_mesh(exact, len(primitives), np.vstack([mesh.nodes, mesh.check]), progress, workers)
+    split = [(ArcBatch(*(getattr(b, f)[:n] for f in _FIELDS)), ArcBatch(*(getattr(b, f)[n:] for f in _FIELDS)))
+             for b in both]
+    return MeshValues(mesh, tuple(primitives), tuple(a for a, _ in split), tuple(c for _, c in split))

@@ -1,0 +1,190 @@
+"""The reduced stride map rho_p(z) of (15) with the stride outputs of (17), as one object per gait.
+
+``StrideMap(model, gait)`` evaluates, from the pre-impact state z = (q1', theta') on S cap Z that
+ends one stride, the next such state rho_p(z), the heading change dq1_p(z), and the CoM
+displacement (dX_p, dY_p)(z) over the stride in the heading frame at its start (DESIGN §4), with
+l_p = |(dX, dY)| and s_p = atan2(dY, dX). Every evaluation is checked for feasibility (normal force,
+friction cone, impact impulse, lift-off, swing-toe clearance, theta monotonic); a violation is a
+GaitFailure naming what failed, never a number.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..arcs.base import ArcBatch
+from ..errors import GaitFailure
+from ..model.robot import BipedModel
+from .codegen import compile_functions
+from .gait import GaitParams
+from .surface import Surface, build_surface, stride_displacement
+from .zero_dynamics import DIAG_NAMES, stride_function
+
+
+@dataclass(frozen=True)
+class Limits:
+    """Feasibility limits checked on every step (DESIGN §4)."""
+
+    friction: float = 0.7  # mu_s, for stance forces and the impact impulse
+    min_normal_force: float = 0.0  # N; > this along the whole step
+    min_clearance: float = 0.0  # m; swing toe above this between lift-off and touchdown
+
+
+@dataclass(frozen=True)
+class StrideResult:
+    z_next: np.ndarray
+    dq1: float  # heading change over the stride (rad)
+    dX: float  # CoM displacement in the heading frame at the start of the stride (m)
+    dY: float
+    duration: float  # s
+    step_dq1: tuple[float, float]  # stance-yaw change of each step (model coordinates)
+    step_times: tuple[float, float]
+    metrics: dict = field(default_factory=dict)  # per step, DIAG_NAMES -> value, plus impact terms
+
+    @property
+    def l(self) -> float:
+        return float(np.hypot(self.dX, self.dY))
+
+    @property
+    def s(self) -> float:
+        return float(np.arctan2(self.dY, self.dX))
+
+
+_COMPILED: dict = {}
+
+
+def _compiled(model: BipedModel, degree: int, n1: int, n2: int):
+    """The compiled stride function for this robot, Bezier degree and RK4 grid (cached)."""
+    key = (model.params_hash, degree, n1, n2)
+    if key not in _COMPILED:
+        f = stride_function(model.chain, degree, n1, n2)
+        name = f"zd_stride_{model.params_hash}_d{degree}_{n1}_{n2}"
+        _COMPILED[key] = compile_functions(name, [f])["zd_stride"]
+    return _COMPILED[key]
+
+
+class StrideMap:
+    """rho_p and the walking-arc function A_p of (17) for one gait primitive."""
+
+    def __init__(self, model: BipedModel, gait: GaitParams, steps_per_step: int = 40,
+                 limits: Limits | None = None):
+        self.model = model
+        self.gait = gait
+        self.limits = limits or Limits()
+        self.surface: Surface = build_surface(model, gait)
+        n1 = max(2, int(round(steps_per_step * gait.corr_frac)))
+        n2 = max(2, steps_per_step - n1)
+        self._f = _compiled(model, gait.degree, n1, n2)
+        s = self.surface
+        th_c = s.theta_plus + gait.corr_frac * (s.theta_minus - s.theta_plus)
+        self.G = np.concatenate([gait.alpha.ravel(order="F"), [s.theta_plus, s.theta_minus, th_c],
+                                 s.qa_plus, s.D.ravel(order="F"), gait.hs_vector()])
+
+    # --- raw evaluation ------------------------------------------------------------------------
+    def _raw(self, z):
+        zn, meta, diag = self._f(np.asarray(z, float), self.G)
+        return np.array(zn).ravel(), np.array(meta).ravel(), np.array(diag)
+
+    def rho(self, z) -> np.ndarray:
+        """rho_p(z) of (15), without feasibility checks (for Jacobians and Newton)."""
+        return self._raw(z)[0]
+
+    def evaluate(self, z, check: bool = True) -> StrideResult:
+        """One stride from pre-impact z: rho_p(z), dq1_p(z), (dX_p, dY_p)(z), with checks."""
+        z = np.asarray(z, float)
+        zn, meta, diag = self._raw(z)
+        metrics = self._metrics((z, meta[4:6]), zn, diag)
+        if check:
+            self._check(metrics)
+        dC, dq1, heading = stride_displacement(self.surface, 0.0, meta[0], meta[1])
+        c, s_ = np.cos(heading), np.sin(heading)
+        dX, dY = c * dC[0] + s_ * dC[1], -s_ * dC[0] + c * dC[1]
+        return StrideResult(zn, float(dq1), float(dX), float(dY), float(meta[2] + meta[3]),
+                            (float(meta[0]), float(meta[1])), (float(meta[2]), float(meta[3])), metrics)
+
+    def _metrics(self, z_pre, zn, diag) -> dict:
+        """Per-step diagnostics; ``z_pre`` holds the pre-impact state before each step's impact."""
+        out = {}
+        s = self.surface
+        for k, name in enumerate(("left", "right")):
+            d = {n: float(diag[i, k]) for i, n in enumerate(DIAG_NAMES)}
+            zin = z_pre[k]
+            F = s.impulse_map @ zin
+            v = s.liftoff_map @ zin
+            d["impact_normal_impulse"] = float(F[2])
+            d["impact_friction_ratio"] = float(np.hypot(F[0], F[1]) / F[2]) if F[2] > 0 else np.inf
+            d["liftoff_velocity"] = float(v[2])
+            d["finite"] = bool(np.all(np.isfinite(diag[:, k])) and np.all(np.isfinite(zn)))
+            out[name] = d
+        return out
+
+    def _check(self, metrics: dict):
+        lim = self.limits
+        for k, name in enumerate(("left", "right")):
+            d = metrics[name]
+            if not d["finite"] or d["min_thetadot"] <= 0:
+                raise GaitFailure("theta_monotonic", f"{name} step: theta stops increasing "
+                                  f"(min theta' = {d['min_thetadot']:.3g} rad/s)", step=k)
+            if d["impact_normal_impulse"] <= 0:
+                raise GaitFailure("impact_friction", f"{name} step: impact impulse pulls the toe "
+                                  f"down ({d['impact_normal_impulse']:.3g} N s)", step=k)
+            if d["impact_friction_ratio"] > lim.friction:
+                raise GaitFailure("impact_friction", f"{name} step: impact impulse outside the friction"
+                                  f" cone (ratio {d['impact_friction_ratio']:.3f} > {lim.friction})", step=k)
+            if d["liftoff_velocity"] < -1e-9:
+                raise GaitFailure("liftoff", f"{name} step: the old stance toe is pushed into the "
+                                  f"ground (v_z = {d['liftoff_velocity']:.3g} m/s)", step=k)
+            if d["min_normal_force"] <= lim.min_normal_force:
+                raise GaitFailure("normal_force", f"{name} step: stance normal force "
+                                  f"{d['min_normal_force']:.3g} N <= {lim.min_normal_force} N", step=k)
+            if d["max_friction_ratio"] > lim.friction:
+                raise GaitFailure("friction", f"{name} step: friction ratio "
+                                  f"{d['max_friction_ratio']:.3f} > {lim.friction}", step=k)
+            if d["min_clearance"] <= lim.min_clearance:
+                raise GaitFailure("clearance", f"{name} step: swing toe at {d['min_clearance']:.3g} m,"
+                                  f" not above {lim.min_clearance} m before touchdown", step=k)
+
+    # --- derived quantities --------------------------------------------------------------------
+    def __call__(self, z) -> StrideResult:
+        return self.evaluate(z)
+
+    def jacobian(self, z, h: float = 1e-6) -> np.ndarray:
+        """d rho_p / dz by central differences on the (smooth, fixed-step) discrete map."""
+        z = np.asarray(z, float)
+        J = np.empty((2, 2))
+        for i in range(2):
+            e = np.zeros(2)
+            e[i] = h * max(1.0, abs(z[i]))
+            J[:, i] = (self.rho(z + e) - self.rho(z - e)) / (2 * e[i])
+        return J
+
+    def fixed_point(self, z0, tol: float = 1e-12, max_iter: int = 30) -> np.ndarray:
+        """Newton's method on rho_p(z) - z = 0."""
+        z = np.asarray(z0, float).copy()
+        for _ in range(max_iter):
+            r = self.rho(z) - z
+            if not np.all(np.isfinite(r)):
+                raise GaitFailure("integration", f"stride map undefined near z = {z}")
+            if np.max(np.abs(r)) < tol:
+                return z
+            z = z - np.linalg.solve(self.jacobian(z) - np.eye(2), r)
+        r = np.max(np.abs(self.rho(z) - z))
+        if r < 1e3 * tol:
+            return z
+        raise GaitFailure("integration", f"no fixed point found from {np.asarray(z0)} (residual {r:.2e})")
+
+    def batch(self, Z: np.ndarray) -> ArcBatch:
+        """WAF (17) for many states; infeasible strides come back with ok = False."""
+        Z = np.atleast_2d(np.asarray(Z, float))
+        n = len(Z)
+        zn, dq1, l, s = np.full((n, 2), np.nan), np.full(n, np.nan), np.full(n, np.nan), np.full(n, np.nan)
+        ok = np.zeros(n, bool)
+        for i, z in enumerate(Z):
+            try:
+                r = self.evaluate(z)
+            except GaitFailure:
+                continue
+            zn[i], dq1[i], l[i], s[i], ok[i] = r.z_next, r.dq1, r.l, r.s, True
+        return ArcBatch(zn, dq1, l, s, ok)

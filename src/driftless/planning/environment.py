@@ -1,0 +1,264 @@
+"""Planning environments (paper Section V-B, Fig. 5): bounds, obstacles, start pose and goal region.
+
+An environment is a TOML file::
+
+    name = "fig5"
+    bounds = [-5.0, 30.0, -8.0, 28.0]      # xmin, xmax, ymin, ymax in metres
+    robot_radius = 0.3
+    [start]
+    x = 0.0
+    y = 0.0
+    heading_deg = -90.0
+    [goal]
+    x = 25.0
+    y = 22.0
+    tolerance = 0.5                          # gamma
+    [[obstacles]]
+    type = "polygon"
+    points = [[2.0, 1.0], [4.0, 1.0], [4.0, 6.0], [2.0, 6.0]]
+    [[obstacles]]
+    type = "circle"
+    center = [10.0, 10.0]
+    radius = 1.5
+
+The bounds are walls: the free space is the set of CoM positions at least ``robot_radius`` inside the
+bounds and outside every obstacle inflated by ``robot_radius``. Every problem found while loading is a ConfigError naming the field.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import shapely
+
+from ..config import read_toml
+from ..errors import ConfigError
+
+_TOP_KEYS = {"name", "bounds", "robot_radius", "start", "goal", "obstacles"}
+
+
+def _require(table: dict, key: str, prefix: str):
+    if key not in table:
+        raise ConfigError(f"{prefix}{key}: missing key", prefix + key)
+    return table[key]
+
+
+def _known(table: dict, keys: set[str], prefix: str):
+    for key in table:
+        if key not in keys:
+            raise ConfigError(f"{prefix}{key}: unknown key (known: {', '.join(sorted(keys))})",
+                              prefix + key, table[key])
+
+
+def _number(value, name: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ConfigError(f"{name}: expected a finite number, got {value!r}", name, value)
+    return float(value)
+
+
+def _numbers(value, name: str, n: int | None = None) -> tuple[float, ...]:
+    if not isinstance(value, (list, tuple)) or (n is not None and len(value) != n):
+        want = f"a list of {n} numbers" if n is not None else "a list of numbers"
+        raise ConfigError(f"{name}: expected {want}, got {value!r}", name, value)
+    return tuple(_number(v, f"{name}[{i}]") for i, v in enumerate(value))
+
+
+def _positive(value: float, name: str):
+    if not value > 0:
+        raise ConfigError(f"{name}: must be positive, got {value!r}", name, value)
+
+
+@dataclass(frozen=True)
+class PolygonObstacle:
+    points: tuple[tuple[float, float], ...]
+
+    def shape(self, name: str = "obstacle") -> shapely.Polygon:
+        """The polygon, checked: at least 3 points, non-zero area, no self-intersection."""
+        if len(self.points) < 3:
+            raise ConfigError(f"{name}.points: a polygon needs at least 3 points, got {len(self.points)}",
+                              f"{name}.points", self.points)
+        poly = shapely.Polygon(self.points)
+        if not poly.area > 0:
+            raise ConfigError(f"{name}.points: polygon has zero area", f"{name}.points", self.points)
+        if not poly.is_valid:
+            raise ConfigError(f"{name}.points: polygon is self-intersecting "
+                              f"({shapely.is_valid_reason(poly)})", f"{name}.points", self.points)
+        return poly
+
+    def to_dict(self) -> dict:
+        return {"type": "polygon", "points": [list(p) for p in self.points]}
+
+
+@dataclass(frozen=True)
+class CircleObstacle:
+    center: tuple[float, float]
+    radius: float
+
+    def shape(self, name: str = "obstacle") -> shapely.Polygon:
+        _positive(self.radius, f"{name}.radius")
+        return shapely.Point(self.center).buffer(self.radius, quad_segs=32)
+
+    def to_dict(self) -> dict:
+        return {"type": "circle", "center": list(self.center), "radius": self.radius}
+
+
+Obstacle = PolygonObstacle | CircleObstacle
+
+
+def _obstacle(table, name: str) -> Obstacle:
+    if not isinstance(table, dict):
+        raise ConfigError(f"{name}: expected a table, got {table!r}", name, table)
+    kind = _require(table, "type", f"{name}.")
+    if kind == "polygon":
+        _known(table, {"type", "points"}, f"{name}.")
+        pts = _require(table, "points", f"{name}.")
+        if not isinstance(pts, list):
+            raise ConfigError(f"{name}.points: expected a list of [x, y] pairs, got {pts!r}",
+                              f"{name}.points", pts)
+        return PolygonObstacle(tuple(_numbers(p, f"{name}.points[{i}]", 2) for i, p in enumerate(pts)))
+    if kind == "circle":
+        _known(table, {"type", "center", "radius"}, f"{name}.")
+        return CircleObstacle(_numbers(_require(table, "center", f"{name}."), f"{name}.center", 2),
+                              _number(_require(table, "radius", f"{name}."), f"{name}.radius"))
+    raise ConfigError(f"{name}.type: unknown obstacle type {kind!r} (known: circle, polygon)",
+                      f"{name}.type", kind)
+
+
+@dataclass(frozen=True)
+class Environment:
+    """A validated environment; construction raises ConfigError on any inconsistency."""
+
+    name: str
+    bounds: tuple[float, float, float, float]  # xmin, xmax, ymin, ymax
+    robot_radius: float
+    start: tuple[float, float]
+    heading_deg: float
+    goal: tuple[float, float]
+    tolerance: float  # gamma
+    obstacles: tuple[Obstacle, ...] = ()
+    inflated: tuple[shapely.Geometry, ...] = field(init=False, repr=False, compare=False)
+    blocked: shapely.Geometry = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self):
+        xmin, xmax, ymin, ymax = self.bounds
+        if not (xmin < xmax and ymin < ymax):
+            raise ConfigError(f"bounds: need xmin < xmax and ymin < ymax, got {list(self.bounds)}",
+                              "bounds", self.bounds)
+        _positive(self.robot_radius, "robot_radius")
+        if not 2 * self.robot_radius < min(xmax - xmin, ymax - ymin):
+            raise ConfigError(f"robot_radius: {self.robot_radius} leaves no room inside the bounds "
+                              f"{list(self.bounds)}", "robot_radius", self.robot_radius)
+        _positive(self.tolerance, "goal.tolerance")
+        inflated = tuple(o.shape(f"obstacles[{i}]").buffer(self.robot_radius, quad_segs=16)
+                         for i, o in enumerate(self.obstacles))
+        blocked = shapely.union_all(inflated)
+        shapely.prepare(blocked)
+        object.__setattr__(self, "inflated", inflated)
+        object.__setattr__(self, "blocked", blocked)
+        for what, (x, y) in (("start", self.start), ("goal", self.goal)):
+            if not self._in_bounds(np.array([x, y])):
+                raise ConfigError(f"{what}: ({x}, {y}) lies outside the bounds {list(self.bounds)} "
+                                  f"shrunk by robot_radius {self.robot_radius}", what, (x, y))
+            for i, g in enumerate(inflated):
+                if g.intersects(shapely.Point(x, y)):
+                    raise ConfigError(f"{what}: ({x}, {y}) lies inside obstacles[{i}] inflated by "
+                                      f"robot_radius {self.robot_radius}", what, (x, y))
+
+    @property
+    def start_pose(self) -> np.ndarray:
+        """(X, Y, Theta) at the start, Theta in radians."""
+        return np.array([*self.start, math.radians(self.heading_deg)])
+
+    @property
+    def free_bounds(self) -> tuple[float, float, float, float]:
+        """The bounds shrunk by the robot radius: where the CoM may go."""
+        xmin, xmax, ymin, ymax = self.bounds
+        r = self.robot_radius
+        return xmin + r, xmax - r, ymin + r, ymax - r
+
+    def _in_bounds(self, xy: np.ndarray) -> np.ndarray:
+        """Whether the points ``xy`` (..., 2) lie in ``free_bounds``."""
+        xmin, xmax, ymin, ymax = self.free_bounds
+        x, y = xy[..., 0], xy[..., 1]
+        return (x >= xmin) & (x <= xmax) & (y >= ymin) & (y <= ymax)
+
+    def points_free(self, xy: np.ndarray) -> np.ndarray:
+        """Free-space test of points ``xy`` (n, 2); bool array (n,)."""
+        xy = np.atleast_2d(np.asarray(xy, dtype=float))
+        return self._in_bounds(xy) & ~shapely.intersects_xy(self.blocked, xy[:, 0], xy[:, 1])
+
+    def point_free(self, x: float, y: float) -> bool:
+        return bool(self.points_free(np.array([[x, y]]))[0])
+
+    def segments_free(self, p: np.ndarray, q: np.ndarray) -> np.ndarray:
+        """Whether each segment p[i]-q[i] ((n, 2) each) lies wholly in free space; bool (n,)."""
+        p, q = np.atleast_2d(p), np.atleast_2d(q)
+        ends = np.empty((max(len(p), len(q)), 2, 2))
+        ends[:, 0], ends[:, 1] = p, q
+        # the bounds are convex: both ends inside means the whole segment is inside
+        inside = self._in_bounds(ends).all(axis=1)
+        return inside & ~shapely.intersects(self.blocked, shapely.linestrings(ends))
+
+    def segment_free(self, p, q) -> bool:
+        return bool(self.segments_free(p, q)[0])
+
+    def sample_free(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        """``n`` points drawn uniformly from the free space (rejection sampling), shape (n, 2)."""
+        xmin, xmax, ymin, ymax = self.free_bounds
+        lo, hi = np.array([xmin, ymin]), np.array([xmax, ymax])
+        out = np.empty((0, 2))
+        while len(out) < n:
+            cand = lo + rng.random((2 * n, 2)) * (hi - lo)
+            out = np.vstack([out, cand[self.points_free(cand)]])
+        return out[:n]
+
+    def to_dict(self) -> dict:
+        return {
+            "name": self.name,
+            "bounds": list(self.bounds),
+            "robot_radius": self.robot_radius,
+            "start": {"x": self.start[0], "y": self.start[1], "heading_deg": self.heading_deg},
+            "goal": {"x": self.goal[0], "y": self.goal[1], "tolerance": self.tolerance},
+            "obstacles": [o.to_dict() for o in self.obstacles],
+        }
+
+    @classmethod
+    def from_dict(cls, data: dict) -> "Environment":
+        _known(data, _TOP_KEYS, "")
+        name = _require(data, "name", "")
+        if not isinstance(name, str) or not name:
+            raise ConfigError(f"name: expected a non-empty string, got {name!r}", "name", name)
+        start, goal = (_require(data, k, "") for k in ("start", "goal"))
+        for key, table, keys in (("start", start, {"x", "y", "heading_deg"}),
+                                 ("goal", goal, {"x", "y", "tolerance"})):
+            if not isinstance(table, dict):
+                raise ConfigError(f"{key}: expected a table, got {table!r}", key, table)
+            _known(table, keys, f"{key}.")
+            for k in sorted(keys):
+                _number(_require(table, k, f"{key}."), f"{key}.{k}")
+        obstacles = data.get("obstacles", [])
+        if not isinstance(obstacles, list):
+            raise ConfigError(f"obstacles: expected an array of tables, got {obstacles!r}",
+                              "obstacles", obstacles)
+        return cls(
+            name=name,
+            bounds=_numbers(_require(data, "bounds", ""), "bounds", 4),
+            robot_radius=_number(_require(data, "robot_radius", ""), "robot_radius"),
+            start=(float(start["x"]), float(start["y"])),
+            heading_deg=float(start["heading_deg"]),
+            goal=(float(goal["x"]), float(goal["y"])),
+            tolerance=float(goal["tolerance"]),
+            obstacles=tuple(_obstacle(o, f"obstacles[{i}]") for i, o in enumerate(obstacles)),
+        )
+
+
+def load_environment(path: str | Path) -> Environment:
+    """Read and validate an environment TOML file; errors name the file and the field."""
+    data = read_toml(path)
+    try:
+        return Environment.from_dict(data)
+    except ConfigError as exc:
+        raise ConfigError(f"{path}: {exc}", exc.field, exc.value) from None

@@ -1,0 +1,208 @@
+"""RRT over walking-arc actions (paper Section V-B, Fig. 5).
+
+Each node holds (X, Y, Theta), the reduced state z, its parent, the primitive applied on the parent
+and the number of strides n since the last switch of primitive. Each iteration draws a point in free
+space (with probability ``goal_bias`` the goal itself; 0 is the paper's plain RRT), takes the node
+nearest to it in (X, Y), and expands it by every primitive the dwell time (13) allows: the node's own
+primitive always, another one only if n >= N_d (the root may take any). A child is pruned when its
+action is not ok or the CoM segment from the parent leaves free space. The search stops when a child
+lies within gamma of the goal or after N = ``max_iter`` iterations.
+
+Each node is expanded at most once: the actions are deterministic, so expanding it again would only
+repeat its children. A tree whose every node is expanded stops early (found=False).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..arcs.base import ActionModel, ArcBatch, advance
+from ..config import load_dataclass
+from ..errors import ConfigError
+from .environment import Environment
+
+_SAMPLE_CHUNK = 256
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    max_iter: int = 20000  # N: the most iterations (random samples)
+    seed: int = 0
+    goal_bias: float = 0.0  # probability that a sample is the goal itself
+    dwell: int = 1  # N_d: the least number of strides between two switches of primitive
+
+    def validate(self, prefix: str = ""):
+        for name in ("max_iter", "dwell"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+                raise ConfigError(f"{prefix}{name}: must be an integer >= 1, got {v!r}", prefix + name, v)
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise ConfigError(f"{prefix}seed: must be an integer >= 0, got {self.seed!r}",
+                              prefix + "seed", self.seed)
+        if not 0.0 <= self.goal_bias < 1.0:
+            raise ConfigError(f"{prefix}goal_bias: must lie in [0, 1), got {self.goal_bias!r}",
+                              prefix + "goal_bias", self.goal_bias)
+
+    def to_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: dict) -> "PlannerConfig":
+        return load_dataclass(cls, data)
+
+
+@dataclass(frozen=True, eq=False)
+class Plan:
+    """The planner's answer. When ``found`` is False the path leads to the node closest to the goal."""
+
+    found: bool
+    poses: np.ndarray  # (k+1, 3): X, Y, Theta of the CoM at the start and after each stride
+    z: np.ndarray  # (k+1, 2): reduced state at each node of the path
+    primitives: np.ndarray  # (k,): primitive applied on each stride
+    iterations: int
+    nodes: int
+    wall_s: float
+    closest: float  # least distance to the goal reached by any node of the tree
+    action: str  # action model name
+    env: str  # environment name
+    config: PlannerConfig
+    tree_xy: np.ndarray  # (nodes, 2): CoM position of every node of the tree
+
+    @property
+    def strides(self) -> int:
+        return len(self.primitives)
+
+    def to_dict(self) -> dict:
+        out = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        out["config"] = self.config.to_dict()
+        for key in ("poses", "z", "primitives", "tree_xy"):
+            out[key] = out[key].tolist()
+        return out
+
+    @classmethod
+    def from_dict(cls, data: dict) -> "Plan":
+        d = dict(data)
+        d["config"] = PlannerConfig.from_dict(d["config"])
+        d["poses"] = np.asarray(d["poses"], dtype=float).reshape(-1, 3)
+        d["z"] = np.asarray(d["z"], dtype=float).reshape(-1, 2)
+        d["primitives"] = np.asarray(d["primitives"], dtype=int).reshape(-1)
+        d["tree_xy"] = np.asarray(d["tree_xy"], dtype=float).reshape(-1, 2)
+        return cls(**d)
+
+
+class _Tree:
+    """Node arrays grown by doubling; ``open_x``, ``open_y`` hold a node's X, Y until it is expanded,
+    then inf (separate arrays: the nearest-node search is the planner's inner loop)."""
+
+    def __init__(self, pose0: np.ndarray, z0: np.ndarray, run0: int, capacity: int = 1024):
+        self.pose = np.empty((capacity, 3))
+        self.z = np.empty((capacity, 2))
+        self.parent = np.empty(capacity, dtype=np.int64)
+        self.prim = np.empty(capacity, dtype=np.int64)
+        self.run = np.empty(capacity, dtype=np.int64)
+        self.open_x = np.empty(capacity)
+        self.open_y = np.empty(capacity)
+        self.n = 0
+        self.add(pose0[None], z0[None], -1, np.array([-1]), np.array([run0]))
+
+    def add(self, pose, z, parent: int, prim: np.ndarray, run: np.ndarray):
+        m = len(pose)
+        if self.n + m > len(self.pose):
+            for name in ("pose", "z", "parent", "prim", "run", "open_x", "open_y"):
+                a = getattr(self, name)
+                setattr(self, name, np.concatenate([a, np.empty_like(a)]))
+        sl = slice(self.n, self.n + m)
+        self.pose[sl], self.z[sl], self.parent[sl] = pose, z, parent
+        self.prim[sl], self.run[sl] = prim, run
+        self.open_x[sl], self.open_y[sl] = pose[:, 0], pose[:, 1]
+        self.n += m
+
+    def pop_nearest(self, x: float, y: float) -> int | None:
+        """Index of the unexpanded node nearest to (x, y), marked expanded; None if there is none."""
+        d = (self.open_x[: self.n] - x) ** 2 + (self.open_y[: self.n] - y) ** 2
+        k = int(np.argmin(d))
+        if not math.isfinite(d[k]):
+            return None
+        self.open_x[k] = self.open_y[k] = np.inf
+        return k
+
+    def path(self, k: int) -> np.ndarray:
+        idx = [k]
+        while self.parent[idx[-1]] >= 0:
+            idx.append(int(self.parent[idx[-1]]))
+        return np.array(idx[::-1])
+
+
+def _samples(env: Environment, rng: np.random.Generator, goal_bias: float):
+    goal = np.array(env.goal)
+    while True:
+        pts = env.sample_free(rng, _SAMPLE_CHUNK)
+        pts[rng.random(_SAMPLE_CHUNK) < goal_bias] = goal
+        yield from pts
+
+
+_ARC_FIELDS = tuple(f.name for f in dataclasses.fields(ArcBatch))
+
+
+def _stack(arcs: list[ArcBatch]) -> ArcBatch:
+    if len(arcs) == 1:
+        return arcs[0]
+    return ArcBatch(*(np.concatenate([getattr(a, f) for a in arcs]) for f in _ARC_FIELDS))
+
+
+def plan(env: Environment, model: ActionModel, z0, config: PlannerConfig = PlannerConfig()) -> Plan:
+    """Plan from ``env``'s start pose with reduced state ``z0`` to within gamma of its goal."""
+    config.validate()
+    t0 = time.perf_counter()
+    rng = np.random.default_rng(config.seed)
+    goal = np.array(env.goal)
+    tree = _Tree(env.start_pose, np.asarray(z0, dtype=float).reshape(2), config.dwell)
+    all_prims = np.arange(len(model.primitives))
+    best = 0
+    closest = float(np.hypot(*(tree.pose[0, :2] - goal)))
+    found = closest <= env.tolerance
+    iterations = 0
+    samples = _samples(env, rng, config.goal_bias)
+    while not found and iterations < config.max_iter:
+        iterations += 1
+        x, y = next(samples)
+        k = tree.pop_nearest(x, y)
+        if k is None:
+            break
+        prims = all_prims if tree.run[k] >= config.dwell else tree.prim[k : k + 1]
+        arc = _stack([model.batch(int(p), tree.z[k : k + 1]) for p in prims])
+        child = advance(tree.pose[k], arc)
+        keep = np.asarray(arc.ok, dtype=bool).copy()
+        if keep.any():
+            keep[keep] = env.segments_free(tree.pose[k, :2], child[keep, :2])
+        if not keep.any():
+            continue
+        prims, child = prims[keep], child[keep]
+        run = np.where(prims == tree.prim[k], tree.run[k] + 1, 1)
+        first = tree.n
+        tree.add(child, arc.z_next[keep], k, prims, run)
+        d = np.hypot(child[:, 0] - goal[0], child[:, 1] - goal[1])
+        j = int(np.argmin(d))
+        if d[j] < closest:
+            best, closest = first + j, float(d[j])
+            found = closest <= env.tolerance
+    idx = tree.path(best)
+    return Plan(
+        found=bool(found),
+        poses=tree.pose[idx].copy(),
+        z=tree.z[idx].copy(),
+        primitives=tree.prim[idx[1:]].copy(),
+        iterations=iterations,
+        nodes=tree.n,
+        wall_s=time.perf_counter() - t0,
+        closest=closest,
+        action=model.name,
+        env=env.name,
+        config=config,
+        tree_xy=tree.pose[: tree.n, :2].copy(),
+    )

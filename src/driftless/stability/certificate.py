@@ -1,0 +1,258 @@
+"""The switched-system certificate of Theorem 1 (paper Sections III and IV-C, Fig. 3, (19)).
+
+``certify`` takes, for each gait primitive p, the reduced stride map rho_p, its fixed point z*_p
+and Jacobian J_p, and returns a ``Certificate``: V_p with S_p from the discrete Lyapunov equation,
+the level c_p up to which (12) holds (SOS on a polynomial model, re-checked on the true map), and
+for the chosen kappa the quantities of Theorem 1 -- omega_p(kappa), mu(kappa), the dwell time N_d
+of (13) -- and the sets N(kappa), M_p(kappa), M-bar, M-underbar, the domain D (the intersection of
+the certified sub-level sets, where every V_p satisfies (11)-(12)) and the box B_R of (19).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import Callable, Sequence
+
+import numpy as np
+
+from ..errors import ConfigError, DriftlessError
+from . import dwell, sets
+from .config import CertificateConfig
+from .lyapunov import ellipse_boundary, linear_decrease_ratio, lyapunov_matrix, lyapunov_value
+from .region import estimate_region
+
+_FIXED_POINT_TOL = 1e-3  # allowed |rho_p(z*_p) - z*_p|, as a fraction of fit_radius
+
+
+def _frozen(a) -> np.ndarray:
+    a = np.array(a, dtype=float)
+    a.setflags(write=False)
+    return a
+
+
+@dataclass(frozen=True, eq=False)
+class PrimitiveCertificate:
+    """Lyapunov function V_p(z) = (z - z_star)' S (z - z_star) and its certified level.
+
+    c: level such that (12) holds with the certificate's epsilon on {V_p <= c} (after the sampling
+    re-check of the true map); c_sos: the level the SOS program gave on the polynomial model;
+    c_cap: the SOS search cap; linear_ratio: max V_p(J z)/V_p(z) for the linearisation;
+    sampled_max_ratio: max of V_p(rho_p(z))/V_p(z) over the re-check samples; fit_rms: RMS error
+    of the polynomial model on its fit samples (units of z).
+    """
+
+    z_star: np.ndarray
+    S: np.ndarray
+    jacobian: np.ndarray
+    c: float
+    c_sos: float
+    c_cap: float
+    linear_ratio: float
+    sampled_max_ratio: float
+    fit_rms: float
+
+    def __post_init__(self):
+        for name in ("z_star", "S", "jacobian"):
+            object.__setattr__(self, name, _frozen(getattr(self, name)))
+
+    def V(self, Z) -> np.ndarray:
+        return lyapunov_value(Z, self.z_star, self.S)
+
+    def to_dict(self) -> dict:
+        return {f.name: (v.tolist() if isinstance(v, np.ndarray) else v)
+                for f in dataclasses.fields(self) for v in [getattr(self, f.name)]}
+
+
+@dataclass(frozen=True, eq=False)
+class Certificate:
+    """Result of ``certify``; set memberships take points Z of shape (n, 2) and return (n,) bools.
+
+    omega: omega_p(kappa) for every p; mu: mu(kappa) (a numerical estimate, see dwell.py);
+    dwell_bound: right-hand side of (13); N_d: the smallest integer >= dwell_bound and >= 1;
+    z_bar: centroid of the fixed points; R_required: smallest R with M-bar inside B_R (19);
+    R: the box used, max(config.R, R_required); mbar_in_domain: whether M-bar(kappa) lies in D
+    (if not, Theorem 1 does not apply with these numbers); munder_fixed_points: the fixed points
+    inside M-underbar(kappa) (all of them in theory, so M-underbar is non-empty).
+    """
+
+    primitives: tuple[PrimitiveCertificate, ...]
+    epsilon: float
+    kappa: float
+    omega: np.ndarray
+    mu: float
+    dwell_bound: float
+    N_d: int
+    z_bar: np.ndarray
+    R_required: float
+    R: float
+    mbar_in_domain: bool
+    munder_fixed_points: tuple[int, ...]
+    config: CertificateConfig
+
+    def __post_init__(self):
+        object.__setattr__(self, "primitives", tuple(self.primitives))
+        object.__setattr__(self, "munder_fixed_points", tuple(int(i) for i in self.munder_fixed_points))
+        for name in ("omega", "z_bar"):
+            object.__setattr__(self, name, _frozen(getattr(self, name)))
+
+    @property
+    def z_stars(self) -> list[np.ndarray]:
+        return [p.z_star for p in self.primitives]
+
+    @property
+    def Ss(self) -> list[np.ndarray]:
+        return [p.S for p in self.primitives]
+
+    @property
+    def levels(self) -> np.ndarray:
+        """Certified levels c_p (D is the intersection of {V_p <= c_p})."""
+        return np.array([p.c for p in self.primitives])
+
+    @property
+    def omega_max(self) -> float:
+        return float(np.max(self.omega))
+
+    @property
+    def omega_min(self) -> float:
+        return float(np.min(self.omega))
+
+    @property
+    def munder_nonempty(self) -> bool:
+        return len(self.munder_fixed_points) > 0
+
+    def in_domain(self, Z) -> np.ndarray:
+        return sets.in_intersection(Z, self.z_stars, self.Ss, self.levels)
+
+    def in_N(self, Z) -> np.ndarray:
+        return sets.in_union(Z, self.z_stars, self.Ss, np.full(len(self.primitives), self.kappa))
+
+    def in_M(self, p: int, Z) -> np.ndarray:
+        return self.primitives[p].V(Z) <= self.omega[p]
+
+    def in_Mbar(self, Z) -> np.ndarray:
+        return sets.in_union(Z, self.z_stars, self.Ss, self.omega)
+
+    def in_Munder(self, Z) -> np.ndarray:
+        return sets.in_intersection(Z, self.z_stars, self.Ss, self.omega)
+
+    def in_ball(self, Z, R: float | None = None) -> np.ndarray:
+        """Membership in B_R(z_bar) of (19), with the certificate's R unless given."""
+        return sets.in_box(Z, self.z_bar, self.R if R is None else R)
+
+    def boundary(self, p: int, which: str = "M", n: int = 200) -> np.ndarray:
+        """Boundary points (n, 2) of M_p(kappa) ("M"), N_p(kappa) ("N") or {V_p <= c_p} ("D")."""
+        level = {"M": self.omega[p], "N": self.kappa, "D": self.levels[p]}[which]
+        return ellipse_boundary(self.primitives[p].z_star, self.primitives[p].S, level, n)
+
+    def with_kappa(self, kappa: float) -> "Certificate":
+        """The same Lyapunov functions and levels, with the Theorem-1 quantities for another kappa."""
+        config = dataclasses.replace(self.config, kappa=kappa)
+        config.validate()
+        return _assemble(self.primitives, self.epsilon, config)
+
+    def to_dict(self) -> dict:
+        out = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        out["primitives"] = [p.to_dict() for p in self.primitives]
+        out["omega"] = self.omega.tolist()
+        out["z_bar"] = self.z_bar.tolist()
+        out["munder_fixed_points"] = list(self.munder_fixed_points)
+        out["config"] = self.config.to_dict()
+        return out
+
+    @classmethod
+    def from_dict(cls, data: dict) -> "Certificate":
+        names = [f.name for f in dataclasses.fields(cls)]
+        missing = [n for n in names if n not in data]
+        if missing:
+            raise ConfigError(f"certificate: missing keys {missing}", missing[0])
+        kwargs = {n: data[n] for n in names}
+        kwargs["primitives"] = tuple(PrimitiveCertificate(**p) for p in data["primitives"])
+        kwargs["config"] = CertificateConfig.from_dict(data["config"])
+        return cls(**kwargs)
+
+
+def _assemble(primitives: Sequence[PrimitiveCertificate], epsilon: float,
+              config: CertificateConfig) -> Certificate:
+    """Theorem 1 and (19) for config.kappa from the per-primitive certificates."""
+    z_stars = [p.z_star for p in primitives]
+    Ss = [p.S for p in primitives]
+    levels = np.array([p.c for p in primitives])
+    kappa = config.kappa
+    om = sets.omega(kappa, z_stars, Ss)
+    mu = dwell.mu(kappa, z_stars, Ss, levels, config.n_set_samples,
+                  np.random.default_rng([config.seed, 1]))
+    bound = dwell.dwell_bound(mu, om, epsilon)
+    z_bar = np.mean(z_stars, axis=0)
+    R_required = sets.required_radius(z_stars, Ss, om, z_bar)
+    munder = sets.in_intersection(np.array(z_stars), z_stars, Ss, om)
+    return Certificate(primitives=tuple(primitives), epsilon=float(epsilon), kappa=float(kappa),
+                       omega=om, mu=float(mu), dwell_bound=bound, N_d=dwell.dwell_time(bound),
+                       z_bar=z_bar, R_required=R_required, R=max(config.R, R_required),
+                       mbar_in_domain=sets.union_contained(z_stars, Ss, om, levels),
+                       munder_fixed_points=tuple(int(i) for i in np.flatnonzero(munder)),
+                       config=config)
+
+
+def _check_inputs(maps, fixed_points, jacobians):
+    P = len(maps)
+    if P == 0 or len(fixed_points) != P or len(jacobians) != P:
+        raise ConfigError(f"certify: need one map, fixed point and Jacobian per primitive, got "
+                          f"{P}, {len(fixed_points)}, {len(jacobians)}", "maps", P)
+    z_stars, Js = [], []
+    for p in range(P):
+        z, J = np.asarray(fixed_points[p], dtype=float), np.asarray(jacobians[p], dtype=float)
+        if z.shape != (2,) or not np.all(np.isfinite(z)):
+            raise ConfigError(f"fixed_points[{p}]: expected 2 finite numbers, got {z.tolist()}",
+                              f"fixed_points[{p}]", z.tolist())
+        if J.shape != (2, 2) or not np.all(np.isfinite(J)):
+            raise ConfigError(f"jacobians[{p}]: expected a finite 2x2 matrix, got {J.tolist()}",
+                              f"jacobians[{p}]", J.tolist())
+        z_stars.append(z)
+        Js.append(J)
+    return z_stars, Js
+
+
+def certify(maps: Sequence[Callable[[np.ndarray], np.ndarray]], fixed_points, jacobians,
+            config: CertificateConfig | None = None) -> Certificate:
+    """Certificate of Theorem 1 for the switched system (10) of the primitives' stride maps.
+
+    maps[p]: vectorised rho_p, (n, 2) -> (n, 2), NaN rows where the map fails (outside its domain);
+    fixed_points[p]: z*_p (2,); jacobians[p]: d rho_p/dz at z*_p (2, 2).
+    Raises DriftlessError if a fixed point is unstable or not a fixed point, if epsilon is below
+    a primitive's linear rate, or if no positive level is certified for some primitive.
+    """
+    config = CertificateConfig() if config is None else config
+    config.validate()
+    z_stars, Js = _check_inputs(maps, fixed_points, jacobians)
+    Ss = [lyapunov_matrix(J) for J in Js]
+    lin = [linear_decrease_ratio(J, S) for J, S in zip(Js, Ss)]
+    if config.epsilon is None:
+        epsilon = max(lin) + config.epsilon_margin * (1.0 - max(lin))
+    else:
+        epsilon = config.epsilon
+        worst = int(np.argmax(lin))
+        if epsilon <= lin[worst]:
+            raise DriftlessError(f"epsilon = {epsilon:.4g} is below the linear decrease rate "
+                                 f"{lin[worst]:.4g} of primitive {worst}: (12) fails near z*_{worst}")
+    primitives = []
+    for p, (rho, z, J, S) in enumerate(zip(maps, z_stars, Js, Ss)):
+        residual = np.asarray(rho(z[None, :]), dtype=float)[0] - z
+        if not np.linalg.norm(residual) <= _FIXED_POINT_TOL * config.fit_radius:
+            raise DriftlessError(f"primitive {p}: z* = {z.tolist()} is not a fixed point of its map "
+                                 f"(rho(z*) - z* = {residual.tolist()})")
+        est = estimate_region(rho, z, J, S, epsilon, degree=config.poly_degree,
+                              fit_radius=config.fit_radius, n_fit=config.n_fit_samples,
+                              n_check=config.n_check_samples,
+                              bisection_iters=config.bisection_iters,
+                              check_rounds=config.check_rounds, check_shrink=config.check_shrink,
+                              rng=np.random.default_rng([config.seed, 0, p]))
+        if not est.c > 0.0:
+            why = ("the SOS program found no positive level" if est.c_sos <= 0.0 else
+                   f"sampling the true map contradicted every level down from c_sos = {est.c_sos:.3g}")
+            raise DriftlessError(f"primitive {p}: certification failed with epsilon = {epsilon:.4g}: "
+                                 f"{why}")
+        primitives.append(PrimitiveCertificate(
+            z_star=z, S=S, jacobian=J, c=est.c, c_sos=est.c_sos, c_cap=est.cap,
+            linear_ratio=lin[p], sampled_max_ratio=est.max_ratio, fit_rms=est.fit_rms))
+    return _assemble(primitives, epsilon, config)
