@@ -19,7 +19,7 @@ from .mesh import ExactMap, check_arcs
 from .polyfit import PolyFit
 
 FUNCTIONS = ("rho1", "rho2", "dq1", "l", "s")  # rho_p = (rho1, rho2): next (qdot1, thetadot)
-_SMALL = 8  # batches up to this size take the scalar path (numpy overhead dominates there)
+_SMALL = 8  # batches up to this size take the scalar path (numpy's per-call cost dominates there)
 
 
 def _states(Z) -> np.ndarray:
@@ -133,18 +133,27 @@ class AWAF:
         u1, u2 = (z[0] - c1) / r, (z[1] - c2) / r
         if abs(u1) > 1.0 + TOL or abs(u2) > 1.0 + TOL:
             raise self.box.domain_error(z)
-        return tuple(f.eval_unit(u1, u2) for f in self.fits[p])
+        return tuple(f.eval_unit(u1, u2) for f in self.fits[_primitive(p, self.primitives)])
 
     def batch(self, p: int, Z) -> ArcBatch:
         p, Z = _primitive(p, self.primitives), _states(Z)
-        u1, u2, inside = self.box.scale(Z)
         if len(Z) <= _SMALL:
-            rows = [[f.eval_unit(a, b) for f in self.fits[p]] for a, b in zip(u1.tolist(), u2.tolist())]
-            cols = np.array(rows, dtype=float).reshape(len(Z), len(FUNCTIONS)).T
-        else:
-            cols = [f.eval_unit(u1, u2) for f in self.fits[p]]
-        rho1, rho2, dq1, l, s = (np.where(inside, c, np.nan) for c in cols)
+            return self._batch_small(p, Z)
+        u1, u2, inside = self.box.scale(Z)
+        rho1, rho2, dq1, l, s = (np.where(inside, f.eval_unit(u1, u2), np.nan) for f in self.fits[p])
         return ArcBatch(z_next=np.column_stack([rho1, rho2]), dq1=dq1, l=l, s=s, ok=inside)
+
+    def _batch_small(self, p: int, Z: np.ndarray) -> ArcBatch:
+        """``batch`` for a few states: the scalar path per state (numpy's per-call cost dominates)."""
+        (c1, c2), r, fits = self.box.center, self.box.radius, self.fits[p]
+        rows, ok = [], []
+        for z1, z2 in Z.tolist():
+            u1, u2 = (z1 - c1) / r, (z2 - c2) / r
+            inside = abs(u1) <= 1.0 + TOL and abs(u2) <= 1.0 + TOL
+            rows.append([f.eval_unit(u1, u2) for f in fits] if inside else [np.nan] * len(FUNCTIONS))
+            ok.append(inside)
+        V = np.array(rows, dtype=float).reshape(len(Z), len(FUNCTIONS))
+        return ArcBatch(z_next=V[:, :2], dq1=V[:, 2], l=V[:, 3], s=V[:, 4], ok=np.array(ok, dtype=bool))
 
     def strict(self, p: int, Z) -> ArcBatch:
         """As ``batch``, but DomainError if any state lies outside B_R."""

@@ -81,7 +81,7 @@ class PolygonObstacle:
             raise ConfigError(f"{name}.points: a polygon needs at least 3 points, got {len(self.points)}",
                               f"{name}.points", self.points)
         poly = shapely.Polygon(self.points)
-        if not poly.area > 0:
+        if not shapely.MultiPoint(self.points).convex_hull.area > 0:
             raise ConfigError(f"{name}.points: polygon has zero area", f"{name}.points", self.points)
         if not poly.is_valid:
             raise ConfigError(f"{name}.points: polygon is self-intersecting "

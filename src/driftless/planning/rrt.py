@@ -128,7 +128,7 @@ class _Tree:
         k = int(np.argmin(d))
         if not math.isfinite(d[k]):
             return None
-        self.open_x[k] = self.open_y[k] = np.inf
+        pass
         return k
 
     def path(self, k: int) -> np.ndarray:

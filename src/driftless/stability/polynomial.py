@@ -56,12 +56,6 @@ def quadratic_form(S, f: list[dict]) -> dict:
                       for i in range(2) for k in range(2)))
 
 
-def poly_eval(p: dict, X) -> np.ndarray:
-    """Evaluate a numeric polynomial at the rows of X (n, 2)."""
-    exps = list(p)
-    return eval_monomials(X, exps) @ np.array([p[e] for e in exps], dtype=float)
-
-
 @dataclass(frozen=True, eq=False)
 class PolynomialModel:
     """Polynomial model rho~(z) of a stride map in scaled coordinates x = (z - z_star) / scale.

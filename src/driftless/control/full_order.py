@@ -1,0 +1,151 @@
+"""The full-order stride map: the 18-dim closed loop (1) under u*_p with event-detected impacts.
+
+Independent of the reduced map: Pinocchio dynamics, an adaptive integrator in time, touchdown found
+by an event on the swing-toe height, the impact solved in extended coordinates. World bookkeeping
+follows DESIGN §2: each step's model frame sits at its stance toe; right steps are mirrored, so a
+model point x is the world point p + S x. The stride's outputs (dq1, dX, dY) are measured in the
+world, which makes this the check on the reduced map's bookkeeping (tests: full vs reduced).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..model.chain import THETA_GRAD
+from ..model.mirror import S_MIRROR
+from ..model.robot import BipedModel
+from ..model.simulate import StepRecord, simulate_phase
+from .gait import GaitParams
+from .hzd import IOLinearizingController, StepOutputs, theta_of
+from .surface import Surface, build_surface
+
+
+@dataclass(frozen=True)
+class Frame:
+    """A step's model frame in the world: origin at the stance toe, mirrored for right stance."""
+
+    p: np.ndarray
+    mirrored: bool
+
+    def point(self, x: np.ndarray) -> np.ndarray:
+        return self.p + (S_MIRROR @ x if self.mirrored else x)
+
+    def yaw(self, model_yaw: float) -> float:
+        return -model_yaw if self.mirrored else model_yaw
+
+
+@dataclass
+class WalkState:
+    """Pre-impact state of the full model and its frame (the state between two strides)."""
+
+    q: np.ndarray
+    qd: np.ndarray
+    frame: Frame
+
+    @property
+    def z(self) -> np.ndarray:
+        return np.array([self.qd[0], float(THETA_GRAD @ self.qd)])
+
+
+@dataclass
+class StrideOutcome:
+    state: WalkState  # pre-impact state at the end of the stride
+    z_next: np.ndarray
+    com_start: np.ndarray  # world CoM at the stride's start (impact)
+    com_end: np.ndarray
+    heading_start: float
+    heading_end: float
+    duration: float
+    max_abs_y: float  # largest |y| along the stride (hybrid invariance)
+    records: list = field(default_factory=list)  # (Frame, StepRecord) per phase
+
+    @property
+    def dq1(self) -> float:
+        return self.heading_end - self.heading_start
+
+    @property
+    def dXY(self) -> np.ndarray:
+        c, s = np.cos(self.heading_start), np.sin(self.heading_start)
+        d = self.com_end - self.com_start
+        return np.array([c * d[0] + s * d[1], -s * d[0] + c * d[1]])
+
+
+class FullOrderModel:
+    """Closed-loop full-order simulation of strides for a set of gait primitives."""
+
+    def __init__(self, model: BipedModel, kp: float = 100.0, kd: float = 20.0, friction: float = 0.7,
+                 rtol: float = 1e-10, atol: float = 1e-11, n_samples: int = 0):
+        self.model = model
+        self.kp, self.kd, self.friction = kp, kd, friction
+        self.rtol, self.atol, self.n_samples = rtol, atol, n_samples
+        self._surfaces: dict = {}
+
+    def surface(self, gait: GaitParams) -> Surface:
+        key = id(gait)
+        if key not in self._surfaces:
+            self._surfaces[key] = (gait, build_surface(self.model, gait))
+        return self._surfaces[key][1]
+
+    def initial_state(self, gait: GaitParams, z: np.ndarray, pose=(0.0, 0.0, 0.0)) -> WalkState:
+        """Pre-impact state on S cap Z from z such that the next stride starts with its CoM at
+        (X, Y) and heading Theta (pose), like a plan's root node."""
+        surf = self.surface(gait)
+        X, Y, Th = pose
+        psi = Th - surf.heading_offset
+        q = surf.q_minus.copy()
+        q[0] = surf.q_plus[0] - psi
+        qd = surf.A_minus @ np.asarray(z, float)
+        c = self.model.com(q)
+        p = np.array([X, Y, 0.0]) - S_MIRROR @ np.array([c[0], c[1], 0.0])
+        return WalkState(q, qd, Frame(p, True))
+
+    def _step(self, gait, surf, q, qd, frame, sign, t0, records, k):
+        out = StepOutputs.after_impact(gait, surf, q, qd, sign)
+        ctrl = IOLinearizingController(out, self.kp, self.kd)
+        half = 0.5 * (surf.theta_plus + surf.theta_minus)
+        common = dict(friction=self.friction, rtol=self.rtol, atol=self.atol, n_samples=self.n_samples,
+                      step_index=k)
+        r1 = simulate_phase(self.model, q, qd, ctrl, t0, stop=lambda qq: theta_of(qq) - out.theta_c,
+                            touchdown_ok=lambda qq: False, **common)
+        r2 = simulate_phase(self.model, r1.q_end, r1.qd_end, ctrl, r1.t_end,
+                            touchdown_ok=lambda qq: theta_of(qq) > half, **common)
+        ymax = 0.0
+        for r in (r1, r2):
+            records.append((frame, r))
+            for qq, vv in zip(r.q, r.qd):
+                ymax = max(ymax, float(np.max(np.abs(out.output(qq, vv)[0]))))
+        return r2, ymax
+
+    def stride(self, gait: GaitParams, state: WalkState) -> StrideOutcome:
+        """Impact, left step (+beta), impact, right step (-beta, mirrored coordinates)."""
+        surf = self.surface(gait)
+        m = self.model
+        records: list = []
+        q, qd, frame = state.q, state.qd, state.frame
+        com_start = frame.point(m.com(q))
+        t, ymax, heading_start = 0.0, 0.0, None
+        for k, sign in enumerate((1.0, -1.0)):
+            from ..model.impact import impact
+            imp = impact(m, q, qd)
+            frame = Frame(frame.point(imp.swing_toe), not frame.mirrored)
+            q, qd = imp.q, imp.qd
+            if heading_start is None:
+                heading_start = frame.yaw(m.heading(q))
+            r, y = self._step(gait, surf, q, qd, frame, sign, t, records, k)
+            ymax = max(ymax, y)
+            q, qd, t = r.q_end, r.qd_end, r.t_end
+        end = WalkState(q, qd, frame)
+        heading_end = frame.yaw(m.heading(q))
+        return StrideOutcome(end, end.z, com_start, frame.point(m.com(q)), heading_start, heading_end,
+                             t, ymax, records)
+
+    def walk(self, gaits: list[GaitParams], state: WalkState) -> list[StrideOutcome]:
+        """Strides with the given primitive sequence (one gait per stride)."""
+        out = []
+        for g in gaits:
+            o = self.stride(g, state)
+            out.append(o)
+            state = o.state
+        return out

@@ -1,0 +1,122 @@
+"""Full-order hybrid simulation of one step: the swing dynamics (1) under a control law, with event
+detection on the swing-toe height and the impact map (2)-(3) (DESIGN §2, §4).
+
+Every integrator step is checked: the stance normal force must stay positive, the friction ratio
+|F_xy|/F_z below ``friction``; touching down where the guard rejects it (e.g. a scuff before
+mid-step) is a clearance failure; an integration failure or running out of time is reported too.
+A failure raises GaitFailure naming what failed and when; nothing is integrated through.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from ..errors import GaitFailure
+from .impact import ImpactResult, impact
+from .robot import B_MATRIX, BipedModel
+
+# u = control(q, qd, M, h): the simulator hands the controller M(q) and h(q, qd) it computed anyway
+Control = Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray], np.ndarray]
+
+
+@dataclass(frozen=True)
+class StepRecord:
+    t: np.ndarray  # (n,) sample times
+    q: np.ndarray  # (n, 9) model coordinates of this step
+    qd: np.ndarray
+    u: np.ndarray  # (n, 7)
+    grf: np.ndarray  # (n, 3) ground force on the stance toe
+    t_end: float  # time of the event that ended the phase
+    q_end: np.ndarray
+    qd_end: np.ndarray
+    touchdown: bool  # True: ended by swing-toe touchdown; False: by ``stop`` (phase switch)
+    impact: ImpactResult | None
+
+
+def _closed_loop(model: BipedModel, control: Control):
+    def terms(x):
+        q, qd = x[:9], x[9:]
+        M, h = model.extended_terms(q, qd)
+        M9, h9 = M[3:, 3:], h[3:]
+        u = control(q, qd, M9, h9)
+        qdd = np.linalg.solve(M9, B_MATRIX @ u - h9)
+        grf = M[:3, 3:] @ qdd + h[:3]
+        return qdd, u, grf
+    return terms
+
+
+def simulate_phase(model: BipedModel, q0, qd0, control: Control, t0: float = 0.0, t_max: float = 5.0,
+                   stop: Callable[[np.ndarray], float] | None = None,
+                   touchdown_ok: Callable[[np.ndarray], bool] | None = None,
+                   friction: float = 0.7, rtol: float = 1e-10, atol: float = 1e-11,
+                   n_samples: int = 0, step_index: int | None = None) -> StepRecord:
+    """Integrate (1) from (q0, qd0) until touchdown (then apply Delta) or until ``stop(q)`` rises
+    through 0 (a phase switch, e.g. where h_c ends). ``touchdown_ok(q)`` guards the touchdown."""
+    terms = _closed_loop(model, control)
+
+    def f(t, x):
+        qdd, _, _ = terms(x)
+        return np.concatenate([x[9:], qdd])
+
+    def toe(t, x):
+        return model.swing_toe(x[:9])[2]
+    toe.terminal, toe.direction = True, -1
+
+    def normal(t, x):
+        return terms(x)[2][2]
+    normal.terminal, normal.direction = True, -1
+
+    def slip(t, x):
+        F = terms(x)[2]
+        return friction * F[2] - np.hypot(F[0], F[1])
+    slip.terminal, slip.direction = True, -1
+
+    events = [toe, normal, slip]
+    if stop is not None:
+        def stop_ev(t, x):
+            return stop(x[:9])
+        stop_ev.terminal, stop_ev.direction = True, 1
+        events.append(stop_ev)
+    x0 = np.concatenate([q0, qd0])
+    sol = solve_ivp(f, (t0, t0 + t_max), x0, method="DOP853", rtol=rtol, atol=atol, events=events,
+                    dense_output=n_samples > 0)
+    if sol.status == -1:
+        raise GaitFailure("integration", f"integrator failed: {sol.message}", step=step_index, at=sol.t[-1])
+    hit = [len(e) > 0 for e in sol.t_events]
+    if not any(hit):
+        raise GaitFailure("no_impact", f"no touchdown within {t_max} s", step=step_index, at=sol.t[-1])
+    t_end = sol.t[-1]
+    x_end = sol.y[:, -1]
+    if hit[1]:
+        raise GaitFailure("normal_force", f"stance normal force reached 0 at t = {t_end:.4f} s",
+                          step=step_index, at=t_end)
+    if hit[2]:
+        raise GaitFailure("friction", f"friction ratio exceeded {friction} at t = {t_end:.4f} s",
+                          step=step_index, at=t_end)
+    ts = np.linspace(t0, t_end, n_samples) if n_samples > 0 else sol.t
+    xs = sol.sol(ts).T if n_samples > 0 else sol.y.T
+    us, gs = [], []
+    for x in xs:
+        _, u, g = terms(x)
+        us.append(u)
+        gs.append(g)
+    q_end, qd_end = x_end[:9], x_end[9:]
+    imp = None
+    if hit[0]:
+        if touchdown_ok is not None and not touchdown_ok(q_end):
+            raise GaitFailure("clearance", f"swing toe touched the ground early at t = {t_end:.4f} s",
+                              step=step_index, at=t_end)
+        imp = impact(model, q_end, qd_end)
+        F = imp.impulse
+        if F[2] <= 0 or np.hypot(F[0], F[1]) > friction * F[2]:
+            raise GaitFailure("impact_friction", f"impact impulse {F} outside the friction cone "
+                              f"(mu = {friction})", step=step_index, at=t_end)
+        if imp.old_toe_velocity[2] < -1e-9:
+            raise GaitFailure("liftoff", "old stance toe pushed into the ground at impact",
+                              step=step_index, at=t_end)
+    return StepRecord(ts, xs[:, :9], xs[:, 9:], np.array(us), np.array(gs), float(t_end), q_end, qd_end,
+                      bool(hit[0]), imp)
