@@ -42,11 +42,5 @@ class Unicycle:
 
 
 @pytest.fixture
-def unicycle():
-    """Factory: ``unicycle(turn_deg=15.0, length=0.68, failing=())``."""
-    return Unicycle
-
-
-@pytest.fixture
 def env_dir() -> Path:
     return ENV_DIR

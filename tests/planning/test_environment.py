@@ -17,7 +17,8 @@ BASE = {
     "obstacles": [
         {"type": "polygon", "points": [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]},
         {"type": "circle", "center": [5.0, 5.0], "radius": 1.0},
-        {"type": "polygon", "points": [[-4.1, -5.0], [-3.9, -5.0], [-3.9, 5.0], [-4.1, 5.0]]},  # thin wall
+        # a thin wall
+        {"type": "polygon", "points": [[-4.1, -5.0], [-3.9, -5.0], [-3.9, 5.0], [-4.1, 5.0]]},
     ],
 }
 
@@ -126,7 +127,8 @@ BAD = {
                 "obstacles[0].points", "self-intersecting"),
     "bad point": (_set(["obstacles", 0, "points"], [[0.0, 0.0], [1.0], [1.0, 0.0]]),
                   "obstacles[0].points[1]", "2 numbers"),
-    "unknown type": (_set(["obstacles", 1, "type"], "square"), "obstacles[1].type", "unknown obstacle type"),
+    "unknown type": (_set(["obstacles", 1, "type"], "square"), "obstacles[1].type",
+                     "unknown obstacle type"),
     "zero tolerance": (_set(["goal", "tolerance"], 0.0), "goal.tolerance", "must be positive"),
     "negative tolerance": (_set(["goal", "tolerance"], -1.0), "goal.tolerance", "must be positive"),
     "zero robot radius": (_set(["robot_radius"], 0.0), "robot_radius", "must be positive"),

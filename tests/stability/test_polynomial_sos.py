@@ -2,7 +2,6 @@
 
 import cvxpy as cp
 import numpy as np
-import pytest
 
 from driftless.stability.polynomial import (eval_monomials, fit_polynomial_model,
                                             monomial_exponents, poly_mul, quadratic_form,

@@ -68,10 +68,11 @@ class NWA:
         for p, arc in enumerate(arcs):
             err = float(np.max(np.abs(arc.z_next[0] - zs[p])))
             if not arc.ok[0] or not err <= fixed_point_tol:
-                raise DriftlessError(f"NWA: z*_{p + 1} = {zs[p].tolist()} is not a fixed point of {primitives[p]} "
-                                     f"(ok={bool(arc.ok[0])}, |rho(z*) - z*|_inf = {err:.3g})")
-        return cls(primitives, tuple(map(tuple, zs.tolist())), *(tuple(float(getattr(a, f)[0]) for a in arcs)
-                                                                 for f in ("dq1", "l", "s")))
+                raise DriftlessError(f"NWA: z*_{p + 1} = {zs[p].tolist()} is not a fixed point of "
+                                     f"{primitives[p]} (ok={bool(arc.ok[0])}, "
+                                     f"|rho(z*) - z*|_inf = {err:.3g})")
+        values = (tuple(float(getattr(a, f)[0]) for a in arcs) for f in ("dq1", "l", "s"))
+        return cls(primitives, tuple(map(tuple, zs.tolist())), *values)
 
     def batch(self, p: int, Z) -> ArcBatch:
         p, n = _primitive(p, self.primitives), len(_states(Z))
@@ -176,8 +177,8 @@ class AWAF:
     @classmethod
     def from_dict(cls, data: dict) -> "AWAF":
         try:
-            primitives, fits = tuple(data["primitives"]), data["fits"]
-            return cls(primitives, tuple(tuple(PolyFit.from_dict(fp[fn], f"fits[{p}].{fn}.") for fn in FUNCTIONS)
-                                         for p, fp in enumerate(fits)))
+            fits = tuple(tuple(PolyFit.from_dict(fp[fn], f"fits[{p}].{fn}.") for fn in FUNCTIONS)
+                         for p, fp in enumerate(data["fits"]))
+            return cls(tuple(data["primitives"]), fits)
         except (KeyError, TypeError) as exc:
             raise ConfigError(f"AWAF: invalid data (missing or wrong {exc})") from None

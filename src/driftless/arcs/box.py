@@ -26,9 +26,11 @@ class Box:
     def __post_init__(self):
         c = tuple(float(x) for x in self.center)
         if len(c) != 2 or not all(math.isfinite(x) for x in c):
-            raise ConfigError(f"center: expected 2 finite numbers, got {self.center!r}", "center", self.center)
+            raise ConfigError(f"center: expected 2 finite numbers, got {self.center!r}", "center",
+                              self.center)
         if not (math.isfinite(self.radius) and self.radius > 0):
-            raise ConfigError(f"radius: must be a positive number, got {self.radius!r}", "radius", self.radius)
+            raise ConfigError(f"radius: must be a positive number, got {self.radius!r}", "radius",
+                              self.radius)
         object.__setattr__(self, "center", c)
         object.__setattr__(self, "radius", float(self.radius))
 

@@ -59,7 +59,8 @@ def check_arcs(arc: ArcBatch, n: int, p: int) -> ArcBatch:
     out = ArcBatch(z_next=np.asarray(arc.z_next, float).reshape(-1, 2), dq1=np.asarray(arc.dq1, float),
                    l=np.asarray(arc.l, float), s=np.asarray(arc.s, float), ok=np.asarray(arc.ok, bool))
     if any(len(getattr(out, f)) != n for f in _FIELDS):
-        raise DriftlessError(f"exact map for primitive {p} returned arrays of the wrong length (expected {n})")
+        raise DriftlessError(f"exact map for primitive {p} returned arrays of the wrong length "
+                             f"(expected {n})")
     return out
 
 
@@ -79,6 +80,8 @@ def evaluate_mesh(exact: ExactMap, n_primitives: int, nodes, progress: bool = Tr
     spread over processes, provided ``exact`` can be pickled (otherwise a warning and serial).
     """
     nodes = np.asarray(nodes, dtype=float).reshape(-1, 2)
+    if len(nodes) == 0:
+        raise DriftlessError("evaluate_mesh: no nodes")
     chunks = np.array_split(nodes, min(len(nodes), max(20, 4 * workers)))
     if workers > 1 and not _picklable(exact):
         warnings.warn("exact map cannot be pickled; evaluating the mesh serially", stacklevel=2)
@@ -104,7 +107,7 @@ def evaluate_mesh(exact: ExactMap, n_primitives: int, nodes, progress: bool = Tr
             pool.shutdown()
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class MeshValues:
     """Exact actions (17) per primitive at the mesh nodes and at the held-out check points."""
 
@@ -139,6 +142,6 @@ def sample_mesh(exact: ExactMap, mesh: Mesh, primitives: tuple[str, ...], progre
     """Evaluate (17) at the nodes and check points of ``mesh`` for every primitive (one pass each)."""
     n = len(mesh.nodes)
     both = evaluate_mesh(exact, len(primitives), np.vstack([mesh.nodes, mesh.check]), progress, workers)
-    split = [(ArcBatch(*(getattr(b, f)[:n] for f in _FIELDS)), ArcBatch(*(getattr(b, f)[n:] for f in _FIELDS)))
-             for b in both]
-    return MeshValues(mesh, tuple(primitives), tuple(a for a, _ in split), tuple(c for _, c in split))
+    nodes = tuple(ArcBatch(*(getattr(b, f)[:n] for f in _FIELDS)) for b in both)
+    check = tuple(ArcBatch(*(getattr(b, f)[n:] for f in _FIELDS)) for b in both)
+    return MeshValues(mesh, tuple(primitives), nodes, check)

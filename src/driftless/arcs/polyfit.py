@@ -11,7 +11,7 @@ The basis matters for the conditioning of the least-squares problem. For evaluat
 converted once to the monomial form in u (exact up to rounding: for the degrees allowed, <= 12, on
 [-1, 1]^2 that rounding is below 1e-11 relative, far below any fit residual) and evaluated by
 nested Horner, in u2 and then in u1. The same code runs on Python floats (the single-state path,
-about 2 us at degree 6) and on numpy arrays (batches, > 1e7 states/s).
+about 2 us at degree 6) and on numpy arrays (batches, about 1e7 states/s at degree 6).
 """
 
 from __future__ import annotations
@@ -54,8 +54,8 @@ def _power_matrix(basis: str, degree: int) -> np.ndarray:
     """P with P[k, i] = coefficient of x^k in the i-th basis polynomial (identity for monomials)."""
     if basis == "monomial":
         return np.eye(degree + 1)
-    return np.column_stack([np.pad(chebyshev.cheb2poly(np.eye(degree + 1)[i]), (0, degree - i))
-                            for i in range(degree + 1)])
+    columns = [chebyshev.cheb2poly(np.eye(degree + 1)[i]) for i in range(degree + 1)]
+    return np.column_stack([np.pad(c, (0, degree + 1 - len(c))) for c in columns])
 
 
 def _horner_pairs(basis: str, degree: int, coefficients) -> tuple:
@@ -110,8 +110,8 @@ class PolyFit:
                               prefix + "basis", self.basis)
         if isinstance(self.degree, bool) or not isinstance(self.degree, int) \
                 or not 0 <= self.degree <= MAX_DEGREE:
-            raise ConfigError(f"{prefix}degree: expected an integer in [0, {MAX_DEGREE}], got {self.degree!r}",
-                              prefix + "degree", self.degree)
+            raise ConfigError(f"{prefix}degree: expected an integer in [0, {MAX_DEGREE}], "
+                              f"got {self.degree!r}", prefix + "degree", self.degree)
         if len(self.coefficients) != n_terms(self.degree):
             raise ConfigError(f"{prefix}coefficients: degree {self.degree} needs {n_terms(self.degree)} "
                               f"coefficients, got {len(self.coefficients)}", prefix + "coefficients")

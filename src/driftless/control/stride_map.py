@@ -69,11 +69,11 @@ class StrideMap:
     """rho_p and the walking-arc function A_p of (17) for one gait primitive."""
 
     def __init__(self, model: BipedModel, gait: GaitParams, steps_per_step: int = 40,
-                 limits: Limits | None = None):
+                 limits: Limits | None = None, surface: Surface | None = None):
         self.model = model
         self.gait = gait
         self.limits = limits or Limits()
-        self.surface: Surface = build_surface(model, gait)
+        self.surface: Surface = surface or build_surface(model, gait)
         n1 = max(2, int(round(steps_per_step * gait.corr_frac)))
         n2 = max(2, steps_per_step - n1)
         self._f = _compiled(model, gait.degree, n1, n2)

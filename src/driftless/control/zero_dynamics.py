@@ -9,7 +9,7 @@ S cap Z, left step with +beta, impact, right step with -beta) is one CasADi func
 
 Diagnostics are taken at every RK node: min theta' (theta monotonic), min normal force, max
 friction ratio |F_xy|/F_z, min swing-toe height inside the step, max lateral CoP offset |u3|/F_z and
-peak |u_i|.
+peak |u_i|, the knee angles (no hyperextension) and the horizontal distance between the toes.
 """
 
 from __future__ import annotations
@@ -22,7 +22,8 @@ from .gait import path_terms
 from .symbolic import rnea
 
 DIAG_NAMES = ("min_thetadot", "min_normal_force", "max_friction_ratio", "min_clearance",
-              "max_cop_offset", "u3", "u4", "u5", "u6", "u7", "u8", "u9", "max_abs_dy0")
+              "max_cop_offset", "u3", "u4", "u5", "u6", "u7", "u8", "u9",
+              "min_stance_knee", "max_swing_knee", "min_toe_distance", "min_q1", "max_q1", "max_abs_dy0")
 ND = len(DIAG_NAMES)
 
 
@@ -64,7 +65,7 @@ def zd_rhs_function(chain: Chain, M: int) -> ca.Function:
     tau_s = t0 + Jt @ sol
     F_s = F0 + JF @ sol
     dx = ca.vertcat(sol / xi2, xi1 / xi2, 1 / xi2)
-    diag = ca.vertcat(tau_s[2:9], F_s, toe[2])
+    diag = ca.vertcat(tau_s[2:9], F_s, toe[2], qa[1], qa[6], ca.sqrt(toe[0] ** 2 + toe[1] ** 2))
     return ca.Function("zd_rhs", [th, x, hc_on, P], [dx, diag]).expand()
 
 
@@ -73,14 +74,16 @@ def _node_diag(x, diag, excl):
     u = diag[0:7]
     F = diag[7:10]
     fric = ca.sqrt(F[0] ** 2 + F[1] ** 2 + 1e-30) / F[2]
-    return ca.vertcat(x[1], F[2], fric, diag[10] + 1e9 * excl, ca.fabs(u[0]) / F[2], ca.fabs(u))
+    return ca.vertcat(x[1], F[2], fric, diag[10] + 1e9 * excl, ca.fabs(u[0]) / F[2], ca.fabs(u),
+                      diag[11:14], x[2], x[2])
+
+
+_FOLD_MIN = (0, 1, 3, 12, 14, 15)  # rows of the node diagnostics folded by min; the others by max
 
 
 def _fold(d):
-    """Fold node diagnostics (12 x n): mins of (theta', F_z, clearance), max of the rest."""
-    rows = [ca.mmin(d[0, :]), ca.mmin(d[1, :]), ca.mmax(d[2, :]), ca.mmin(d[3, :])]
-    rows += [ca.mmax(d[i, :]) for i in range(4, 12)]
-    return ca.vertcat(*rows)
+    """Fold node diagnostics (15 x n) over the nodes of a step."""
+    return ca.vertcat(*[(ca.mmin if i in _FOLD_MIN else ca.mmax)(d[i, :]) for i in range(d.shape[0])])
 
 
 def rk4_function(rhs: ca.Function, M: int) -> ca.Function:
@@ -100,7 +103,7 @@ def step_function(chain: Chain, M: int, n1: int, n2: int) -> ca.Function:
     """One step of the zero dynamics from theta+ to theta- by RK4 (n1 + n2 steps, looped in C).
 
     Inputs: x0 = (q1', theta', 0, 0) just after impact, P (path parameters).
-    Outputs: x at theta- and the folded diagnostics (12).
+    Outputs: x at theta- and the folded diagnostics (DIAG_NAMES but the last).
     """
     rhs = zd_rhs_function(chain, M)
     rk = rk4_function(rhs, M)

@@ -22,7 +22,8 @@ An environment is a TOML file::
     radius = 1.5
 
 The bounds are walls: the free space is the set of CoM positions at least ``robot_radius`` inside the
-bounds and outside every obstacle inflated by ``robot_radius``. Every problem found while loading is a ConfigError naming the field.
+bounds and outside every obstacle inflated by ``robot_radius``. Every problem found while loading is
+a ConfigError naming the field.
 """
 
 from __future__ import annotations
@@ -78,8 +79,8 @@ class PolygonObstacle:
     def shape(self, name: str = "obstacle") -> shapely.Polygon:
         """The polygon, checked: at least 3 points, non-zero area, no self-intersection."""
         if len(self.points) < 3:
-            raise ConfigError(f"{name}.points: a polygon needs at least 3 points, got {len(self.points)}",
-                              f"{name}.points", self.points)
+            raise ConfigError(f"{name}.points: a polygon needs at least 3 points, got "
+                              f"{len(self.points)}", f"{name}.points", self.points)
         poly = shapely.Polygon(self.points)
         if not shapely.MultiPoint(self.points).convex_hull.area > 0:
             raise ConfigError(f"{name}.points: polygon has zero area", f"{name}.points", self.points)

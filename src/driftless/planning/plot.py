@@ -56,7 +56,8 @@ def _draw_environment(ax: Axes, env: Environment):
 
 def plot_plan(env: Environment, plan: Plan | None = None, com: np.ndarray | None = None, *,
               show_tree: bool = True, ax: Axes | None = None) -> PlanFigure:
-    """Draw ``env``; optionally ``plan`` (tree light grey, nodes red) and an executed CoM path ``com`` (n, 2+)."""
+    """Draw ``env`` and optionally ``plan`` (tree light grey, path nodes as red circles) and an
+    executed CoM path ``com`` ((n, 2) or wider; blue line)."""
     if ax is None:
         fig = Figure(figsize=(7, 7))
         ax = fig.add_subplot()

@@ -40,7 +40,8 @@ class PlannerConfig:
         for name in ("max_iter", "dwell"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
-                raise ConfigError(f"{prefix}{name}: must be an integer >= 1, got {v!r}", prefix + name, v)
+                raise ConfigError(f"{prefix}{name}: must be an integer >= 1, got {v!r}",
+                                  prefix + name, v)
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise ConfigError(f"{prefix}seed: must be an integer >= 0, got {self.seed!r}",
                               prefix + "seed", self.seed)
@@ -128,7 +129,7 @@ class _Tree:
         k = int(np.argmin(d))
         if not math.isfinite(d[k]):
             return None
-        pass
+        self.open_x[k] = self.open_y[k] = np.inf
         return k
 
     def path(self, k: int) -> np.ndarray:

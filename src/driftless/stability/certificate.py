@@ -128,7 +128,7 @@ class Certificate:
         return sets.in_union(Z, self.z_stars, self.Ss, np.full(len(self.primitives), self.kappa))
 
     def in_M(self, p: int, Z) -> np.ndarray:
-        return self.primitives[p].V(Z) <= self.omega[p]
+        return sets.in_intersection(Z, [self.z_stars[p]], [self.Ss[p]], [self.omega[p]])
 
     def in_Mbar(self, Z) -> np.ndarray:
         return sets.in_union(Z, self.z_stars, self.Ss, self.omega)

@@ -4,6 +4,8 @@ Every set is a sub-level set {V_p <= level} of a quadratic (an ellipse), or a un
 of such. Maxima of a quadratic V_p over an ellipse {V_q <= level} are attained on its boundary
 (V_p is convex); they are computed on a dense parametrisation of the boundary (720 angles) refined
 by a bounded scalar optimisation around the best angle, which is exact to ~1e-12 in 2-D.
+Membership tests treat the sets as closed, with a relative slack of 1e-12 for round-off (a point
+computed on a boundary counts as inside).
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ from scipy.optimize import minimize_scalar
 from .lyapunov import ellipse_point, lyapunov_value
 
 _N_ANGLES = 720
+_SLACK = 1.0 + 1e-12
 
 
 def max_on_ellipse(z_obj, S_obj, z_e, S_e, level: float) -> float:
@@ -46,7 +49,7 @@ def union_contained(z_stars, Ss, levels_in, levels_out) -> bool:
     """
     P = len(z_stars)
     return all(max_on_ellipse(z_stars[p], Ss[p], z_stars[q], Ss[q], levels_in[q])
-               <= levels_out[p] * (1.0 + 1e-12) for p in range(P) for q in range(P))
+               <= levels_out[p] * _SLACK for p in range(P) for q in range(P))
 
 
 def required_radius(z_stars, Ss, levels, z_bar) -> float:
@@ -68,15 +71,17 @@ def sublevel_values(Z, z_stars, Ss) -> np.ndarray:
 
 def in_union(Z, z_stars, Ss, levels) -> np.ndarray:
     """Membership (n,) in union_p {V_p <= levels[p]} (N(kappa), M-bar(kappa))."""
-    return np.any(sublevel_values(Z, z_stars, Ss) <= np.asarray(levels, dtype=float)[:, None], axis=0)
+    levels = np.asarray(levels, dtype=float)[:, None] * _SLACK
+    return np.any(sublevel_values(Z, z_stars, Ss) <= levels, axis=0)
 
 
 def in_intersection(Z, z_stars, Ss, levels) -> np.ndarray:
     """Membership (n,) in the intersection of {V_p <= levels[p]} (M-underbar(kappa), D)."""
-    return np.all(sublevel_values(Z, z_stars, Ss) <= np.asarray(levels, dtype=float)[:, None], axis=0)
+    levels = np.asarray(levels, dtype=float)[:, None] * _SLACK
+    return np.all(sublevel_values(Z, z_stars, Ss) <= levels, axis=0)
 
 
 def in_box(Z, z_bar, R: float) -> np.ndarray:
     """Membership (n,) in B_R(z_bar) = {||z - z_bar||_inf <= R}, (19)."""
     Z = np.atleast_2d(np.asarray(Z, dtype=float))
-    return np.max(np.abs(Z - np.asarray(z_bar, dtype=float)), axis=1) <= R
+    return np.max(np.abs(Z - np.asarray(z_bar, dtype=float)), axis=1) <= R * _SLACK

@@ -1,0 +1,114 @@
+"""Command-line interface: parses, calls the library, prints (DESIGN §7).
+
+Every DriftlessError (bad config, bad environment, failed stage) is printed as one line on stderr
+with exit code 2; a plan not found within the iteration budget exits with code 1.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from .errors import DriftlessError
+
+
+def _common(p: argparse.ArgumentParser):
+    p.add_argument("--robot", help="robot parameters (TOML); default: the DESIGN defaults")
+    p.add_argument("--config", help="run configuration (TOML) with [gaits], [certificate], [fit], "
+                   "[drift], [planner] tables")
+    p.add_argument("--library", help="gait library JSON (default: the shipped one, or optimised "
+                   "for a non-default robot)")
+    p.add_argument("--cache", help="artifact cache folder (default: $DRIFTLESS_CACHE or ~/.cache/driftless)")
+    p.add_argument("--quiet", action="store_true", help="no progress bars")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="driftless", description=__doc__.splitlines()[0])
+    sub = ap.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser("urdf", help="write the biped's URDF")
+    p.add_argument("--robot")
+    p.add_argument("--side", choices=["left", "right"], default="left")
+    p.add_argument("--out", required=True)
+
+    p = sub.add_parser("gaits", help="optimise the gait library (--out) or show one (gaits show)")
+    p.add_argument("action", nargs="?", choices=["show"])
+    p.add_argument("file", nargs="?")
+    p.add_argument("--out")
+    p.add_argument("--seed", type=int)
+    p.add_argument("--json", action="store_true")
+    _common(p)
+
+    p = sub.add_parser("certify", help="switched-system certificate (Theorem 1)")
+    p.add_argument("--out")
+    p.add_argument("--json", action="store_true")
+    _common(p)
+
+    p = sub.add_parser("fit", help="AWAF polynomial fits on the mesh of B_R")
+    p.add_argument("--out")
+    p.add_argument("--json", action="store_true")
+    _common(p)
+
+    p = sub.add_parser("drift", help="Table I: drift of NWA and AWAF predictions")
+    p.add_argument("--sequences", type=int)
+    p.add_argument("--length", type=int)
+    p.add_argument("--seed", type=int)
+    p.add_argument("--json", action="store_true")
+    p.add_argument("--figure", help="write Fig. 4 (drift vs stride, first sequence) to this PNG")
+    _common(p)
+
+    p = sub.add_parser("plan", help="RRT over walking-arc actions")
+    p.add_argument("--env", required=True)
+    p.add_argument("--actions", choices=["nwa", "waf", "awaf"], default="awaf")
+    p.add_argument("--seed", type=int)
+    p.add_argument("--max-iter", type=int)
+    p.add_argument("--goal-bias", type=float)
+    p.add_argument("--out", required=True)
+    p.add_argument("--json", action="store_true")
+    _common(p)
+
+    p = sub.add_parser("execute", help="run a plan on the full-order (or reduced) dynamics")
+    p.add_argument("plan")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--full", action="store_true", help="full-order dynamics (default)")
+    g.add_argument("--reduced", action="store_true", help="reduced (zero-dynamics) map")
+    p.add_argument("--figure", help="write Fig. 5 (plan vs executed CoM) to this PNG")
+    p.add_argument("--out", help="write the execution record (JSON)")
+    p.add_argument("--json", action="store_true")
+    _common(p)
+
+    p = sub.add_parser("reproduce", help="run every stage and write the report")
+    p.add_argument("--out", required=True)
+    p.add_argument("--env", default=None, help="environment for the planning figure (default fig5)")
+    _common(p)
+
+    p = sub.add_parser("animate", help="3D animation of an executed plan (GIF, and MP4 with ffmpeg)")
+    p.add_argument("plan")
+    p.add_argument("--out", required=True)
+    p.add_argument("--fps", type=int, default=20)
+    p.add_argument("--max-frames", type=int, default=400)
+    _common(p)
+    return ap
+
+
+def _print(obj, as_json: bool, text: str):
+    print(json.dumps(obj, indent=1) if as_json else text)
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        from . import commands
+        return getattr(commands, f"cmd_{args.command}")(args)
+    except DriftlessError as exc:
+        print(f"driftless {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

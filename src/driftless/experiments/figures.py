@@ -1,0 +1,45 @@
+"""Fig. 4: drift error vs stride for one sequence of the drift study, NWA (blue) and AWAF (red)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+
+from .drift import DriftResult
+
+
+@dataclass(frozen=True)
+class DriftFigure:
+    """The figure and its axes, so callers can restyle before saving."""
+
+    fig: Figure
+    ax: Axes
+
+    def save(self, path: str | Path, dpi: int = 150) -> Path:
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        self.fig.savefig(path, dpi=dpi)
+        return path
+
+
+def plot_drift(result: DriftResult, sequence: int = 0, path: str | Path | None = None) -> DriftFigure:
+    """Fig. 4: CoM position error after each stride of ``sequence`` on a log scale (strides 1..N;
+    the start has no error). Built without pyplot (no display needed); saved as PNG if ``path``."""
+    fig = Figure(figsize=(6.0, 3.6), layout="constrained")
+    ax = fig.add_subplot()
+    strides = np.arange(1, result.length + 1)
+    ax.semilogy(strides, result.nwa_errors[sequence, 1:], color="tab:blue", label="NWA")
+    ax.semilogy(strides, result.awaf_errors[sequence, 1:], color="tab:red", label="AWAF")
+    ax.set_xlabel("stride")
+    ax.set_ylabel("CoM position error [m]")
+    ax.set_title(f"Drift error, sequence {sequence} (seed {result.seed})")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend()
+    out = DriftFigure(fig, ax)
+    if path is not None:
+        out.save(path)
+    return out

@@ -1,0 +1,93 @@
+"""The gait library artifact: a shared base gait and primitives that differ only in beta_p.
+
+As in the paper (Section II, IV-A) all primitives share h_d, theta+ and theta-, so S cap Z is
+common and switching at the start of a stride is hybrid invariant through h_c.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from ..artifacts import load_artifact, save_artifact
+from ..config import RobotParams
+from ..control.gait import GaitParams
+from ..control.stride_map import StrideMap
+from ..errors import ConfigError
+from ..model.robot import BipedModel
+from .primitive import PrimitiveReport, evaluate_primitive
+
+KIND = "gait_library"
+
+
+@dataclass(frozen=True)
+class GaitLibrary:
+    base: GaitParams  # beta ignored
+    names: tuple[str, ...]
+    betas: tuple[float, ...]
+    reports: tuple[PrimitiveReport, ...]
+    robot: RobotParams = field(default_factory=RobotParams)
+    steps_per_step: int = 40
+    provenance: dict = field(default_factory=dict)  # optimiser settings and result summary
+
+    def gait(self, p: int) -> GaitParams:
+        return self.base.with_beta(self.betas[p], self.names[p])
+
+    @property
+    def gaits(self) -> list[GaitParams]:
+        return [self.gait(p) for p in range(len(self.names))]
+
+    @property
+    def fixed_points(self) -> np.ndarray:
+        return np.array([r.z_star for r in self.reports])
+
+    def stride_maps(self, model: BipedModel | None = None, steps_per_step: int | None = None):
+        model = model or BipedModel(self.robot)
+        n = steps_per_step or self.steps_per_step
+        return [StrideMap(model, g, n) for g in self.gaits]
+
+    def config(self) -> dict:
+        return {"robot": self.robot.to_dict(), "base": self.base.to_dict(), "names": list(self.names),
+                "betas": list(self.betas), "steps_per_step": self.steps_per_step}
+
+    def save(self, path: str | Path) -> Path:
+        payload = {"primitives": [r.to_dict() | {"beta": b} for r, b in zip(self.reports, self.betas)],
+                   "provenance": self.provenance}
+        return save_artifact(path, KIND, payload, self.config())
+
+    @classmethod
+    def load(cls, path: str | Path) -> "GaitLibrary":
+        doc = load_artifact(path, KIND)
+        cfg, pl = doc["config"], doc["payload"]
+        try:
+            reps = tuple(PrimitiveReport(**{k: v for k, v in p.items() if k != "beta"})
+                         for p in pl["primitives"])
+            return cls(GaitParams.from_dict(cfg["base"]), tuple(cfg["names"]), tuple(cfg["betas"]), reps,
+                       RobotParams.from_dict(cfg["robot"]), int(cfg["steps_per_step"]),
+                       pl.get("provenance", {}))
+        except (KeyError, TypeError) as exc:
+            raise ConfigError(f"{path}: malformed gait library ({exc})", str(path)) from None
+
+
+def shipped_library_path() -> Path:
+    return Path(str(resources.files("driftless") / "data" / "gait_library.json"))
+
+
+def load_library(path: str | Path | None = None) -> GaitLibrary:
+    """The gait library at ``path``, or the one shipped with the package."""
+    return GaitLibrary.load(path or shipped_library_path())
+
+
+def build_library(model: BipedModel, base: GaitParams, names, betas, z0, steps_per_step: int = 40,
+                  provenance: dict | None = None) -> GaitLibrary:
+    """Evaluate every primitive of a base gait (fixed points, stability, feasibility, metrics)."""
+    reps = []
+    z = np.asarray(z0, float)
+    for name, beta in zip(names, betas):
+        rep, _ = evaluate_primitive(model, base.with_beta(beta, name), z, steps_per_step)
+        reps.append(rep)
+    return GaitLibrary(base.with_beta(0.0, "base"), tuple(names), tuple(float(b) for b in betas),
+                       tuple(reps), model.params, steps_per_step, provenance or {})

@@ -1,0 +1,218 @@
+"""Gait optimisation: one base gait (h_d, theta-) and the turning amplitudes beta_p, together.
+
+Decision variables: the Bezier coefficients alpha[:, 1:] of h_d and one beta per turning rate
+(R3 = mirror of R2 uses -beta). alpha[:, 0] is the relabeled pre-impact posture (so h_c only
+corrects velocities) and theta- is where the swing toe of that posture touches the ground, both
+derived, not free. Every evaluation finds each primitive's fixed point by Newton (warm-started).
+
+Cost: actuator effort (sum of squared peak torques) + a weight on the lateral CoP offset |u3|/F_z
++ a penalty on the distance to the target heading change per stride. Constraints on every
+primitive's orbit: spectral radius of d rho/dz <= 0.8, normal force margin, friction ratio
+(stance and impact) below the limit, swing-toe clearance, no knee hyperextension, toes apart, step
+length near the target. SLSQP in a box around the current point, re-centred periodically (what the
+feasibility prototype found to work; SLSQP over the whole space jumps into falling regions).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import minimize
+
+from ..config import ConfigError
+from ..control.gait import GaitParams, configuration
+from ..control.stride_map import StrideMap
+from ..control.surface import build_surface
+from ..errors import DriftlessError, GaitFailure
+from ..model.impact import impact
+from ..model.robot import BipedModel
+
+
+@dataclass(frozen=True)
+class GaitOptConfig:
+    names: tuple[str, ...] = ("R1", "R2", "R3")
+    turn_deg: tuple[float, ...] = (0.0, 45.0, -45.0)  # target heading change per stride
+    step_length_m: float = 0.34
+    step_length_tol_m: float = 0.03
+    max_spectral_radius: float = 0.8
+    min_normal_force_frac: float = 0.15  # of m g
+    max_friction: float = 0.6  # below mu_s = 0.7, for margin
+    min_knee_rad: float = 0.02
+    min_toe_distance_m: float = 0.08
+    max_cop_m: float = 0.15
+    cop_weight: float = 1.0
+    turn_weight: float = 10.0
+    box: float = 0.08
+    recentre_every: int = 10
+    rounds: int = 6
+    steps_per_step: int = 40
+    seed: int = 0
+    init_jitter: float = 0.0  # std of a seeded perturbation of the start point
+
+    def validate(self, prefix: str = ""):
+        if len(self.names) != len(self.turn_deg) or not self.names:
+            raise ConfigError(f"{prefix}names/turn_deg: need one target per primitive", prefix + "names")
+        if len(set(self.names)) != len(self.names):
+            raise ConfigError(f"{prefix}names: primitive names must be unique, got {self.names}",
+                              prefix + "names", self.names)
+        for n in ("step_length_m", "box", "max_friction", "max_spectral_radius"):
+            if not getattr(self, n) > 0:
+                raise ConfigError(f"{prefix}{n}: must be positive", prefix + n, getattr(self, n))
+        for n in ("rounds", "recentre_every", "steps_per_step"):
+            if getattr(self, n) < 1:
+                raise ConfigError(f"{prefix}{n}: must be >= 1", prefix + n, getattr(self, n))
+
+
+def solve_theta_minus(model: BipedModel, qa: np.ndarray, guess: float) -> float:
+    """theta- at which the swing toe of posture qa touches the ground (Newton on its height)."""
+    th = guess
+    for _ in range(30):
+        hz = model.swing_toe(configuration(th, qa))[2]
+        if abs(hz) < 1e-13:
+            return th
+        e = 1e-7
+        d = (model.swing_toe(configuration(th + e, qa))[2] - model.swing_toe(configuration(th - e, qa))[2]) / (2 * e)
+        th -= hz / d
+    raise GaitFailure("no_impact", "no touchdown angle theta- for this posture")
+
+
+def make_base(model: BipedModel, template: GaitParams, tail: np.ndarray) -> GaitParams:
+    """A base gait from alpha[:, 1:] (flattened): theta- and alpha[:, 0] derived."""
+    M = template.degree
+    alpha = np.zeros((7, M + 1))
+    alpha[:, 1:] = tail.reshape(7, M)
+    th_m = solve_theta_minus(model, alpha[:, -1], template.theta_minus)
+    q_plus = impact(model, configuration(th_m, alpha[:, -1]), np.zeros(9)).q
+    alpha[:, 0] = q_plus[2:]
+    return GaitParams(alpha, th_m, 0.0, template.hs_index, template.corr_frac, "base")
+
+
+@dataclass
+class _Evaluation:
+    cost: float
+    cons: np.ndarray
+    z: list
+    turn_deg: list
+    ok: bool
+
+
+class GaitProblem:
+    """Cost and constraints of the joint optimisation, cached per decision vector."""
+
+    def __init__(self, model: BipedModel, template: GaitParams, cfg: GaitOptConfig, z0):
+        self.model, self.template, self.cfg = model, template, cfg
+        self.M = template.degree
+        mags = sorted({abs(t) for t in cfg.turn_deg if t != 0})
+        self.beta_index = {m: i for i, m in enumerate(mags)}
+        self.z = [np.asarray(z0, float).copy() for _ in cfg.names]
+        self._cache: dict = {}
+        self.n_cons = 11 * len(cfg.names) + 2
+
+    def split(self, v):
+        n = 7 * self.M
+        return v[:n], v[n:]
+
+    def beta_of(self, p, betas):
+        t = self.cfg.turn_deg[p]
+        return 0.0 if t == 0 else float(np.sign(t) * betas[self.beta_index[abs(t)]])
+
+    def evaluate(self, v) -> _Evaluation:
+        key = v.tobytes()
+        if key in self._cache:
+            return self._cache[key]
+        cfg = self.cfg
+        bad = _Evaluation(1e6, -np.ones(self.n_cons), [], [], False)
+        try:
+            tail, betas = self.split(v)
+            base = make_base(self.model, self.template, tail)
+            surf = build_surface(self.model, base)
+        except (GaitFailure, np.linalg.LinAlgError):
+            self._cache[key] = bad
+            return bad
+        mg = self.model.total_mass * self.model.params.gravity
+        cost, cons, zs, turns = 0.0, [], [], []
+        try:
+            for p, name in enumerate(cfg.names):
+                g = base.with_beta(self.beta_of(p, betas), name)
+                sm = StrideMap(self.model, g, cfg.steps_per_step, surface=surf)
+                z = sm.fixed_point(self.z[p], tol=1e-11)
+                r = sm.evaluate(z, check=False)
+                rho = np.max(np.abs(np.linalg.eigvals(sm.jacobian(z))))
+                L, R = r.metrics["left"], r.metrics["right"]
+                peaks = np.array([max(L[f"u{i}"], R[f"u{i}"]) for i in range(3, 10)])
+                cop = max(L["max_cop_offset"], R["max_cop_offset"])
+                turn = np.degrees(r.dq1)
+                n = len(cfg.names)
+                cost += (float(np.mean((peaks / 20.0) ** 2)) + cfg.cop_weight * (cop / 0.05) ** 2
+                         + cfg.turn_weight * ((turn - cfg.turn_deg[p]) / 5.0) ** 2) / n
+                cons += [
+                    cfg.max_spectral_radius - rho,
+                    min(L["min_normal_force"], R["min_normal_force"]) / mg - cfg.min_normal_force_frac,
+                    cfg.max_friction - max(L["max_friction_ratio"], R["max_friction_ratio"]),
+                    cfg.max_friction - max(L["impact_friction_ratio"], R["impact_friction_ratio"]),
+                    min(L["min_clearance"], R["min_clearance"]) * 100,
+                    min(L["min_stance_knee"], R["min_stance_knee"]) - cfg.min_knee_rad,
+                    -cfg.min_knee_rad - max(L["max_swing_knee"], R["max_swing_knee"]),
+                    min(L["min_toe_distance"], R["min_toe_distance"]) - cfg.min_toe_distance_m,
+                    min(L["liftoff_velocity"], R["liftoff_velocity"]),
+                    min(L["min_thetadot"], R["min_thetadot"]),
+                    cfg.max_cop_m - cop,
+                ]
+                zs.append(z)
+                turns.append(turn)
+                if p == 0:
+                    half = r.l / 2
+            cons += [cfg.step_length_tol_m - (half - cfg.step_length_m),
+                     cfg.step_length_tol_m + (half - cfg.step_length_m)]
+        except (GaitFailure, np.linalg.LinAlgError):
+            self._cache[key] = bad
+            return bad
+        cons = np.nan_to_num(np.array(cons), nan=-1.0, posinf=-1.0, neginf=-1.0)
+        ev = _Evaluation(float(cost), cons, [z.tolist() for z in zs], turns, bool(np.all(cons >= 0)))
+        self.z = [np.array(z) for z in ev.z]
+        self._cache[key] = ev
+        if len(self._cache) > 4096:
+            self._cache.clear()
+        return ev
+
+
+def optimise_library(model: BipedModel, template: GaitParams, cfg: GaitOptConfig, z0,
+                     beta0: float = 0.1, progress: bool = True):
+    """Run the boxed, re-centred SLSQP; returns (base gait, betas per primitive, history)."""
+    cfg.validate()
+    prob = GaitProblem(model, template, cfg, z0)
+    nb = len(prob.beta_index)
+    v = np.concatenate([template.alpha[:, 1:].ravel(), np.full(nb, beta0)])
+    if cfg.init_jitter > 0:
+        rng = np.random.default_rng(cfg.seed)
+        v[: 7 * prob.M] += cfg.init_jitter * rng.standard_normal(7 * prob.M)
+    history = []
+    rounds = range(cfg.rounds)
+    if progress:
+        from tqdm import tqdm
+        rounds = tqdm(rounds, desc="gait optimisation", unit="round")
+    for _ in rounds:
+        lo, hi = v - cfg.box, v + cfg.box
+        lo[-nb:] = np.maximum(lo[-nb:], 0.0)
+        res = minimize(lambda x: prob.evaluate(x).cost, v, method="SLSQP", bounds=list(zip(lo, hi)),
+                       constraints=[{"type": "ineq", "fun": lambda x: prob.evaluate(x).cons}],
+                       options={"maxiter": cfg.recentre_every, "ftol": 1e-9, "eps": 1e-6})
+        ev = prob.evaluate(res.x)
+        prev = prob.evaluate(v)
+        # accept a feasible improvement, or any move that reduces the worst violation
+        if (ev.ok and (not prev.ok or ev.cost <= prev.cost)) or \
+                (not prev.ok and ev.cons.min() > prev.cons.min()):
+            v = res.x
+        cur = prob.evaluate(v)
+        history.append({"cost": cur.cost, "feasible": cur.ok, "turn_deg": [float(t) for t in cur.turn_deg],
+                        "worst_constraint": float(cur.cons.min())})
+        if progress:
+            rounds.set_postfix(cost=f"{history[-1]['cost']:.3f}", feasible=history[-1]["feasible"])
+    ev = prob.evaluate(v)
+    if not ev.ok:
+        raise DriftlessError(f"gait optimisation found no feasible library (worst constraint "
+                             f"{ev.cons.min():.3g}); try more rounds or a smaller turn target")
+    tail, betas = prob.split(v)
+    base = make_base(model, template, tail)
+    return base, [prob.beta_of(p, betas) for p in range(len(cfg.names))], ev.z, history

@@ -1,0 +1,66 @@
+"""FitConfig, fit_awaf and build_awaf (Section IV-C, V-A)."""
+
+import numpy as np
+import pytest
+
+from driftless.arcs.box import Box
+from driftless.arcs.fit import FitConfig, build_awaf, fit_awaf
+from driftless.arcs.mesh import Mesh, sample_mesh
+from driftless.arcs.synthetic import AnalyticArcs
+from driftless.errors import ConfigError, DriftlessError
+
+
+def test_defaults_are_the_papers():
+    c = FitConfig()
+    c.validate()
+    assert (c.mesh_n ** 2, c.R, c.basis, c.degrees, c.workers) == (400, 0.05, "monomial", (3, 6, 3, 5), 1)
+    assert FitConfig.from_dict(c.to_dict()) == c
+
+
+@pytest.mark.parametrize("field, value", [
+    ("mesh_n", 1), ("mesh_n", 20.0), ("mesh_n", True), ("R", 0.0), ("R", -0.05), ("R", float("inf")),
+    ("R", "0.05"), ("basis", "legendre"), ("degrees", (3, 6, 3)), ("degrees", (3, 6, 3, -1)),
+    ("degrees", (3, 6.0, 3, 5)), ("degrees", (3, 13, 3, 5)), ("workers", 0), ("workers", 1.5),
+])
+def test_bad_values_name_the_field(field, value):
+    with pytest.raises(ConfigError, match=field) as info:
+        FitConfig(**{field: value}).validate()
+    assert info.value.field == field
+
+
+def test_degrees_too_high_for_the_mesh():
+    with pytest.raises(ConfigError, match="degrees"):
+        FitConfig(mesh_n=5, degrees=(3, 6, 3, 5)).validate()  # 28 coefficients > 25 nodes
+
+
+def test_from_dict_rejects_unknown_keys_and_prefixes():
+    with pytest.raises(ConfigError, match="unknown key"):
+        FitConfig.from_dict({"mesh": 20})
+    with pytest.raises(ConfigError, match="basis"):
+        FitConfig.from_dict({"basis": "hermite"})
+
+
+def test_fit_uses_the_configured_degrees_and_basis(mesh_values):
+    awaf = fit_awaf(mesh_values, FitConfig(basis="chebyshev", degrees=(2, 4, 1, 3)))
+    assert [f.degree for f in awaf.fits[0]] == [2, 2, 4, 1, 3]
+    assert all(f.basis == "chebyshev" for fp in awaf.fits for f in fp)
+    # degree 1 for the (non-linear) stride length leaves a visible held-out error
+    assert awaf.fits[0][3].heldout_max > 1e-5
+
+
+def test_fit_refuses_a_mesh_where_the_robot_falls():
+    box = Box((2.2, 0.78), 0.05)
+    falls = AnalyticArcs(fall_radius=0.045)
+    mv = sample_mesh(falls, Mesh(box, 6), ("R1", "R2", "R3"), progress=False)
+    with pytest.raises(DriftlessError, match=r"R1: the exact map fails at 20 mesh nodes.*shrink R"):
+        fit_awaf(mv)
+
+
+def test_build_awaf_centres_the_box_on_the_fixed_points():
+    exact = AnalyticArcs(fixed_points=((2.20, 0.78), (2.24, 0.80), (2.18, 0.76)))
+    awaf = build_awaf(exact, exact.fixed_points, FitConfig(mesh_n=8), progress=False)
+    assert np.allclose(awaf.box.center, np.mean(exact.fixed_points, axis=0)) and awaf.box.radius == 0.05
+    smaller = build_awaf(exact, exact.fixed_points, FitConfig(mesh_n=8), R=0.04, progress=False)
+    assert smaller.box.radius == 0.04
+    with pytest.raises(ConfigError, match="does not contain every fixed point"):
+        build_awaf(exact, exact.fixed_points, FitConfig(mesh_n=8), R=0.02, progress=False)

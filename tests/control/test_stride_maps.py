@@ -1,0 +1,127 @@
+"""HZD controller, zero dynamics and stride maps (paper (4)-(9), (14)-(15); DESIGN §3-§4)."""
+
+import numpy as np
+import pytest
+
+from driftless.control.full_order import FullOrderModel
+from driftless.control.gait import GaitParams
+from driftless.control.stride_map import StrideMap
+from driftless.errors import GaitFailure
+from driftless.gaits import load_library
+
+ACCURATE = 160  # RK4 steps per step for the checks against the full-order model
+
+
+@pytest.fixture(scope="module")
+def lib():
+    return load_library()
+
+
+@pytest.fixture(scope="module")
+def full(model):
+    return FullOrderModel(model, rtol=1e-11, atol=1e-12, n_samples=40)
+
+
+@pytest.fixture(scope="module")
+def accurate_maps(model, lib):
+    return [StrideMap(model, g, ACCURATE) for g in lib.gaits]
+
+
+def test_reference_straight_gait_matches_prototype(model, pf01k):
+    """Same conventions as the prototype: z* and eigenvalues agree to ~1e-6 (DESIGN §2)."""
+    gait, ref = pf01k
+    sm = StrideMap(model, gait, ACCURATE)
+    z = sm.fixed_point(ref["straight"]["z_star"])
+    assert np.max(np.abs(z - ref["straight"]["z_star"])) < 1e-6
+    ev = np.sort(np.abs(np.linalg.eigvals(sm.jacobian(z))))
+    assert ev[-1] == pytest.approx(ref["straight"]["stride_eigs"][0], abs=1e-6)
+    assert sm.surface.theta_plus == pytest.approx(gait.alpha is not None and ref["base"]["theta_plus"], abs=1e-12)
+    r = sm(z)
+    assert [r.dX, r.dY] == pytest.approx(ref["straight"]["dXY_stride_in_start_pelvis_heading_frame"], abs=1e-6)
+    assert r.duration == pytest.approx(ref["straight"]["stride_time"], abs=1e-6)
+
+
+@pytest.mark.parametrize("p", [0, 1])
+def test_hybrid_invariance_and_full_vs_reduced(model, lib, full, accurate_maps, p):
+    """From S cap Z the full closed loop keeps |y| < 1e-8 and agrees with rho_p to 1e-7."""
+    gait, sm = lib.gaits[p], accurate_maps[p]
+    zs = np.array(lib.reports[p].z_star)
+    for dz in ([0.0, 0.0], [0.02, -0.006], [-0.015, 0.004]):
+        z0 = zs + np.array(dz)
+        out = full.stride(gait, full.initial_state(gait, z0, (0.3, -0.2, 0.4)))
+        red = sm(z0)
+        assert out.max_abs_y < 1e-8
+        assert np.max(np.abs(out.z_next - red.z_next) / np.abs(red.z_next)) < 1e-7
+        assert out.dq1 == pytest.approx(red.dq1, abs=1e-7)
+        assert out.dXY == pytest.approx([red.dX, red.dY], rel=1e-7, abs=1e-8)
+
+
+def test_yaw_equivariance(model, lib, full):
+    """(8)-(9): a constant added to q1 changes neither z[k+1] nor (dX, dY); the world displacement
+    rotates by that angle."""
+    gait = lib.gaits[1]
+    z0 = np.array(lib.reports[1].z_star) + [0.01, 0.0]
+    a = full.stride(gait, full.initial_state(gait, z0, (0.0, 0.0, 0.0)))
+    b = full.stride(gait, full.initial_state(gait, z0, (0.0, 0.0, 1.1)))
+    assert np.allclose(a.z_next, b.z_next, atol=1e-9)
+    assert np.allclose(a.dXY, b.dXY, atol=1e-9)
+    c, s = np.cos(1.1), np.sin(1.1)
+    d = a.com_end - a.com_start
+    assert np.allclose(b.com_end - b.com_start, [c * d[0] - s * d[1], s * d[0] + c * d[1], d[2]], atol=1e-9)
+
+
+def test_symmetric_gait_walks_straight(model, lib, full):
+    """beta = 0: dq1 = 0 at the fixed point and the CoM advances along one line, stride after stride
+    (dY in the heading frame need not vanish: the yaw oscillates within a stride)."""
+    gait = lib.gaits[0]
+    sm = StrideMap(model, gait, ACCURATE)
+    z = sm.fixed_point(lib.reports[0].z_star)
+    assert abs(sm(z).dq1) < 1e-12
+    walk = full.walk([gait] * 3, full.initial_state(gait, z, (0.0, 0.0, 0.0)))
+    pts = np.array([walk[0].com_start[:2]] + [o.com_end[:2] for o in walk])
+    d = pts[1:] - pts[:-1]
+    cross = d[1:, 0] * d[:-1, 1] - d[1:, 1] * d[:-1, 0]
+    assert np.max(np.abs(cross)) < 1e-7
+    assert np.linalg.norm(d[0]) == pytest.approx(np.linalg.norm(d[1]), abs=1e-7)
+
+
+def test_yaw_momentum_is_conserved_over_a_step(model, lib):
+    """M[0, :] qd is an integral of the single-support zero dynamics: equal just after the impact
+    and just before the next one."""
+    sm = StrideMap(model, lib.gaits[1], ACCURATE)
+    s = sm.surface
+    z = np.array(lib.reports[1].z_star)
+    zn, meta, _ = sm._raw(z)
+    q_start = s.q_plus.copy()
+    sig_start = model.mass_matrix(q_start)[0] @ (s.D @ z)
+    sig_end = model.mass_matrix(s.q_minus)[0] @ (s.A_minus @ meta[4:6])
+    assert sig_end == pytest.approx(sig_start, rel=1e-6)
+
+
+def test_rk4_converges(model, lib):
+    zs = np.array(lib.reports[0].z_star)
+    vals = [StrideMap(model, lib.gaits[0], n).rho(zs) for n in (20, 40, 80)]
+    e1, e2 = np.abs(vals[0] - vals[2]).max(), np.abs(vals[1] - vals[2]).max()
+    assert e2 < e1 / 8  # fourth order: ~16x per halving
+
+
+def test_bad_gait_is_a_failure(model, lib):
+    base = lib.base
+    with pytest.raises(GaitFailure, match="no_impact"):
+        StrideMap(model, GaitParams(base.alpha, base.theta_minus + 0.2))
+    sm = StrideMap(model, lib.gaits[0])
+    with pytest.raises(GaitFailure) as e:
+        sm(np.array(lib.reports[0].z_star) * [1.0, 0.2])  # far too slow: theta stops increasing
+    assert e.value.kind in {"theta_monotonic", "normal_force", "clearance", "friction", "impact_friction"}
+    batch = sm.batch(np.array([lib.reports[0].z_star, np.array(lib.reports[0].z_star) * [1.0, 0.2]]))
+    assert batch.ok.tolist() == [True, False]
+    assert np.isnan(batch.l[1])
+
+
+def test_full_order_detects_a_fall(model, lib):
+    """With much too little friction the full-order step fails with a typed friction failure."""
+    weak = FullOrderModel(model, friction=0.05, rtol=1e-8, atol=1e-9)
+    gait = lib.gaits[0]
+    with pytest.raises(GaitFailure) as e:
+        weak.stride(gait, weak.initial_state(gait, lib.reports[0].z_star))
+    assert e.value.kind in {"friction", "impact_friction"}
