@@ -7,9 +7,7 @@ with exit code 2; a plan not found within the iteration budget exits with code 1
 from __future__ import annotations
 
 import argparse
-import json
 import sys
-from pathlib import Path
 
 from .errors import DriftlessError
 
@@ -89,12 +87,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True)
     p.add_argument("--fps", type=int, default=20)
     p.add_argument("--max-frames", type=int, default=400)
+    p.add_argument("--max-strides", type=int, default=None, help="animate only the first strides")
     _common(p)
     return ap
-
-
-def _print(obj, as_json: bool, text: str):
-    print(json.dumps(obj, indent=1) if as_json else text)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -57,7 +57,8 @@ def load_dataclass(cls, data: dict, prefix: str = ""):
     for key in data:
         if key not in names:
             raise ConfigError(
-                f"{prefix}{key}: unknown key (known: {', '.join(sorted(names))})", prefix + key, data[key]
+                f"{prefix}{key} = {data[key]!r}: unknown key (known: {', '.join(sorted(names))})",
+                prefix + key, data[key]
             )
     kwargs = {k: _check_type(prefix + k, v, hints[k]) for k, v in data.items()}
     obj = cls(**kwargs)

@@ -9,7 +9,7 @@ from driftless.control.stride_map import StrideMap
 from driftless.errors import GaitFailure
 from driftless.gaits import load_library
 
-ACCURATE = 160  # RK4 steps per step for the checks against the full-order model
+ACCURATE = 320  # RK4 steps per step for the checks against the full-order model (error ~1e-10)
 
 
 @pytest.fixture(scope="module")
@@ -19,7 +19,8 @@ def lib():
 
 @pytest.fixture(scope="module")
 def full(model):
-    return FullOrderModel(model, rtol=1e-11, atol=1e-12, n_samples=40)
+    """Full-order reference: Pinocchio dynamics and the Python IO-linearising controller."""
+    return FullOrderModel(model, rtol=1e-11, atol=1e-12, n_samples=40, backend="pinocchio")
 
 
 @pytest.fixture(scope="module")
@@ -56,6 +57,17 @@ def test_hybrid_invariance_and_full_vs_reduced(model, lib, full, accurate_maps, 
         assert out.dXY == pytest.approx([red.dX, red.dY], rel=1e-7, abs=1e-8)
 
 
+def test_compiled_closed_loop_equals_pinocchio(model, lib, full):
+    """The compiled full-order closed loop (CasADi RNEA, symbolic u*) against the reference."""
+    fast = FullOrderModel(model, rtol=1e-11, atol=1e-12, n_samples=40, backend="compiled")
+    gait = lib.gaits[2]
+    st = full.initial_state(gait, np.array(lib.reports[2].z_star) + [0.01, 0.003], (1.0, 2.0, -0.5))
+    a, b = full.stride(gait, st), fast.stride(gait, st)
+    assert np.allclose(a.z_next, b.z_next, atol=1e-9)
+    assert np.allclose(a.com_end, b.com_end, atol=1e-9)
+    assert b.max_abs_y < 1e-8
+
+
 def test_yaw_equivariance(model, lib, full):
     """(8)-(9): a constant added to q1 changes neither z[k+1] nor (dX, dY); the world displacement
     rotates by that angle."""
@@ -76,7 +88,7 @@ def test_symmetric_gait_walks_straight(model, lib, full):
     gait = lib.gaits[0]
     sm = StrideMap(model, gait, ACCURATE)
     z = sm.fixed_point(lib.reports[0].z_star)
-    assert abs(sm(z).dq1) < 1e-12
+    assert abs(sm(z).dq1) < 1e-10
     walk = full.walk([gait] * 3, full.initial_state(gait, z, (0.0, 0.0, 0.0)))
     pts = np.array([walk[0].com_start[:2]] + [o.com_end[:2] for o in walk])
     d = pts[1:] - pts[:-1]

@@ -87,9 +87,10 @@ def test_shipped_environments_are_solvable(env_dir, name, turn_deg):
     assert env.points_free(p.tree_xy).all()
 
 
-def test_fig5_is_fast(fig5):
+def test_fig5_is_solved(fig5):
+    """Timing belongs in benchmarks/; here only that the default budget suffices."""
     p = plan(fig5, Unicycle(15.0), Z0)
-    assert p.found and p.wall_s < 1.5  # about 0.1 s on one core
+    assert p.found and p.strides > 20
 
 
 def test_no_plan_within_n_iterations(fig5):

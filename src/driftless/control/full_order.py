@@ -16,9 +16,9 @@ import numpy as np
 from ..model.chain import THETA_GRAD
 from ..model.mirror import S_MIRROR
 from ..model.robot import BipedModel
-from ..model.simulate import StepRecord, simulate_phase
+from ..model.simulate import StepRecord, pinocchio_dynamics, simulate_phase
 from .gait import GaitParams
-from .hzd import IOLinearizingController, StepOutputs, theta_of
+from .hzd import IOLinearizingController, StepOutputs, compiled_dynamics, theta_of
 from .surface import Surface, build_surface
 
 
@@ -76,7 +76,10 @@ class FullOrderModel:
     """Closed-loop full-order simulation of strides for a set of gait primitives."""
 
     def __init__(self, model: BipedModel, kp: float = 100.0, kd: float = 20.0, friction: float = 0.7,
-                 rtol: float = 1e-10, atol: float = 1e-11, n_samples: int = 0):
+                 rtol: float = 1e-10, atol: float = 1e-11, n_samples: int = 0, backend: str = "compiled"):
+        if backend not in ("compiled", "pinocchio"):
+            raise ValueError("backend must be 'compiled' or 'pinocchio'")
+        self.backend = backend
         self.model = model
         self.kp, self.kd, self.friction = kp, kd, friction
         self.rtol, self.atol, self.n_samples = rtol, atol, n_samples
@@ -103,13 +106,17 @@ class FullOrderModel:
 
     def _step(self, gait, surf, q, qd, frame, sign, t0, records, k):
         out = StepOutputs.after_impact(gait, surf, q, qd, sign)
-        ctrl = IOLinearizingController(out, self.kp, self.kd)
+        if self.backend == "pinocchio":
+            dyn1 = dyn2 = pinocchio_dynamics(self.model, IOLinearizingController(out, self.kp, self.kd))
+        else:
+            dyn1 = compiled_dynamics(self.model, out, 1.0, self.kp, self.kd)
+            dyn2 = compiled_dynamics(self.model, out, 0.0, self.kp, self.kd)
         half = 0.5 * (surf.theta_plus + surf.theta_minus)
         common = dict(friction=self.friction, rtol=self.rtol, atol=self.atol, n_samples=self.n_samples,
                       step_index=k)
-        r1 = simulate_phase(self.model, q, qd, ctrl, t0, stop=lambda qq: theta_of(qq) - out.theta_c,
+        r1 = simulate_phase(self.model, q, qd, dyn1, t0, stop=lambda qq: theta_of(qq) - out.theta_c,
                             touchdown_ok=lambda qq: False, **common)
-        r2 = simulate_phase(self.model, r1.q_end, r1.qd_end, ctrl, r1.t_end,
+        r2 = simulate_phase(self.model, r1.q_end, r1.qd_end, dyn2, r1.t_end,
                             touchdown_ok=lambda qq: theta_of(qq) > half, **common)
         ymax = 0.0
         for r in (r1, r2):

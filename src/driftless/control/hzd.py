@@ -50,6 +50,11 @@ class StepOutputs:
         dy0 = qd[2:] / thd - bezier_np(gait.alpha, s, 1) * ds
         return cls(gait, surf.theta_plus, surf.theta_minus, sign, y0, dy0)
 
+    def path_params(self) -> np.ndarray:
+        """The parameter vector P of the compiled functions (``zero_dynamics._unpack_path``)."""
+        return np.concatenate([self.gait.alpha.ravel(order="F"), [self.theta_plus, self.theta_minus,
+                               self.theta_c], self.y0, self.dy0, self.sign * self.gait.hs_vector()])
+
     def path(self, theta: float):
         hc_on = 1.0 if theta < self.theta_c else 0.0
         return path_terms(theta, self.gait.alpha, self.theta_plus, self.theta_minus, self.theta_c,
@@ -83,3 +88,15 @@ class IOLinearizingController:
         A = H @ Minv_B[:, :7]
         rhs = H @ Minv_B[:, 7] + h2 * thd**2 - self.kp * y - self.kd * yd
         return np.linalg.solve(A, rhs)
+
+
+def compiled_dynamics(model, outputs: StepOutputs, hc_on: float, kp: float = 0.0, kd: float = 0.0):
+    """The same closed loop as IOLinearizingController, compiled (``closed_loop.py``)."""
+    from .closed_loop import compiled_closed_loop
+    f = compiled_closed_loop(model, outputs.gait.degree)
+    P = outputs.path_params()
+
+    def dyn(x):
+        xd, grf, u, _ = f(x, P, hc_on, kp, kd)
+        return np.array(xd).ravel()[9:], np.array(u).ravel(), np.array(grf).ravel()
+    return dyn

@@ -2,28 +2,16 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
+from ..viz.figure import FigureResult
 from .drift import DriftResult
 
 
-@dataclass(frozen=True)
-class DriftFigure:
-    """The figure and its axes, so callers can restyle before saving."""
-
-    fig: Figure
-    ax: Axes
-
-    def save(self, path: str | Path, dpi: int = 150) -> Path:
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        self.fig.savefig(path, dpi=dpi)
-        return path
+DriftFigure = FigureResult
 
 
 def plot_drift(result: DriftResult, sequence: int = 0, path: str | Path | None = None) -> DriftFigure:

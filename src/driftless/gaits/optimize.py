@@ -9,7 +9,8 @@ Cost: actuator effort (sum of squared peak torques) + a weight on the lateral Co
 + a penalty on the distance to the target heading change per stride. Constraints on every
 primitive's orbit: spectral radius of d rho/dz <= 0.8, normal force margin, friction ratio
 (stance and impact) below the limit, swing-toe clearance, no knee hyperextension, toes apart, step
-length near the target. SLSQP in a box around the current point, re-centred periodically (what the
+length near the target, feasibility on a box around z* (room for B_R), and theta' above a margin (a slow gait that barely makes it over
+mid-stance has almost no domain for the certificate and the mesh). SLSQP in a box around the current point, re-centred periodically (what the
 feasibility prototype found to work; SLSQP over the whole space jumps into falling regions).
 """
 
@@ -34,18 +35,20 @@ class GaitOptConfig:
     names: tuple[str, ...] = ("R1", "R2", "R3")
     turn_deg: tuple[float, ...] = (0.0, 45.0, -45.0)  # target heading change per stride
     step_length_m: float = 0.34
-    step_length_tol_m: float = 0.03
+    step_length_tol_m: float = 0.05
     max_spectral_radius: float = 0.8
     min_normal_force_frac: float = 0.15  # of m g
     max_friction: float = 0.6  # below mu_s = 0.7, for margin
     min_knee_rad: float = 0.02
     min_toe_distance_m: float = 0.08
     max_cop_m: float = 0.15
+    min_thetadot: float = 0.3  # rad/s along the whole step: a margin against falling back
+    domain_margin: float = 0.03  # the stride must stay feasible at z* + (+-d, +-d) (room for B_R)
     cop_weight: float = 1.0
     turn_weight: float = 10.0
     box: float = 0.08
     recentre_every: int = 10
-    rounds: int = 6
+    rounds: int = 14
     steps_per_step: int = 40
     seed: int = 0
     init_jitter: float = 0.0  # std of a seeded perturbation of the start point
@@ -107,7 +110,12 @@ class GaitProblem:
         self.beta_index = {m: i for i, m in enumerate(mags)}
         self.z = [np.asarray(z0, float).copy() for _ in cfg.names]
         self._cache: dict = {}
-        self.n_cons = 11 * len(cfg.names) + 2
+        self.best: tuple | None = None  # (merit, v) of the best point evaluated so far
+        per = ["spectral_radius", "normal_force", "friction", "impact_friction", "clearance", "stance_knee",
+               "swing_knee", "toe_distance", "liftoff", "min_thetadot", "cop", "margin_thetadot",
+               "margin_normal_force", "margin_friction"]
+        self.cons_names = [f"{n}:{c}" for n in cfg.names for c in per] + ["step_length_max", "step_length_min"]
+        self.n_cons = len(self.cons_names)
 
     def split(self, v):
         n = 7 * self.M
@@ -156,9 +164,10 @@ class GaitProblem:
                     -cfg.min_knee_rad - max(L["max_swing_knee"], R["max_swing_knee"]),
                     min(L["min_toe_distance"], R["min_toe_distance"]) - cfg.min_toe_distance_m,
                     min(L["liftoff_velocity"], R["liftoff_velocity"]),
-                    min(L["min_thetadot"], R["min_thetadot"]),
+                    min(L["min_thetadot"], R["min_thetadot"]) - cfg.min_thetadot,
                     cfg.max_cop_m - cop,
                 ]
+                cons += self._margin(sm, z, mg)
                 zs.append(z)
                 turns.append(turn)
                 if p == 0:
@@ -172,9 +181,27 @@ class GaitProblem:
         ev = _Evaluation(float(cost), cons, [z.tolist() for z in zs], turns, bool(np.all(cons >= 0)))
         self.z = [np.array(z) for z in ev.z]
         self._cache[key] = ev
+        merit = (0, ev.cost) if ev.ok else (1, float(np.sum(np.maximum(0.0, -ev.cons))))
+        if self.best is None or merit < self.best[0]:
+            self.best = (merit, np.array(v, copy=True))
         if len(self._cache) > 4096:
             self._cache.clear()
         return ev
+
+
+    def _margin(self, sm, z, mg) -> list:
+        """Feasibility at the corners of the box z* +- domain_margin: theta' > 0.05 rad/s,
+        F_z > 5% of m g, friction below the limit (a gait whose map is defined only at its fixed
+        point leaves no room for the certificate and the AWAF mesh)."""
+        d = self.cfg.domain_margin
+        th, fz, fr = np.inf, np.inf, -np.inf
+        for c in ((d, d), (d, -d), (-d, d), (-d, -d)):
+            r = sm.evaluate(z + np.array(c), check=False)
+            for m in r.metrics.values():
+                th = min(th, m["min_thetadot"] if m["finite"] else -1.0)
+                fz = min(fz, m["min_normal_force"])
+                fr = max(fr, m["max_friction_ratio"], m["impact_friction_ratio"])
+        return [th - 0.05, fz / mg - 0.05, self.cfg.max_friction + 0.1 - fr]
 
 
 def optimise_library(model: BipedModel, template: GaitParams, cfg: GaitOptConfig, z0,
@@ -192,27 +219,32 @@ def optimise_library(model: BipedModel, template: GaitParams, cfg: GaitOptConfig
     if progress:
         from tqdm import tqdm
         rounds = tqdm(rounds, desc="gait optimisation", unit="round")
+    box = cfg.box
     for _ in rounds:
-        lo, hi = v - cfg.box, v + cfg.box
+        lo, hi = v - box, v + box
         lo[-nb:] = np.maximum(lo[-nb:], 0.0)
         res = minimize(lambda x: prob.evaluate(x).cost, v, method="SLSQP", bounds=list(zip(lo, hi)),
                        constraints=[{"type": "ineq", "fun": lambda x: prob.evaluate(x).cons}],
                        options={"maxiter": cfg.recentre_every, "ftol": 1e-9, "eps": 1e-6})
-        ev = prob.evaluate(res.x)
-        prev = prob.evaluate(v)
-        # accept a feasible improvement, or any move that reduces the worst violation
-        if (ev.ok and (not prev.ok or ev.cost <= prev.cost)) or \
-                (not prev.ok and ev.cons.min() > prev.cons.min()):
-            v = res.x
+        prob.evaluate(res.x)
+        # trust region: move to the best point SLSQP visited (feasible and cheapest, else least
+        # violating in total) and grow the box; if it found nothing better, stay and shrink the box
+        best = prob.best[1]
+        if not np.array_equal(best, v):
+            v, box = best, min(cfg.box, 1.5 * box)
+        else:
+            box *= 0.5
         cur = prob.evaluate(v)
         history.append({"cost": cur.cost, "feasible": cur.ok, "turn_deg": [float(t) for t in cur.turn_deg],
-                        "worst_constraint": float(cur.cons.min())})
+                        "worst_constraint": float(cur.cons.min()), "box": box})
         if progress:
-            rounds.set_postfix(cost=f"{history[-1]['cost']:.3f}", feasible=history[-1]["feasible"])
+            rounds.set_postfix(cost=f"{cur.cost:.3f}", feasible=cur.ok)
     ev = prob.evaluate(v)
     if not ev.ok:
+        worst = int(np.argmin(ev.cons))
         raise DriftlessError(f"gait optimisation found no feasible library (worst constraint "
-                             f"{ev.cons.min():.3g}); try more rounds or a smaller turn target")
+                             f"{prob.cons_names[worst]} = {ev.cons[worst]:.3g}); try more rounds or a "
+                             "smaller turn target")
     tail, betas = prob.split(v)
     base = make_base(model, template, tail)
     return base, [prob.beta_of(p, betas) for p in range(len(cfg.names))], ev.z, history

@@ -21,6 +21,8 @@ from .robot import B_MATRIX, BipedModel
 
 # u = control(q, qd, M, h): the simulator hands the controller M(q) and h(q, qd) it computed anyway
 Control = Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray], np.ndarray]
+# (qdd, u, ground force) = dynamics(x): the closed loop, x = (q, qd)
+Dynamics = Callable[[np.ndarray], tuple]
 
 
 @dataclass(frozen=True)
@@ -37,7 +39,8 @@ class StepRecord:
     impact: ImpactResult | None
 
 
-def _closed_loop(model: BipedModel, control: Control):
+def pinocchio_dynamics(model: BipedModel, control: Control) -> Dynamics:
+    """The closed loop of (1) with Pinocchio's M, h and a control law."""
     def terms(x):
         q, qd = x[:9], x[9:]
         M, h = model.extended_terms(q, qd)
@@ -49,14 +52,22 @@ def _closed_loop(model: BipedModel, control: Control):
     return terms
 
 
-def simulate_phase(model: BipedModel, q0, qd0, control: Control, t0: float = 0.0, t_max: float = 5.0,
+def simulate_phase(model: BipedModel, q0, qd0, dynamics: Dynamics, t0: float = 0.0, t_max: float = 5.0,
                    stop: Callable[[np.ndarray], float] | None = None,
                    touchdown_ok: Callable[[np.ndarray], bool] | None = None,
                    friction: float = 0.7, rtol: float = 1e-10, atol: float = 1e-11,
                    n_samples: int = 0, step_index: int | None = None) -> StepRecord:
-    """Integrate (1) from (q0, qd0) until touchdown (then apply Delta) or until ``stop(q)`` rises
-    through 0 (a phase switch, e.g. where h_c ends). ``touchdown_ok(q)`` guards the touchdown."""
-    terms = _closed_loop(model, control)
+    """Integrate the closed loop ``dynamics`` from (q0, qd0) until touchdown (then apply Delta) or
+    until ``stop(q)`` rises through 0 (a phase switch, e.g. where h_c ends). ``touchdown_ok(q)``
+    guards the touchdown. ``dynamics`` comes from ``pinocchio_dynamics`` or a compiled closed loop."""
+    last = {}
+
+    def terms(x):  # events and the right-hand side often ask at the same state
+        key = x.tobytes()
+        if key not in last:
+            last.clear()
+            last[key] = dynamics(x)
+        return last[key]
 
     def f(t, x):
         qdd, _, _ = terms(x)

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 import shapely
@@ -12,20 +10,12 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Circle
 from matplotlib.patches import Polygon as PolygonPatch
 
+from ..viz.figure import FigureResult
 from .environment import CircleObstacle, Environment
 from .rrt import Plan
 
 
-@dataclass
-class PlanFigure:
-    fig: Figure
-    ax: Axes
-
-    def save(self, path: str | Path, dpi: int = 150) -> Path:
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        self.fig.savefig(path, dpi=dpi, bbox_inches="tight")
-        return path
+PlanFigure = FigureResult
 
 
 def _draw_environment(ax: Axes, env: Environment):

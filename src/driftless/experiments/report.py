@@ -1,0 +1,191 @@
+"""``driftless reproduce``: every stage, the paper's figures, and a report (Markdown and HTML).
+
+Everything in the report comes from this run (or from fresh cached artifacts of the same inputs);
+the paper's numbers are quoted beside ours for comparison only.
+"""
+
+from __future__ import annotations
+
+import html
+import platform
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .. import __version__
+from ..artifacts import atomic_write_text
+
+PAPER_TABLE_I = {"nwa": (0.6658, 0.4692, 0.0444, 2.1335), "awaf": (0.0047, 0.0026, 0.0005, 0.0104)}
+PAPER_FIG5 = {"awaf_final_drift_m": 0.00340, "strides": 85, "ref2_drift_m": 2.59, "ref3_drift_m": 1.20}
+
+
+@dataclass
+class Report:
+    """Blocks of (kind, content): ("h", text), ("p", text), ("table", (header, rows)), ("img", path)."""
+
+    blocks: list = field(default_factory=list)
+
+    def h(self, text):
+        self.blocks.append(("h", text))
+
+    def p(self, text):
+        self.blocks.append(("p", text))
+
+    def table(self, header, rows):
+        self.blocks.append(("table", (header, rows)))
+
+    def img(self, path, caption):
+        self.blocks.append(("img", (path, caption)))
+
+    def markdown(self) -> str:
+        out = []
+        for kind, c in self.blocks:
+            if kind == "h":
+                out.append(f"## {c}\n")
+            elif kind == "p":
+                out.append(c + "\n")
+            elif kind == "table":
+                head, rows = c
+                out.append("| " + " | ".join(head) + " |")
+                out.append("|" + "---|" * len(head))
+                out += ["| " + " | ".join(str(x) for x in r) + " |" for r in rows]
+                out.append("")
+            elif kind == "img":
+                out.append(f"![{c[1]}]({c[0]})\n\n*{c[1]}*\n")
+        return "# driftless: reproduction of the paper\n\n" + "\n".join(out)
+
+    def html(self) -> str:
+        e = html.escape
+        out = ["<!doctype html><html><head><meta charset='utf-8'><title>driftless report</title>",
+               "<style>body{font-family:sans-serif;max-width:60em;margin:auto}table{border-collapse:collapse}"
+               "td,th{border:1px solid #999;padding:2px 6px;text-align:right}img{max-width:100%}</style>",
+               "</head><body><h1>driftless: reproduction of the paper</h1>"]
+        for kind, c in self.blocks:
+            if kind == "h":
+                out.append(f"<h2>{e(c)}</h2>")
+            elif kind == "p":
+                out.append(f"<p>{e(c)}</p>")
+            elif kind == "table":
+                head, rows = c
+                out.append("<table><tr>" + "".join(f"<th>{e(str(h))}</th>" for h in head) + "</tr>")
+                out += ["<tr>" + "".join(f"<td>{e(str(x))}</td>" for x in r) + "</tr>" for r in rows]
+                out.append("</table>")
+            elif kind == "img":
+                out.append(f"<figure><img src='{e(c[0])}'><figcaption>{e(c[1])}</figcaption></figure>")
+        return "\n".join(out + ["</body></html>"])
+
+
+def _f(x, n=4):
+    return f"{x:.{n}f}"
+
+
+def reproduce(pipe, out_dir: str | Path, env_path: str | Path, log=print) -> Path:
+    """Run the whole pipeline and write out_dir/report.md, report.html and the figures."""
+    from ..commands import certificate_summary
+    from ..experiments.figures import plot_drift
+    from ..planning import load_environment
+    from ..planning.plot import plot_plan
+    from ..viz.fig3 import plot_fig3
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    t_all = time.perf_counter()
+    rep = Report()
+    rep.p(f"driftless {__version__}; Python {platform.python_version()} on {platform.machine()}, "
+          f"{platform.processor() or 'CPU'}; generated {time.strftime('%Y-%m-%d %H:%M:%S')}. "
+          "Every number below comes from this run.")
+
+    log("[1/6] gait library")
+    lib = pipe.library
+    p = pipe.cfg.robot
+    rep.h("Model")
+    rep.p("9-DoF 3D biped (knees, 2-DoF hips, hip width, torso, point feet), 7 actuators; stance yaw q1 and "
+          "pitch q2 unactuated. Parameters:")
+    rep.table(["parameter", "value"], [[k, v] for k, v in p.to_dict().items()] + [["total mass", p.total_mass]])
+    rep.h("Gait primitives")
+    rep.table(["primitive", "beta", "z* (q1', theta')", "|eig|max", "dq1 [deg]", "step [m]", "speed [m/s]",
+               "stride [s]", "peak torque [N m]", "min F_z [N]", "friction", "CoP offset [m]", "yaw excursion [deg]"],
+              [[r.name, _f(b, 4), f"({r.z_star[0]:.6f}, {r.z_star[1]:.6f})", _f(r.spectral_radius),
+                f"{r.dq1_deg:+.2f}", _f(r.step_length_m, 3), _f(r.speed_mps, 3), _f(r.stride_time_s, 3),
+                _f(max(r.peak_torque_nm), 1), _f(r.min_normal_force_n, 1), _f(r.max_friction_ratio, 3),
+                _f(r.max_cop_offset_m, 3), "/".join(f"{x:.1f}" for x in r.stance_yaw_excursion_deg)]
+               for r, b in zip(lib.reports, lib.betas)])
+
+    log("[2/6] certificate (Lyapunov, SOS, Theorem 1)")
+    cert = pipe.certificate
+    cs = certificate_summary(cert)
+    rep.h("Certificate (Theorem 1)")
+    rep.table(["quantity", "ours", "paper"],
+              [["epsilon", _f(cs["epsilon"]), "-"], ["kappa", cs["kappa"], 0.0002], ["mu(kappa)", _f(cs["mu"]), "-"],
+               ["omega_p(kappa)", ", ".join(f"{w:.3g}" for w in cs["omega"]), "-"],
+               ["dwell bound (13)", _f(cs["dwell_bound"]), "-"], ["N_d", cs["N_d"], ">= 1"],
+               ["R (B_R)", _f(cs["R"]), 0.05], ["R required", _f(cs["R_required"]), "-"],
+               ["certified levels c_p", ", ".join(f"{c:.3g}" for c in cs["levels_c"]), "-"],
+               ["M-bar inside the certified domain", cs["mbar_in_domain"], "-"]])
+
+    log("[3/6] AWAF fits on the mesh of B_R")
+    awaf = pipe.awaf
+    rep.h("AWAF fits (18)")
+    fc = pipe.cfg.fit
+    rep.p(f"{fc.mesh_n} x {fc.mesh_n} mesh of B_R, basis {fc.basis}, degrees (rho, dq1, l, s) = {fc.degrees}; "
+          "errors on held-out cell centres:")
+    rows = []
+    for prim, fns in awaf.fit_errors().items():
+        rows.append([prim] + [f"{fns[f]['heldout_max']:.2e}" for f in ("rho1", "rho2", "dq1", "l", "s")])
+    rep.table(["primitive", "rho_1 max", "rho_2 max", "dq1 max [rad]", "l max [m]", "s max [rad]"], rows)
+    plot_fig3(cert, awaf, list(lib.names), fc.mesh_n).save(out / "fig3.png")
+    rep.img("fig3.png", "Fig. 3: mesh on B_R, fixed points, sub-level sets M_p(kappa) (solid) and certified "
+            "domains (dotted)")
+
+    log("[4/6] Table I drift study")
+    dc = pipe.cfg.drift
+    res = pipe.drift(dc.sequences, dc.length, dc.seed)
+    d = res.to_dict()
+    rep.h("Table I: final drift error of NWA and AWAF predictions")
+    rep.p(f"{d['sequences']} sequences of {d['length']} strides drawn uniformly from {list(lib.names)}, seed "
+          f"{d['seed']}, dwell {d['dwell']}; truth = the exact reduced map (WAF chain).")
+    rep.table(["method", "mean [m]", "std [m]", "min [m]", "max [m]", "paper mean", "paper std", "paper min",
+               "paper max"],
+              [[m.upper()] + [f"{d[m][k]:.4g}" for k in ("mean_m", "std_m", "min_m", "max_m")] +
+               list(PAPER_TABLE_I[m]) for m in ("nwa", "awaf")])
+    plot_drift(res, 0, out / "fig4.png")
+    rep.img("fig4.png", "Fig. 4: drift of NWA (blue) and AWAF (red) predictions along one sequence")
+
+    log("[5/6] planning in the fig5 environment (AWAF and NWA)")
+    env = load_environment(env_path)
+    rep.h(f"Planning and execution: environment '{env.name}'")
+    rows, plans = [], {}
+    for name in ("awaf", "nwa"):
+        pl = pipe.plan(env, name)
+        plans[name] = pl
+        if not pl.found:
+            rows.append([name.upper(), "no plan", pl.iterations, pl.nodes, _f(pl.wall_s, 3), "-", "-", "-", "-"])
+            continue
+        log(f"      executing the {name.upper()} plan ({pl.strides} strides) on the full-order dynamics")
+        ex = pipe.execute(pl, env, "full")
+        plans[name] = (pl, ex)
+        rows.append([name.upper(), pl.strides, pl.iterations, pl.nodes, _f(pl.wall_s, 3),
+                     f"{ex.final_drift_m * 1e3:.3f} mm", f"{ex.max_drift_m * 1e3:.3f} mm",
+                     ex.collision, ex.reached_goal and not ex.fell])
+    rep.table(["actions", "strides", "iterations", "nodes", "plan wall [s]", "final drift (full order)",
+               "max drift", "collision", "reached goal"], rows)
+    rep.p(f"Paper: AWAF plan of {PAPER_FIG5['strides']} strides, final drift 3.40 mm; references [2] and [3] "
+          f"with nominal arcs drifted {PAPER_FIG5['ref2_drift_m']} m and {PAPER_FIG5['ref3_drift_m']} m.")
+    if isinstance(plans.get("awaf"), tuple):
+        pl, ex = plans["awaf"]
+        plot_plan(env, pl, ex.path_xy).save(out / "fig5.png")
+        rep.img("fig5.png", "Fig. 5: AWAF plan (red circles) and CoM of the full-order simulation (blue)")
+    if isinstance(plans.get("nwa"), tuple):
+        pl, ex = plans["nwa"]
+        plot_plan(env, pl, ex.path_xy).save(out / "fig5_nwa.png")
+        rep.img("fig5_nwa.png", "NWA plan (red circles) and its full-order execution (blue)")
+
+    log("[6/6] report")
+    rep.h("Wall time of each stage")
+    pipe.timings["total"] = time.perf_counter() - t_all
+    rep.table(["stage", "wall [s]"], [[k, _f(v, 3)] for k, v in pipe.timings.items()])
+    atomic_write_text(out / "report.md", rep.markdown())
+    atomic_write_text(out / "report.html", rep.html())
+    return out / "report.md"

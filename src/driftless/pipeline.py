@@ -1,0 +1,279 @@
+"""The pipeline of DESIGN §1 with cached, hashed artifacts:
+
+RobotParams -> BipedModel -> GaitLibrary -> Certificate -> AWAF -> drift study / plans -> execution.
+
+Each stage is keyed by the content hash of its configuration and of the artifacts it is computed
+from; results are written atomically to the cache folder and reused while fresh.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from dataclasses import dataclass, field
+from functools import cached_property
+from pathlib import Path
+
+import numpy as np
+
+from .artifacts import content_hash, load_artifact, save_artifact
+from .config import RobotParams, load_dataclass, read_toml
+from .errors import ConfigError, DriftlessError, GaitFailure
+
+
+@dataclass(frozen=True)
+class ReducedConfig:
+    steps_per_step: int = 40  # RK4 steps in theta per step of the zero dynamics
+
+    def validate(self, prefix: str = ""):
+        if self.steps_per_step < 4:
+            raise ConfigError(f"{prefix}steps_per_step: must be >= 4, got {self.steps_per_step}",
+                              prefix + "steps_per_step", self.steps_per_step)
+
+
+@dataclass(frozen=True)
+class DriftConfig:
+    sequences: int = 50
+    length: int = 100
+    seed: int = 0
+
+    def validate(self, prefix: str = ""):
+        for n in ("sequences", "length"):
+            if getattr(self, n) < 1:
+                raise ConfigError(f"{prefix}{n}: must be >= 1, got {getattr(self, n)}", prefix + n,
+                                  getattr(self, n))
+
+
+@dataclass(frozen=True)
+class ExecConfig:
+    """Full-order execution: PD gains on the outputs, integrator tolerances, friction limit."""
+
+    kp: float = 100.0
+    kd: float = 20.0
+    rtol: float = 1e-10
+    atol: float = 1e-11
+    friction: float = 0.7
+    samples_per_phase: int = 8
+
+    def validate(self, prefix: str = ""):
+        for n in ("rtol", "atol", "friction"):
+            if not getattr(self, n) > 0:
+                raise ConfigError(f"{prefix}{n}: must be positive", prefix + n, getattr(self, n))
+
+
+def _sections():
+    from .arcs.fit import FitConfig
+    from .gaits.optimize import GaitOptConfig
+    from .planning.rrt import PlannerConfig
+    from .stability.config import CertificateConfig
+    return {"robot": RobotParams, "gaits": GaitOptConfig, "reduced": ReducedConfig,
+            "certificate": CertificateConfig, "fit": FitConfig, "drift": DriftConfig,
+            "planner": PlannerConfig, "execute": ExecConfig}
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    sections: dict = field(default_factory=dict)
+
+    def __getattr__(self, name):
+        secs = object.__getattribute__(self, "sections")
+        if name in secs:
+            return secs[name]
+        raise AttributeError(name)
+
+    @classmethod
+    def load(cls, path: str | Path | None = None, robot: str | Path | None = None) -> "RunConfig":
+        data = read_toml(path) if path else {}
+        kinds = _sections()
+        unknown = set(data) - set(kinds)
+        if unknown:
+            raise ConfigError(f"{path}: unknown section(s) {sorted(unknown)} (known: {sorted(kinds)})",
+                              sorted(unknown)[0])
+        secs = {}
+        for name, kind in kinds.items():
+            d = data.get(name, {})
+            if not isinstance(d, dict):
+                raise ConfigError(f"{path}: [{name}] must be a table", name)
+            try:
+                obj = kind.from_dict(d) if hasattr(kind, "from_dict") and name != "robot" else \
+                    load_dataclass(kind, d, prefix=f"{name}.")
+                if hasattr(obj, "validate"):
+                    obj.validate(f"{name}.")
+            except ConfigError as exc:
+                raise ConfigError(f"{path}: {exc}", exc.field, exc.value) from None
+            secs[name] = obj
+        if robot is not None:
+            secs["robot"] = RobotParams.from_toml(robot)
+        return cls(secs)
+
+
+def _asdict(obj) -> dict:
+    return obj.to_dict() if hasattr(obj, "to_dict") else {
+        k: (list(v) if isinstance(v, tuple) else v) for k, v in dataclasses.asdict(obj).items()}
+
+
+class Pipeline:
+    """Runs and caches the stages for one configuration."""
+
+    def __init__(self, cfg: RunConfig, library: str | Path | None = None, cache: str | Path | None = None,
+                 progress: bool = True):
+        from .control.codegen import cache_dir
+        self.cfg = cfg
+        self.library_path = library
+        self.cache = Path(cache) if cache else cache_dir() / "artifacts"
+        self.progress = progress
+        self.timings: dict[str, float] = {}
+
+    @classmethod
+    def from_args(cls, args) -> "Pipeline":
+        cfg = RunConfig.load(getattr(args, "config", None), getattr(args, "robot", None))
+        return cls(cfg, getattr(args, "library", None), getattr(args, "cache", None),
+                   not getattr(args, "quiet", False))
+
+    # --- caching -----------------------------------------------------------------------------
+    def _cached(self, kind: str, key: dict, compute, dump, load):
+        path = self.cache / f"{kind}-{content_hash(key)}.json"
+        t0 = time.perf_counter()
+        if path.is_file():
+            try:
+                out = load(load_artifact(path, kind)["payload"])
+                self.timings[kind] = time.perf_counter() - t0
+                return out
+            except (ConfigError, KeyError, TypeError, ValueError):
+                pass  # stale or corrupt: recompute
+        out = compute()
+        save_artifact(path, kind, dump(out), key)
+        self.timings[kind] = time.perf_counter() - t0
+        return out
+
+    # --- stages ------------------------------------------------------------------------------
+    @cached_property
+    def model(self):
+        from .model.robot import BipedModel
+        return BipedModel(self.cfg.robot)
+
+    def optimise_library(self, seed: int | None = None):
+        from .gaits import optimise_gaits
+        gcfg = self.cfg.gaits if seed is None else dataclasses.replace(self.cfg.gaits, seed=seed)
+        t0 = time.perf_counter()
+        lib = optimise_gaits(self.model, gcfg, self.progress)
+        self.timings["gaits"] = time.perf_counter() - t0
+        return lib
+
+    @cached_property
+    def library(self):
+        from .gaits import GaitLibrary, load_library
+        from .gaits.optimize import GaitOptConfig
+        t0 = time.perf_counter()
+        if self.library_path:
+            lib = load_library(self.library_path)
+        elif self.cfg.robot == RobotParams() and self.cfg.gaits == GaitOptConfig():
+            lib = load_library()
+        else:
+            key = {"robot": self.cfg.robot.to_dict(), "gaits": _asdict(self.cfg.gaits)}
+            path = self.cache / f"gait_library-{content_hash(key)}.json"
+            if path.is_file():
+                lib = GaitLibrary.load(path)
+            else:
+                lib = self.optimise_library()
+                lib.save(path)
+        if lib.robot != self.cfg.robot:
+            raise ConfigError("the gait library was made for other robot parameters than --robot gives",
+                              "library")
+        self.timings.setdefault("gaits", time.perf_counter() - t0)
+        return lib
+
+    @cached_property
+    def stride_maps(self):
+        return self.library.stride_maps(self.model, self.cfg.reduced.steps_per_step)
+
+    def exact(self, p: int, Z):
+        """WAF (17): the exact reduced map for primitive p at states Z."""
+        return self.stride_maps[p].batch(Z)
+
+    def _key(self, *extra) -> dict:
+        k = {"library": self.library.config(), "reduced": _asdict(self.cfg.reduced)}
+        for name in extra:
+            k[name] = _asdict(getattr(self.cfg, name))
+        return k
+
+    @cached_property
+    def certificate(self):
+        from .stability import Certificate, certify
+        lib = self.library
+
+        def compute():
+            maps = [(lambda Z, p=p: self.exact(p, Z).z_next) for p in range(len(lib.names))]
+            zs = [sm.fixed_point(z) for sm, z in zip(self.stride_maps, lib.fixed_points)]
+            Js = [sm.jacobian(z) for sm, z in zip(self.stride_maps, zs)]
+            return certify(maps, zs, Js, self.cfg.certificate)
+        return self._cached("certificate", self._key("certificate"), compute,
+                            lambda c: c.to_dict(), Certificate.from_dict)
+
+    @cached_property
+    def fixed_points(self) -> np.ndarray:
+        return np.array([sm.fixed_point(z) for sm, z in zip(self.stride_maps, self.library.fixed_points)])
+
+    @cached_property
+    def awaf(self):
+        from .arcs import AWAF
+        from .arcs.fit import build_awaf
+        cert = self.certificate
+        key = self._key("certificate", "fit")
+
+        def compute():
+            return build_awaf(self.exact, self.fixed_points, self.cfg.fit, R=cert.R,
+                              primitives=tuple(self.library.names), progress=self.progress)
+        return self._cached("awaf", key, compute, lambda a: a.to_dict(), AWAF.from_dict)
+
+    @cached_property
+    def nwa(self):
+        from .arcs import NWA
+        return NWA.from_exact(self.exact, self.fixed_points, tuple(self.library.names))
+
+    @cached_property
+    def waf(self):
+        from .arcs import WAF
+        return WAF(self.exact, tuple(self.library.names))
+
+    def actions(self, name: str):
+        if name not in ("nwa", "waf", "awaf"):
+            raise ConfigError(f"actions: expected nwa, waf or awaf, got {name!r}", "actions", name)
+        return getattr(self, name)
+
+    @property
+    def dwell(self) -> int:
+        return int(self.certificate.N_d)
+
+    def drift(self, sequences=None, length=None, seed=None):
+        from .experiments.drift import drift_study
+        d = self.cfg.drift
+        n, L, s = sequences or d.sequences, length or d.length, d.seed if seed is None else seed
+        if n < 1 or L < 1:
+            raise ConfigError(f"drift: --sequences and --length must be >= 1, got {n} and {L}", "drift")
+        awaf, nwa = self.awaf, self.nwa
+        t0 = time.perf_counter()
+        res = drift_study(self.exact, nwa, awaf, self.fixed_points[0], n, L, s, self.dwell,
+                          len(self.library.names))
+        self.timings["drift"] = time.perf_counter() - t0
+        return res
+
+    def plan(self, env, actions="awaf", seed=None, max_iter=None, goal_bias=None):
+        from .planning.rrt import plan as rrt_plan
+        pc = self.cfg.planner
+        cfg = dataclasses.replace(pc, seed=pc.seed if seed is None else seed,
+                                  max_iter=pc.max_iter if max_iter is None else max_iter,
+                                  goal_bias=pc.goal_bias if goal_bias is None else goal_bias,
+                                  dwell=max(pc.dwell, self.dwell))
+        model = self.actions(actions)
+        t0 = time.perf_counter()
+        out = rrt_plan(env, model, self.fixed_points[0], cfg)
+        self.timings[f"plan_{actions}"] = time.perf_counter() - t0
+        return out
+
+    def execute(self, plan, env=None, mode: str = "full"):
+        from .experiments.execute import execute_plan
+        t0 = time.perf_counter()
+        out = execute_plan(self, plan, env, mode)
+        self.timings[f"execute_{mode}"] = time.perf_counter() - t0
+        return out

@@ -1,0 +1,86 @@
+"""The shipped gait library (issue: gait primitives found by optimisation)."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from driftless.control.stride_map import StrideMap
+from driftless.gaits import GaitOptConfig, initial_guess, load_library
+from driftless.gaits.optimize import optimise_library
+
+SHOW_KEYS = {"name", "z_star", "eigenvalues", "dq1_deg", "l_m", "s_rad", "step_length_m", "speed_mps",
+             "stride_time_s", "peak_torque_nm", "min_normal_force_n", "max_friction_ratio", "max_cop_offset_m"}
+
+
+@pytest.fixture(scope="module")
+def lib():
+    return load_library()
+
+
+@pytest.fixture(scope="module")
+def maps(model, lib):
+    return lib.stride_maps(model)
+
+
+def test_fixed_point_residuals_and_stability(lib, maps):
+    for r, sm in zip(lib.reports, maps):
+        z = np.array(r.z_star)
+        assert np.max(np.abs(sm.rho(z) - z)) <= 1e-10
+        ev = np.linalg.eigvals(sm.jacobian(z))
+        assert np.max(np.abs(ev)) < 0.8
+        assert np.allclose(sorted(np.abs(ev)), sorted(np.hypot(*np.array(r.eigenvalues).T)), atol=1e-8)
+
+
+def test_feasible_along_every_orbit(lib, maps):
+    mg = 32.0 * 9.81
+    for r, sm in zip(lib.reports, maps):
+        res = sm(np.array(r.z_star))  # raises GaitFailure if any check fails
+        for step in ("left", "right"):
+            m = res.metrics[step]
+            assert m["min_normal_force"] > 0.1 * mg
+            assert m["max_friction_ratio"] <= 0.7 and m["impact_friction_ratio"] <= 0.7
+            assert m["min_clearance"] > 0 and m["min_thetadot"] > 0
+            assert m["min_stance_knee"] >= 0.02 - 1e-9 and m["max_swing_knee"] <= -0.02 + 1e-9
+
+
+def test_shared_base_and_mirror(lib, maps):
+    """R2 and R3 share the base and differ in the sign of beta: R3 = mirror(R2). Their strides are
+    the same two mirrored steps in the other order, so dq1 flips sign, the eigenvalues agree and
+    z*_3 is R2's state at its mid-stride impact."""
+    assert lib.betas[0] == 0.0 and lib.betas[2] == -lib.betas[1] != 0.0
+    r2, r3 = lib.reports[1], lib.reports[2]
+    assert r3.dq1_deg == pytest.approx(-r2.dq1_deg, abs=1e-8)
+    assert r2.dq1_deg > 0 > r3.dq1_deg
+    _, meta, _ = maps[1]._raw(np.array(r2.z_star))
+    assert np.allclose(meta[4:6], r3.z_star, atol=1e-9)
+    assert r2.spectral_radius == pytest.approx(r3.spectral_radius, abs=1e-7)
+    assert maps[0].surface.theta_plus == maps[1].surface.theta_plus == maps[2].surface.theta_plus
+
+
+def test_targets(lib):
+    r1, r2 = lib.reports[0], lib.reports[1]
+    assert abs(r1.dq1_deg) < 1e-8
+    assert r1.step_length_m == pytest.approx(0.34, abs=0.03)
+    assert r2.dq1_deg > 40.0  # target 45 deg per stride
+    assert all(r.max_cop_offset_m <= 0.15 for r in lib.reports)
+
+
+def test_show_json_contract(tmp_path):
+    r = subprocess.run([sys.executable, "-m", "driftless.cli", "gaits", "show", "--json"], capture_output=True,
+                       text=True)
+    assert r.returncode == 0, r.stderr
+    rows = json.loads(r.stdout)
+    assert [x["name"] for x in rows] == ["R1", "R2", "R3"]
+    assert all(SHOW_KEYS <= set(x) for x in rows)
+
+
+def test_short_optimisation_is_reproducible(model):
+    """Two short runs from the same seed give bit-identical results."""
+    template, z0, beta0 = initial_guess()
+    cfg = GaitOptConfig(rounds=1, recentre_every=2, seed=3, init_jitter=1e-3)
+    a = optimise_library(model, template, cfg, z0, beta0, progress=False)
+    b = optimise_library(model, template, cfg, z0, beta0, progress=False)
+    assert np.array_equal(a[0].alpha, b[0].alpha) and a[1] == b[1]

@@ -1,0 +1,84 @@
+"""Certificate, AWAF fits and the drift study on the robot's own stride maps (issue 5)."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from driftless.errors import DomainError
+from driftless.stability.dwell import dwell_bound
+
+
+def test_lyapunov_equation(pipe):
+    cert = pipe.certificate
+    for p, pc in enumerate(cert.primitives):
+        J, S = np.asarray(pc.jacobian), np.asarray(pc.S)
+        assert np.allclose(J.T @ S @ J - S, -np.eye(2), atol=1e-10)
+        assert np.all(np.linalg.eigvalsh(S) > 0)
+
+
+def test_decrease_holds_at_sampled_points_of_true_map(pipe, rng):
+    """(12) on {V_p <= c_p}, re-checked here on fresh samples of the exact stride map."""
+    cert = pipe.certificate
+    for p, pc in enumerate(cert.primitives):
+        z, S, c = np.asarray(pc.z_star), np.asarray(pc.S), pc.c
+        L = np.linalg.cholesky(np.linalg.inv(S))
+        u = rng.normal(size=(300, 2))
+        u *= (rng.random((300, 1)) ** 0.5) / np.linalg.norm(u, axis=1, keepdims=True)
+        Z = z + math.sqrt(c) * u @ L.T
+        V = np.einsum("ij,jk,ik->i", Z - z, S, Z - z)
+        Zn = pipe.exact(p, Z).z_next
+        Vn = np.einsum("ij,jk,ik->i", Zn - z, S, Zn - z)
+        assert np.all(np.isfinite(Vn))
+        assert np.all(Vn <= cert.epsilon * V + 1e-15)
+
+
+def test_dwell_time_matches_13(pipe):
+    cert = pipe.certificate
+    bound = math.log(cert.mu * cert.omega_max / cert.omega_min) / math.log(1 / cert.epsilon)
+    assert cert.dwell_bound == pytest.approx(bound, rel=1e-12)
+    assert cert.N_d == max(1, math.ceil(bound - 1e-12))
+    assert dwell_bound(cert.mu, cert.omega, cert.epsilon) == pytest.approx(bound)
+    assert cert.R >= cert.R_required
+
+
+def test_awaf_reproduces_waf_at_nodes_within_fit_error(pipe):
+    awaf = pipe.awaf
+    box = awaf.box
+    g = np.linspace(-box.radius, box.radius, 5)
+    Z = np.array([[box.center[0] + a, box.center[1] + b] for a in g for b in g])
+    errs = awaf.fit_errors()
+    for p, name in enumerate(awaf.primitives):
+        ex, ap = pipe.exact(p, Z), awaf.batch(p, Z)
+        assert ex.ok.all() and ap.ok.all()
+        e = errs[name]
+        tol = {f: 2 * max(e[f]["heldout_max"], e[f]["train_max"]) + 1e-12 for f in e}
+        assert np.max(np.abs(ap.z_next[:, 0] - ex.z_next[:, 0])) <= tol["rho1"]
+        assert np.max(np.abs(ap.dq1 - ex.dq1)) <= tol["dq1"]
+        assert np.max(np.abs(ap.l - ex.l)) <= tol["l"]
+        assert np.max(np.abs(ap.s - ex.s)) <= tol["s"]
+
+
+def test_fit_residuals_below_bounds(pipe):
+    """Held-out errors: rho to 1e-5 rad/s, dq1 and s to 1e-5 rad, l to 1e-5 m."""
+    for name, fns in pipe.awaf.fit_errors().items():
+        for fn, e in fns.items():
+            assert e["heldout_max"] < 1e-5, (name, fn, e)
+
+
+def test_outside_domain_is_an_error(pipe):
+    awaf = pipe.awaf
+    far = np.array(awaf.box.center) + 2 * awaf.box.radius
+    with pytest.raises(DomainError, match="outside"):
+        awaf.strict(0, far[None, :])
+    b = awaf.batch(0, far[None, :])
+    assert not b.ok[0]
+
+
+def test_drift_study_deterministic_and_awaf_beats_nwa(pipe):
+    a = pipe.drift(5, 20, 7).to_dict()
+    b = pipe.drift(5, 20, 7).to_dict()
+    assert json.dumps(a, sort_keys=True) == json.dumps(b, sort_keys=True)
+    assert set(a) >= {"nwa", "awaf", "sequences", "length", "seed"}
+    assert a["awaf"]["mean_m"] * 50 < a["nwa"]["mean_m"]
