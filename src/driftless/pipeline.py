@@ -112,6 +112,14 @@ def _asdict(obj) -> dict:
         k: (list(v) if isinstance(v, tuple) else v) for k, v in dataclasses.asdict(obj).items()}
 
 
+STAGE_VERSION = 2  # bump when a stage's computation changes, so cached artifacts are recomputed
+
+
+def _mask(arc, keep):
+    from .arcs.base import ArcBatch
+    return ArcBatch(arc.z_next, arc.dq1, arc.l, arc.s, arc.ok & keep)
+
+
 class Pipeline:
     """Runs and caches the stages for one configuration."""
 
@@ -192,7 +200,9 @@ class Pipeline:
         return self.stride_maps[p].batch(Z)
 
     def _key(self, *extra) -> dict:
-        k = {"library": self.library.config(), "reduced": _asdict(self.cfg.reduced)}
+        from . import __version__
+        k = {"driftless": __version__, "stage_version": STAGE_VERSION, "library": self.library.config(),
+             "reduced": _asdict(self.cfg.reduced)}
         for name in extra:
             k[name] = _asdict(getattr(self.cfg, name))
         return k
@@ -215,16 +225,51 @@ class Pipeline:
         return np.array([sm.fixed_point(z) for sm, z in zip(self.stride_maps, self.library.fixed_points)])
 
     @cached_property
-    def awaf(self):
-        from .arcs import AWAF
-        from .arcs.fit import build_awaf
-        cert = self.certificate
-        key = self._key("certificate", "fit")
+    def awaf_info(self) -> dict:
+        """The AWAF artifact: fits, mesh nodes dropped because the robot falls there, M-bar check."""
+        from .arcs.box import Box
+        from .arcs.fit import fit_awaf
+        from .arcs.mesh import Mesh, sample_mesh
+        cert, fc, names = self.certificate, self.cfg.fit, tuple(self.library.names)
 
         def compute():
-            return build_awaf(self.exact, self.fixed_points, self.cfg.fit, R=cert.R,
-                              primitives=tuple(self.library.names), progress=self.progress)
-        return self._cached("awaf", key, compute, lambda a: a.to_dict(), AWAF.from_dict)
+            box = Box(tuple(self.fixed_points.mean(axis=0)), cert.R)
+            mesh = Mesh(box, fc.mesh_n)
+            values = sample_mesh(self.exact, mesh, names, self.progress, fc.workers)
+            self._check_mbar_feasible(cert)
+            falls = {n: int(np.sum(~v.ok)) for n, v in zip(names, values.nodes)}
+            keep_n, keep_c = self._near_mbar(cert, mesh.nodes, mesh), self._near_mbar(cert, mesh.check, mesh)
+            values = dataclasses.replace(values, nodes=tuple(_mask(v, keep_n) for v in values.nodes),
+                                         check=tuple(_mask(v, keep_c) for v in values.check))
+            return {"awaf": fit_awaf(values, fc).to_dict(), "falls_at_nodes": falls,
+                    "nodes_in_fit": {n: int(np.sum(v.ok)) for n, v in zip(names, values.nodes)},
+                    "mesh_nodes": fc.mesh_n ** 2, "mbar_feasible": True}
+        return self._cached("awaf", self._key("certificate", "fit"), compute, lambda d: d, lambda d: d)
+
+    @cached_property
+    def awaf(self):
+        from .arcs import AWAF
+        return AWAF.from_dict(self.awaf_info["awaf"])
+
+    @staticmethod
+    def _near_mbar(cert, Z, mesh) -> np.ndarray:
+        """Points of the mesh within one mesh spacing of M-bar(kappa): Theorem 1 confines the
+        reduced state to M-bar, so the fit needs (and gets) accuracy there (paper, Section IV-C)."""
+        h = 2 * mesh.box.radius / (mesh.n - 1)
+        offs = h * np.array([[a, b] for a in (-1, 0, 1) for b in (-1, 0, 1)])
+        return np.any([cert.in_Mbar(Z + o) for o in offs], axis=0)
+
+    def _check_mbar_feasible(self, cert, n: int = 90):
+        """The trapping set M-bar(kappa) must lie where every rho_p is defined (the mesh may drop
+        nodes of B_R outside it, never inside)."""
+        pts = [cert.boundary(p, "M", n) for p in range(len(cert.primitives))] + [self.fixed_points]
+        Z = np.vstack(pts)
+        for p, name in enumerate(self.library.names):
+            ok = self.exact(p, Z).ok
+            if not ok.all():
+                z = Z[np.flatnonzero(~ok)[0]]
+                raise DriftlessError(f"{name}: the robot falls at z = ({z[0]:.5g}, {z[1]:.5g}) inside the "
+                                     f"trapping set M-bar(kappa = {cert.kappa:g}); choose a smaller kappa")
 
     @cached_property
     def nwa(self):
@@ -235,6 +280,15 @@ class Pipeline:
     def waf(self):
         from .arcs import WAF
         return WAF(self.exact, tuple(self.library.names))
+
+    def with_fit(self, fit) -> "Pipeline":
+        """The same pipeline with other AWAF fit settings (shares the cache)."""
+        cfg = RunConfig({**self.cfg.sections, "fit": fit})
+        other = Pipeline(cfg, self.library_path, self.cache, self.progress)
+        for name in ("library", "model", "stride_maps", "certificate", "fixed_points"):
+            if name in self.__dict__:
+                other.__dict__[name] = self.__dict__[name]
+        return other
 
     def actions(self, name: str):
         if name not in ("nwa", "waf", "awaf"):

@@ -4,17 +4,18 @@ import numpy as np
 import pytest
 
 from driftless.arcs.box import Box
-from driftless.arcs.fit import FitConfig, build_awaf, fit_awaf
+from driftless.arcs.fit import PAPER_FIT, FitConfig, build_awaf, fit_awaf
 from driftless.arcs.mesh import Mesh, sample_mesh
 from driftless.arcs.synthetic import AnalyticArcs
 from driftless.errors import ConfigError, DriftlessError
 
 
-def test_defaults_are_the_papers():
+def test_defaults_and_the_papers_mode():
     c = FitConfig()
     c.validate()
-    assert (c.mesh_n ** 2, c.R, c.basis, c.degrees, c.workers) == (400, 0.05, "monomial", (3, 6, 3, 5), 1)
+    assert (c.mesh_n ** 2, c.R, c.basis, c.degrees, c.workers) == (400, 0.05, "chebyshev", (8, 12, 10, 12), 1)
     assert FitConfig.from_dict(c.to_dict()) == c
+    assert (PAPER_FIT.basis, PAPER_FIT.degrees) == ("monomial", (3, 6, 3, 5))
 
 
 @pytest.mark.parametrize("field, value", [
@@ -48,19 +49,23 @@ def test_fit_uses_the_configured_degrees_and_basis(mesh_values):
     assert awaf.fits[0][3].heldout_max > 1e-5
 
 
-def test_fit_refuses_a_mesh_where_the_robot_falls():
+def test_fit_refuses_or_drops_mesh_nodes_where_the_robot_falls():
     box = Box((2.2, 0.78), 0.05)
     falls = AnalyticArcs(fall_radius=0.045)
-    mv = sample_mesh(falls, Mesh(box, 6), ("R1", "R2", "R3"), progress=False)
-    with pytest.raises(DriftlessError, match=r"R1: the exact map fails at 20 mesh nodes.*shrink R"):
-        fit_awaf(mv)
+    mv = sample_mesh(falls, Mesh(box, 10), ("R1", "R2", "R3"), progress=False)
+    with pytest.raises(DriftlessError, match=r"R1: the exact map fails at \d+ mesh nodes.*shrink R"):
+        fit_awaf(mv, FitConfig(mesh_n=10, basis="monomial", degrees=(3, 6, 3, 5), infeasible="error"))
+    awaf = fit_awaf(mv, FitConfig(mesh_n=10, basis="monomial", degrees=(3, 6, 3, 5), infeasible="drop"))
+    inner = np.array([[2.21, 0.79], [2.19, 0.775]])
+    exact = falls(0, inner)
+    assert np.allclose(awaf.batch(0, inner).l, exact.l, atol=1e-4)
 
 
 def test_build_awaf_centres_the_box_on_the_fixed_points():
     exact = AnalyticArcs(fixed_points=((2.20, 0.78), (2.24, 0.80), (2.18, 0.76)))
-    awaf = build_awaf(exact, exact.fixed_points, FitConfig(mesh_n=8), progress=False)
+    awaf = build_awaf(exact, exact.fixed_points, FitConfig(mesh_n=8, basis="monomial", degrees=(3, 6, 3, 5)), progress=False)
     assert np.allclose(awaf.box.center, np.mean(exact.fixed_points, axis=0)) and awaf.box.radius == 0.05
-    smaller = build_awaf(exact, exact.fixed_points, FitConfig(mesh_n=8), R=0.04, progress=False)
+    smaller = build_awaf(exact, exact.fixed_points, FitConfig(mesh_n=8, basis="monomial", degrees=(3, 6, 3, 5)), R=0.04, progress=False)
     assert smaller.box.radius == 0.04
     with pytest.raises(ConfigError, match="does not contain every fixed point"):
-        build_awaf(exact, exact.fixed_points, FitConfig(mesh_n=8), R=0.02, progress=False)
+        build_awaf(exact, exact.fixed_points, FitConfig(mesh_n=8, basis="monomial", degrees=(3, 6, 3, 5)), R=0.02, progress=False)

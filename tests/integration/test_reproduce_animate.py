@@ -15,7 +15,8 @@ n_check_samples = 400
 n_set_samples = 2000
 bisection_iters = 6
 [fit]
-mesh_n = 10
+mesh_n = 12
+degrees = [4, 6, 5, 6]
 [drift]
 sequences = 4
 length = 12

@@ -26,9 +26,10 @@ class FitConfig:
 
     mesh_n: int = 20
     R: float = 0.05
-    basis: str = "monomial"
-    degrees: tuple[int, int, int, int] = (3, 6, 3, 5)
+    basis: str = "chebyshev"  # "monomial" with degrees (3, 6, 3, 5) is the paper's mode
+    degrees: tuple[int, int, int, int] = (8, 12, 10, 12)
     workers: int = 1
+    infeasible: str = "drop"  # mesh nodes where the robot falls: "drop" them from the fit, or "error"
 
     def validate(self, prefix: str = ""):
         def bad(name, expected):
@@ -53,6 +54,8 @@ class FitConfig:
                       f"{self.mesh_n}x{self.mesh_n} mesh can determine")
         if not is_int(self.workers) or self.workers < 1:
             raise bad("workers", "an integer >= 1")
+        if self.infeasible not in ("drop", "error"):
+            raise bad("infeasible", "'drop' or 'error'")
 
     def to_dict(self) -> dict:
         return {k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(self).items()}
@@ -62,18 +65,28 @@ class FitConfig:
         return load_dataclass(cls, data)
 
 
+PAPER_FIT = FitConfig(basis="monomial", degrees=(3, 6, 3, 5))  # the paper's degrees, Section V-A
+
+
 def fit_awaf(mesh_values: MeshValues, config: FitConfig = FitConfig()) -> AWAF:
     """Least-squares AWAF (18) from the exact values (17) at the mesh nodes, with the held-out
-    residuals at the check points in each fit. DriftlessError if the map fell at any point."""
+    residuals at the check points in each fit.
+
+    Where the robot falls at a node (a corner of B_R can lie outside the map's domain while the
+    trapping set M-bar of Theorem 1 does not), ``config.infeasible == "drop"`` leaves the node out of
+    the fit; ``"error"`` raises DriftlessError. The caller checks that M-bar lies where the map is
+    defined (``Pipeline.awaf``)."""
     config.validate()
     mesh = mesh_values.mesh
     degree = dict(zip(FUNCTIONS, (config.degrees[0], *config.degrees)))
     fits = []
     for name, nodes, check in zip(mesh_values.primitives, mesh_values.nodes, mesh_values.check):
-        _require_ok(name, nodes, mesh.nodes, "nodes", mesh.box)
-        _require_ok(name, check, mesh.check, "check points", mesh.box)
-        fits.append(tuple(fit_poly(mesh.nodes, _values(nodes, fn), basis=config.basis, degree=degree[fn],
-                                   box=mesh.box, Z_check=mesh.check, y_check=_values(check, fn))
+        if config.infeasible == "error":
+            _require_ok(name, nodes, mesh.nodes, "nodes", mesh.box)
+            _require_ok(name, check, mesh.check, "check points", mesh.box)
+        a, b = nodes.ok, check.ok
+        fits.append(tuple(fit_poly(mesh.nodes[a], _values(nodes, fn)[a], basis=config.basis, degree=degree[fn],
+                                   box=mesh.box, Z_check=mesh.check[b], y_check=_values(check, fn)[b])
                           for fn in FUNCTIONS))
     return AWAF(mesh_values.primitives, tuple(fits))
 

@@ -30,6 +30,8 @@ class Limits:
     friction: float = 0.7  # mu_s, for stance forces and the impact impulse
     min_normal_force: float = 0.0  # N; > this along the whole step
     min_clearance: float = 0.0  # m; swing toe above this between lift-off and touchdown
+    min_thetadot: float = 0.1  # rad/s; below it the robot stalls at mid-stance: a fall (the map is
+    # singular there: yaw and time grow without bound as theta' -> 0)
 
 
 @dataclass(frozen=True)
@@ -124,9 +126,10 @@ class StrideMap:
         lim = self.limits
         for k, name in enumerate(("left", "right")):
             d = metrics[name]
-            if not d["finite"] or d["min_thetadot"] <= 0:
-                raise GaitFailure("theta_monotonic", f"{name} step: theta stops increasing "
-                                  f"(min theta' = {d['min_thetadot']:.3g} rad/s)", step=k)
+            if not d["finite"] or d["min_thetadot"] <= lim.min_thetadot:
+                raise GaitFailure("theta_monotonic", f"{name} step: theta nearly stops increasing "
+                                  f"(min theta' = {d['min_thetadot']:.3g} rad/s <= {lim.min_thetadot})",
+                                  step=k)
             if d["impact_normal_impulse"] <= 0:
                 raise GaitFailure("impact_friction", f"{name} step: impact impulse pulls the toe "
                                   f"down ({d['impact_normal_impulse']:.3g} N s)", step=k)

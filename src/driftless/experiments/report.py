@@ -6,6 +6,7 @@ the paper's numbers are quoted beside ours for comparison only.
 
 from __future__ import annotations
 
+import dataclasses
 import html
 import platform
 import time
@@ -146,15 +147,23 @@ def reproduce(pipe, out_dir: str | Path, env_path: str | Path, log=print) -> Pat
     rep.h("Table I: final drift error of NWA and AWAF predictions")
     rep.p(f"{d['sequences']} sequences of {d['length']} strides drawn uniformly from {list(lib.names)}, seed "
           f"{d['seed']}, dwell {d['dwell']}; truth = the exact reduced map (WAF chain).")
+    from ..arcs.fit import PAPER_FIT
+    paper_mode = pipe.with_fit(dataclasses.replace(PAPER_FIT, mesh_n=fc.mesh_n))
+    dp = paper_mode.drift(dc.sequences, dc.length, dc.seed).to_dict()
+    pipe.timings["drift_paper_degrees"] = paper_mode.timings.get("drift", 0.0)
+    stats = ("mean_m", "std_m", "min_m", "max_m")
     rep.table(["method", "mean [m]", "std [m]", "min [m]", "max [m]", "paper mean", "paper std", "paper min",
                "paper max"],
-              [[m.upper()] + [f"{d[m][k]:.4g}" for k in ("mean_m", "std_m", "min_m", "max_m")] +
-               list(PAPER_TABLE_I[m]) for m in ("nwa", "awaf")])
+              [["NWA"] + [f"{d['nwa'][k]:.4g}" for k in stats] + list(PAPER_TABLE_I["nwa"]),
+               [f"AWAF ({fc.basis}, degrees {tuple(fc.degrees)})"] + [f"{d['awaf'][k]:.4g}" for k in stats]
+               + list(PAPER_TABLE_I["awaf"]),
+               ["AWAF (paper's mode: monomial, degrees (3, 6, 3, 5))"] + [f"{dp['awaf'][k]:.4g}" for k in stats]
+               + list(PAPER_TABLE_I["awaf"])])
     plot_drift(res, 0, out / "fig4.png")
     rep.img("fig4.png", "Fig. 4: drift of NWA (blue) and AWAF (red) predictions along one sequence")
 
-    log("[5/6] planning in the fig5 environment (AWAF and NWA)")
     env = load_environment(env_path)
+    log(f"[5/6] planning in the '{env.name}' environment (AWAF and NWA)")
     rep.h(f"Planning and execution: environment '{env.name}'")
     rows, plans = [], {}
     for name in ("awaf", "nwa"):

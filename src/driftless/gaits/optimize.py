@@ -43,12 +43,14 @@ class GaitOptConfig:
     min_toe_distance_m: float = 0.08
     max_cop_m: float = 0.15
     min_thetadot: float = 0.3  # rad/s along the whole step: a margin against falling back
-    domain_margin: float = 0.03  # the stride must stay feasible at z* + (+-d, +-d) (room for B_R)
+    # continuation: the stride must stay feasible at z* + (+-d, +-d) (room for B_R), with d raised
+    # stage by stage; ``rounds`` trust-region rounds per stage
+    domain_margin: tuple[float, ...] = (0.03, 0.05)
     cop_weight: float = 1.0
     turn_weight: float = 10.0
     box: float = 0.08
     recentre_every: int = 10
-    rounds: int = 14
+    rounds: tuple[int, ...] = (14, 20)
     steps_per_step: int = 40
     seed: int = 0
     init_jitter: float = 0.0  # std of a seeded perturbation of the start point
@@ -62,9 +64,15 @@ class GaitOptConfig:
         for n in ("step_length_m", "box", "max_friction", "max_spectral_radius"):
             if not getattr(self, n) > 0:
                 raise ConfigError(f"{prefix}{n}: must be positive", prefix + n, getattr(self, n))
-        for n in ("rounds", "recentre_every", "steps_per_step"):
+        for n in ("recentre_every", "steps_per_step"):
             if getattr(self, n) < 1:
                 raise ConfigError(f"{prefix}{n}: must be >= 1", prefix + n, getattr(self, n))
+        if len(self.rounds) != len(self.domain_margin) or min(self.rounds, default=0) < 1:
+            raise ConfigError(f"{prefix}rounds: one count >= 1 per domain_margin stage, got {self.rounds}",
+                              prefix + "rounds", self.rounds)
+        if min(self.domain_margin) < 0:
+            raise ConfigError(f"{prefix}domain_margin: must be >= 0, got {self.domain_margin}",
+                              prefix + "domain_margin", self.domain_margin)
 
 
 def solve_theta_minus(model: BipedModel, qa: np.ndarray, guess: float) -> float:
@@ -103,8 +111,8 @@ class _Evaluation:
 class GaitProblem:
     """Cost and constraints of the joint optimisation, cached per decision vector."""
 
-    def __init__(self, model: BipedModel, template: GaitParams, cfg: GaitOptConfig, z0):
-        self.model, self.template, self.cfg = model, template, cfg
+    def __init__(self, model: BipedModel, template: GaitParams, cfg: GaitOptConfig, z0, margin: float = 0.0):
+        self.model, self.template, self.cfg, self.margin = model, template, cfg, margin
         self.M = template.degree
         mags = sorted({abs(t) for t in cfg.turn_deg if t != 0})
         self.beta_index = {m: i for i, m in enumerate(mags)}
@@ -193,7 +201,7 @@ class GaitProblem:
         """Feasibility at the corners of the box z* +- domain_margin: theta' > 0.05 rad/s,
         F_z > 5% of m g, friction below the limit (a gait whose map is defined only at its fixed
         point leaves no room for the certificate and the AWAF mesh)."""
-        d = self.cfg.domain_margin
+        d = self.margin
         th, fz, fr = np.inf, np.inf, -np.inf
         for c in ((d, d), (d, -d), (-d, d), (-d, -d)):
             r = sm.evaluate(z + np.array(c), check=False)
@@ -204,47 +212,60 @@ class GaitProblem:
         return [th - 0.05, fz / mg - 0.05, self.cfg.max_friction + 0.1 - fr]
 
 
-def optimise_library(model: BipedModel, template: GaitParams, cfg: GaitOptConfig, z0,
-                     beta0: float = 0.1, progress: bool = True):
-    """Run the boxed, re-centred SLSQP; returns (base gait, betas per primitive, history)."""
-    cfg.validate()
-    prob = GaitProblem(model, template, cfg, z0)
-    nb = len(prob.beta_index)
-    v = np.concatenate([template.alpha[:, 1:].ravel(), np.full(nb, beta0)])
-    if cfg.init_jitter > 0:
-        rng = np.random.default_rng(cfg.seed)
-        v[: 7 * prob.M] += cfg.init_jitter * rng.standard_normal(7 * prob.M)
-    history = []
-    rounds = range(cfg.rounds)
-    if progress:
-        from tqdm import tqdm
-        rounds = tqdm(rounds, desc="gait optimisation", unit="round")
+def _trust_region(prob: GaitProblem, v, nb: int, n_rounds: int, cfg: GaitOptConfig, history: list, bar):
     box = cfg.box
-    for _ in rounds:
+    for _ in range(n_rounds):
         lo, hi = v - box, v + box
         lo[-nb:] = np.maximum(lo[-nb:], 0.0)
         res = minimize(lambda x: prob.evaluate(x).cost, v, method="SLSQP", bounds=list(zip(lo, hi)),
                        constraints=[{"type": "ineq", "fun": lambda x: prob.evaluate(x).cons}],
                        options={"maxiter": cfg.recentre_every, "ftol": 1e-9, "eps": 1e-6})
         prob.evaluate(res.x)
-        # trust region: move to the best point SLSQP visited (feasible and cheapest, else least
-        # violating in total) and grow the box; if it found nothing better, stay and shrink the box
+        # move to the best point SLSQP visited (feasible and cheapest, else least violating in
+        # total) and grow the box; if it found nothing better, stay and shrink the box
         best = prob.best[1]
         if not np.array_equal(best, v):
             v, box = best, min(cfg.box, 1.5 * box)
         else:
             box *= 0.5
         cur = prob.evaluate(v)
-        history.append({"cost": cur.cost, "feasible": cur.ok, "turn_deg": [float(t) for t in cur.turn_deg],
-                        "worst_constraint": float(cur.cons.min()), "box": box})
-        if progress:
-            rounds.set_postfix(cost=f"{cur.cost:.3f}", feasible=cur.ok)
-    ev = prob.evaluate(v)
-    if not ev.ok:
-        worst = int(np.argmin(ev.cons))
-        raise DriftlessError(f"gait optimisation found no feasible library (worst constraint "
-                             f"{prob.cons_names[worst]} = {ev.cons[worst]:.3g}); try more rounds or a "
-                             "smaller turn target")
+        history.append({"margin": prob.margin, "cost": cur.cost, "feasible": cur.ok,
+                        "turn_deg": [float(t) for t in cur.turn_deg], "worst_constraint": float(cur.cons.min()),
+                        "box": box})
+        if bar is not None:
+            bar.update()
+            bar.set_postfix(cost=f"{cur.cost:.3f}", feasible=cur.ok, margin=prob.margin)
+    return v
+
+
+def optimise_library(model: BipedModel, template: GaitParams, cfg: GaitOptConfig, z0,
+                     beta0: float = 0.1, progress: bool = True):
+    """Run the boxed, re-centred SLSQP for each domain-margin stage; returns (base gait, betas per
+    primitive, fixed points, history)."""
+    cfg.validate()
+    nb = len({abs(t) for t in cfg.turn_deg if t != 0})
+    v = np.concatenate([template.alpha[:, 1:].ravel(), np.full(nb, beta0)])
+    if cfg.init_jitter > 0:
+        rng = np.random.default_rng(cfg.seed)
+        v[: 7 * template.degree] += cfg.init_jitter * rng.standard_normal(7 * template.degree)
+    history = []
+    bar = None
+    if progress:
+        from tqdm import tqdm
+        bar = tqdm(total=sum(cfg.rounds), desc="gait optimisation", unit="round")
+    z = np.asarray(z0, float)
+    for margin, n_rounds in zip(cfg.domain_margin, cfg.rounds):
+        prob = GaitProblem(model, template, cfg, z, margin)
+        v = _trust_region(prob, v, nb, n_rounds, cfg, history, bar)
+        ev = prob.evaluate(v)
+        if not ev.ok:
+            worst = int(np.argmin(ev.cons))
+            raise DriftlessError(f"gait optimisation found no feasible library at domain margin {margin} "
+                                 f"(worst constraint {prob.cons_names[worst]} = {ev.cons[worst]:.3g}); try "
+                                 "more rounds or a smaller turn target")
+        z = np.array(ev.z[0])
+    if bar is not None:
+        bar.close()
     tail, betas = prob.split(v)
     base = make_base(model, template, tail)
     return base, [prob.beta_of(p, betas) for p in range(len(cfg.names))], ev.z, history
