@@ -49,3 +49,26 @@ def compile_functions(name: str, functions: list[ca.Function], flags=("-O2",)) -
             shutil.copyfile(out, part)
             os.replace(part, lib)
     return {f.name(): ca.external(f.name(), str(lib)) for f in functions}
+
+
+class FastCall:
+    """Low-overhead calls of a CasADi function through preallocated numpy buffers (~5 us instead of
+    ~50-100 us per call from Python). Returns the output buffers themselves: copy to keep them."""
+
+    def __init__(self, f: ca.Function):
+        import numpy as np
+        self.f = f
+        self.args = [np.zeros(f.nnz_in(i)) for i in range(f.n_in())]
+        self.res = [np.zeros(f.nnz_out(i)) for i in range(f.n_out())]
+        self.shapes = [(f.size1_out(i), f.size2_out(i)) for i in range(f.n_out())]
+        self._buf, self._eval = f.buffer()
+        for i, a in enumerate(self.args):
+            self._buf.set_arg(i, memoryview(a))
+        for i, r in enumerate(self.res):
+            self._buf.set_res(i, memoryview(r))
+
+    def __call__(self, *inputs):
+        for a, v in zip(self.args, inputs):
+            a[:] = v
+        self._eval()
+        return self.res

@@ -93,10 +93,11 @@ class IOLinearizingController:
 def compiled_dynamics(model, outputs: StepOutputs, hc_on: float, kp: float = 0.0, kd: float = 0.0):
     """The same closed loop as IOLinearizingController, compiled (``closed_loop.py``)."""
     from .closed_loop import compiled_closed_loop
-    f = compiled_closed_loop(model, outputs.gait.degree)
+    from .codegen import FastCall
+    f = FastCall(compiled_closed_loop(model, outputs.gait.degree))
     P = outputs.path_params()
 
     def dyn(x):
         xd, grf, u, _ = f(x, P, hc_on, kp, kd)
-        return np.array(xd).ravel()[9:], np.array(u).ravel(), np.array(grf).ravel()
+        return xd[9:].copy(), u.copy(), grf.copy()
     return dyn

@@ -17,7 +17,7 @@ import numpy as np
 from ..arcs.base import ArcBatch
 from ..errors import GaitFailure
 from ..model.robot import BipedModel
-from .codegen import compile_functions
+from .codegen import FastCall, compile_functions
 from .gait import GaitParams
 from .surface import Surface, build_surface, stride_displacement
 from .zero_dynamics import DIAG_NAMES, stride_function
@@ -78,7 +78,7 @@ class StrideMap:
         self.surface: Surface = surface or build_surface(model, gait)
         n1 = max(2, int(round(steps_per_step * gait.corr_frac)))
         n2 = max(2, steps_per_step - n1)
-        self._f = _compiled(model, gait.degree, n1, n2)
+        self._f = FastCall(_compiled(model, gait.degree, n1, n2))
         s = self.surface
         th_c = s.theta_plus + gait.corr_frac * (s.theta_minus - s.theta_plus)
         self.G = np.concatenate([gait.alpha.ravel(order="F"), [s.theta_plus, s.theta_minus, th_c],
@@ -86,8 +86,8 @@ class StrideMap:
 
     # --- raw evaluation ------------------------------------------------------------------------
     def _raw(self, z):
-        zn, meta, diag = self._f(np.asarray(z, float), self.G)
-        return np.array(zn).ravel(), np.array(meta).ravel(), np.array(diag)
+        zn, meta, diag = self._f(z, self.G)
+        return zn.copy(), meta.copy(), diag.reshape(self._f.shapes[2], order="F")
 
     def rho(self, z) -> np.ndarray:
         """rho_p(z) of (15), without feasibility checks (for Jacobians and Newton)."""

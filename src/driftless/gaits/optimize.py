@@ -45,12 +45,12 @@ class GaitOptConfig:
     min_thetadot: float = 0.3  # rad/s along the whole step: a margin against falling back
     # continuation: the stride must stay feasible at z* + (+-d, +-d) (room for B_R), with d raised
     # stage by stage; ``rounds`` trust-region rounds per stage
-    domain_margin: tuple[float, ...] = (0.03, 0.05)
+    domain_margin: tuple[float, ...] = (0.03, 0.05, 0.06)
     cop_weight: float = 1.0
     turn_weight: float = 10.0
     box: float = 0.08
     recentre_every: int = 10
-    rounds: tuple[int, ...] = (14, 20)
+    rounds: tuple[int, ...] = (14, 20, 20)
     steps_per_step: int = 40
     seed: int = 0
     init_jitter: float = 0.0  # std of a seeded perturbation of the start point
@@ -116,7 +116,8 @@ class GaitProblem:
         self.M = template.degree
         mags = sorted({abs(t) for t in cfg.turn_deg if t != 0})
         self.beta_index = {m: i for i, m in enumerate(mags)}
-        self.z = [np.asarray(z0, float).copy() for _ in cfg.names]
+        self.z0 = np.asarray(z0, float).copy()
+        self.z = [self.z0.copy() for _ in cfg.names]
         self._cache: dict = {}
         self.best: tuple | None = None  # (merit, v) of the best point evaluated so far
         per = ["spectral_radius", "normal_force", "friction", "impact_friction", "clearance", "stance_knee",
@@ -152,7 +153,7 @@ class GaitProblem:
             for p, name in enumerate(cfg.names):
                 g = base.with_beta(self.beta_of(p, betas), name)
                 sm = StrideMap(self.model, g, cfg.steps_per_step, surface=surf)
-                z = sm.fixed_point(self.z[p], tol=1e-11)
+                z = self._fixed_point(sm, p)
                 r = sm.evaluate(z, check=False)
                 rho = np.max(np.abs(np.linalg.eigvals(sm.jacobian(z))))
                 L, R = r.metrics["left"], r.metrics["right"]
@@ -192,10 +193,18 @@ class GaitProblem:
         merit = (0, ev.cost) if ev.ok else (1, float(np.sum(np.maximum(0.0, -ev.cons))))
         if self.best is None or merit < self.best[0]:
             self.best = (merit, np.array(v, copy=True))
-        if len(self._cache) > 4096:
+        if len(self._cache) > 50000:
             self._cache.clear()
         return ev
 
+
+    def _fixed_point(self, sm, p):
+        """Newton from the last fixed point found, else from the start point (so that a point's
+        evaluation does not depend on which points were evaluated before it, as far as possible)."""
+        try:
+            return sm.fixed_point(self.z[p], tol=1e-11)
+        except (GaitFailure, np.linalg.LinAlgError):
+            return sm.fixed_point(self.z0, tol=1e-11)
 
     def _margin(self, sm, z, mg) -> list:
         """Feasibility at the corners of the box z* +- domain_margin: theta' > 0.05 rad/s,
