@@ -312,6 +312,29 @@ class Pipeline:
         self.timings["drift"] = time.perf_counter() - t0
         return res
 
+    @cached_property
+    def sway_margin(self) -> float:
+        """Largest distance of the CoM from the chord of its stride (lateral sway), over the
+        primitives' orbits on the full-order model. The planner checks straight segments between
+        stride endpoints (Section V-B); inflating the obstacles by this much more keeps the
+        executed, swaying CoM path clear as well."""
+        from .control.full_order import FullOrderModel
+        fo = FullOrderModel(self.model, n_samples=25)
+        worst = 0.0
+        for g, z in zip(self.library.gaits, self.fixed_points):
+            o = fo.stride(g, fo.initial_state(g, z))
+            a, b = o.com_start[:2], o.com_end[:2]
+            d = (b - a) / np.linalg.norm(b - a)
+            for frame, rec in o.records:
+                for q in rec.q:
+                    c = frame.point(self.model.com(q))[:2] - a
+                    worst = max(worst, abs(d[0] * c[1] - d[1] * c[0]))
+        return float(worst)
+
+    def planning_environment(self, env):
+        """``env`` with its obstacles inflated by the robot radius plus the CoM sway."""
+        return dataclasses.replace(env, robot_radius=env.robot_radius + self.sway_margin)
+
     def plan(self, env, actions="awaf", seed=None, max_iter=None, goal_bias=None):
         from .planning.rrt import plan as rrt_plan
         pc = self.cfg.planner
@@ -321,7 +344,7 @@ class Pipeline:
                                   dwell=max(pc.dwell, self.dwell))
         model = self.actions(actions)
         t0 = time.perf_counter()
-        out = rrt_plan(env, model, self.fixed_points[0], cfg)
+        out = rrt_plan(self.planning_environment(env), model, self.fixed_points[0], cfg)
         self.timings[f"plan_{actions}"] = time.perf_counter() - t0
         return out
 

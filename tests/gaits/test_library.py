@@ -81,6 +81,7 @@ def test_short_optimisation_is_reproducible(model):
     """Two short runs from the same seed give bit-identical results."""
     template, z0, beta0 = initial_guess()
     cfg = GaitOptConfig(rounds=(1,), domain_margin=(0.03,), recentre_every=2, seed=3, init_jitter=1e-3)
-    a = optimise_library(model, template, cfg, z0, beta0, progress=False)
-    b = optimise_library(model, template, cfg, z0, beta0, progress=False)
-    assert np.array_equal(a[0].alpha, b[0].alpha) and a[1] == b[1]
+    a = optimise_library(model, template, cfg, z0, beta0, progress=False, require_feasible=False)
+    b = optimise_library(model, template, cfg, z0, beta0, progress=False, require_feasible=False)
+    assert np.array_equal(a[0].alpha, b[0].alpha) and a[1] == b[1] and a[3] == b[3]
+    assert not np.array_equal(a[0].alpha[:, 1:], template.alpha[:, 1:])  # it did move

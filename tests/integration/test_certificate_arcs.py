@@ -44,17 +44,20 @@ def test_dwell_time_matches_13(pipe):
 
 
 def test_awaf_reproduces_waf_at_nodes_within_fit_error(pipe):
-    awaf = pipe.awaf
-    box = awaf.box
-    g = np.linspace(-box.radius, box.radius, 5)
-    Z = np.array([[box.center[0] + a, box.center[1] + b] for a in g for b in g])
+    """At the mesh nodes in M-bar (where Theorem 1 keeps z and the fit is made) AWAF equals the
+    exact map to within the fit's own residual."""
+    from driftless.arcs import Mesh
+    awaf, cert = pipe.awaf, pipe.certificate
+    nodes = Mesh(awaf.box, pipe.cfg.fit.mesh_n).nodes
+    Z = nodes[cert.in_Mbar(nodes)]
+    assert len(Z) > 50
     errs = awaf.fit_errors()
     for p, name in enumerate(awaf.primitives):
         ex, ap = pipe.exact(p, Z), awaf.batch(p, Z)
         assert ex.ok.all() and ap.ok.all()
-        e = errs[name]
-        tol = {f: 2 * max(e[f]["heldout_max"], e[f]["train_max"]) + 1e-12 for f in e}
+        tol = {f: e["train_max"] * (1 + 1e-6) + 1e-12 for f, e in errs[name].items()}
         assert np.max(np.abs(ap.z_next[:, 0] - ex.z_next[:, 0])) <= tol["rho1"]
+        assert np.max(np.abs(ap.z_next[:, 1] - ex.z_next[:, 1])) <= tol["rho2"]
         assert np.max(np.abs(ap.dq1 - ex.dq1)) <= tol["dq1"]
         assert np.max(np.abs(ap.l - ex.l)) <= tol["l"]
         assert np.max(np.abs(ap.s - ex.s)) <= tol["s"]

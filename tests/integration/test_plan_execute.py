@@ -87,7 +87,7 @@ def test_cli_plan_and_execute_contracts(tmp_path, pipe):
     (('type = "polygon"', 'type = "hexagon"'), "type"),
     (("x = 5.0", "x = 50.0"), "goal"),
     (("x = 0.0\ny = 0.0", "x = 2.3\ny = 0.0"), "start"),
-    (("[goal]\n", ""), "goal"),
+    (("[goal]\nx = 5.0\ny = 1.5\ntolerance = 0.5\n", ""), "goal"),
 ])
 def test_cli_bad_environment_exit_2(tmp_path, edit, word):
     env = tmp_path / "bad.toml"

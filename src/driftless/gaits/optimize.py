@@ -248,7 +248,7 @@ def _trust_region(prob: GaitProblem, v, nb: int, n_rounds: int, cfg: GaitOptConf
 
 
 def optimise_library(model: BipedModel, template: GaitParams, cfg: GaitOptConfig, z0,
-                     beta0: float = 0.1, progress: bool = True):
+                     beta0: float = 0.1, progress: bool = True, require_feasible: bool = True):
     """Run the boxed, re-centred SLSQP for each domain-margin stage; returns (base gait, betas per
     primitive, fixed points, history)."""
     cfg.validate()
@@ -267,12 +267,12 @@ def optimise_library(model: BipedModel, template: GaitParams, cfg: GaitOptConfig
         prob = GaitProblem(model, template, cfg, z, margin)
         v = _trust_region(prob, v, nb, n_rounds, cfg, history, bar)
         ev = prob.evaluate(v)
-        if not ev.ok:
+        if require_feasible and not ev.ok:
             worst = int(np.argmin(ev.cons))
             raise DriftlessError(f"gait optimisation found no feasible library at domain margin {margin} "
                                  f"(worst constraint {prob.cons_names[worst]} = {ev.cons[worst]:.3g}); try "
                                  "more rounds or a smaller turn target")
-        z = np.array(ev.z[0])
+        z = np.array(ev.z[0]) if ev.z else z
     if bar is not None:
         bar.close()
     tail, betas = prob.split(v)
