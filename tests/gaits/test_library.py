@@ -85,3 +85,33 @@ def test_short_optimisation_is_reproducible(model):
     b = optimise_library(model, template, cfg, z0, beta0, progress=False, require_feasible=False)
     assert np.array_equal(a[0].alpha, b[0].alpha) and a[1] == b[1] and a[3] == b[3]
     assert not np.array_equal(a[0].alpha[:, 1:], template.alpha[:, 1:])  # it did move
+
+
+def test_other_primitive_sets_from_config(model, tmp_path):
+    """Five turning rates from a [gaits] table: one beta per |turn|, mirrored signs."""
+    from driftless.gaits.optimize import GaitProblem
+    from driftless.pipeline import RunConfig
+    cfg_file = tmp_path / "run.toml"
+    cfg_file.write_text('[gaits]\nnames = ["S", "L20", "R20", "L45", "R45"]\nturn_deg = [0.0, 20.0, -20.0, 45.0, -45.0]\n')
+    cfg = RunConfig.load(cfg_file).gaits
+    template, z0, beta0 = initial_guess()
+    prob = GaitProblem(model, template, cfg, z0, margin=0.0)
+    assert len(prob.beta_index) == 2
+    betas = np.array([0.05, 0.17])
+    assert [prob.beta_of(p, betas) for p in range(5)] == [0.0, 0.05, -0.05, 0.17, -0.17]
+    v = np.concatenate([template.alpha[:, 1:].ravel(), betas])
+    ev = prob.evaluate(v)
+    assert len(ev.cons) == len(prob.cons_names) == 14 * 5 + 2
+    assert ev.turn_deg[1] == pytest.approx(-ev.turn_deg[2], abs=1e-8) and ev.turn_deg[3] > ev.turn_deg[1] > 0
+
+
+def test_bad_gait_config_is_rejected(tmp_path):
+    from driftless.errors import ConfigError
+    from driftless.pipeline import RunConfig
+    f = tmp_path / "run.toml"
+    f.write_text('[gaits]\nnames = ["A", "B"]\nturn_deg = [0.0]\n')
+    with pytest.raises(ConfigError, match="turn_deg"):
+        RunConfig.load(f)
+    f.write_text('[gaits]\nrounds = [3]\n')
+    with pytest.raises(ConfigError, match="rounds"):
+        RunConfig.load(f)
