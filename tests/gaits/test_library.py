@@ -63,7 +63,8 @@ def test_shared_base_and_mirror(lib, maps):
 def test_targets(lib):
     r1, r2 = lib.reports[0], lib.reports[1]
     assert abs(r1.dq1_deg) < 1e-8
-    assert r1.step_length_m == pytest.approx(0.34, abs=0.03)
+    cfg = GaitOptConfig()
+    assert r1.step_length_m == pytest.approx(cfg.step_length_m, abs=cfg.step_length_tol_m + 1e-9)
     assert r2.dq1_deg > 40.0  # target 45 deg per stride
     assert all(r.max_cop_offset_m <= 0.15 for r in lib.reports)
 

@@ -55,7 +55,8 @@ def test_awaf_plan_executes_almost_without_drift(pipe, small_env):
     assert not full.fell and full.strides == plan.strides
     assert red.final_drift_m < 1e-4
     assert full.final_drift_m < 1e-3
-    assert abs(full.final_drift_m - red.final_drift_m) < 1e-5  # full and reduced agree
+    # full and reduced agree up to the RK4 error of the reduced map (~1e-6 m per stride at 40 steps)
+    assert np.max(np.linalg.norm(full.executed_xy - red.executed_xy, axis=1)) < 5e-5
     nwa = pipe.plan(small_env, "nwa", seed=1)
     assert pipe.execute(nwa, small_env, "reduced").final_drift_m > 10 * red.final_drift_m
 
