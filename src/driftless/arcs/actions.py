@@ -8,6 +8,7 @@ heading change and the polar form (l, s) of the stride's CoM displacement in the
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from typing import ClassVar
 
 import numpy as np
@@ -16,7 +17,7 @@ from ..errors import ConfigError, DriftlessError
 from .base import ArcBatch
 from .box import TOL, Box
 from .mesh import ExactMap, check_arcs
-from .polyfit import PolyFit
+from .polyfit import PolyFit, monomial_matrix
 
 FUNCTIONS = ("rho1", "rho2", "dq1", "l", "s")  # rho_p = (rho1, rho2): next (qdot1, thetadot)
 _SMALL = 8  # batches up to this size take the scalar path (numpy's per-call cost dominates there)
@@ -128,13 +129,26 @@ class AWAF:
     def box(self) -> Box:
         return self.fits[0][0].box
 
+    @cached_property
+    def _tensors(self) -> tuple:
+        """Per primitive, the 5 fits in monomial form stacked as T[(k, i), j] for u1^i u2^j."""
+        out = []
+        for fits in self.fits:
+            d = max(f.degree for f in fits)
+            T = np.zeros((len(fits), d + 1, d + 1))
+            for k, f in enumerate(fits):
+                T[k, : f.degree + 1, : f.degree + 1] = monomial_matrix(f.basis, f.degree, f.coefficients)
+            out.append((T.reshape(-1, d + 1).copy(), np.arange(d + 1)))
+        return tuple(out)
+
     def action(self, p: int, z) -> tuple[float, float, float, float, float]:
         """(z1_next, z2_next, dq1, l, s) at one state z (fast scalar path); DomainError outside B_R."""
         (c1, c2), r = self.box.center, self.box.radius
         u1, u2 = (z[0] - c1) / r, (z[1] - c2) / r
         if abs(u1) > 1.0 + TOL or abs(u2) > 1.0 + TOL:
             raise self.box.domain_error(z)
-        return tuple(f.eval_unit(u1, u2) for f in self.fits[_primitive(p, self.primitives)])
+        T, k = self._tensors[_primitive(p, self.primitives)]
+        return tuple(np.dot(np.dot(T, u2 ** k).reshape(len(FUNCTIONS), -1), u1 ** k).tolist())
 
     def batch(self, p: int, Z) -> ArcBatch:
         p, Z = _primitive(p, self.primitives), _states(Z)
@@ -146,12 +160,16 @@ class AWAF:
 
     def _batch_small(self, p: int, Z: np.ndarray) -> ArcBatch:
         """``batch`` for a few states: the scalar path per state (numpy's per-call cost dominates)."""
-        (c1, c2), r, fits = self.box.center, self.box.radius, self.fits[p]
+        (c1, c2), r = self.box.center, self.box.radius
         rows, ok = [], []
         for z1, z2 in Z.tolist():
             u1, u2 = (z1 - c1) / r, (z2 - c2) / r
             inside = abs(u1) <= 1.0 + TOL and abs(u2) <= 1.0 + TOL
-            rows.append([f.eval_unit(u1, u2) for f in fits] if inside else [np.nan] * len(FUNCTIONS))
+            if inside:
+                T, k = self._tensors[p]
+                rows.append(np.dot(np.dot(T, u2 ** k).reshape(len(FUNCTIONS), -1), u1 ** k))
+            else:
+                rows.append([np.nan] * len(FUNCTIONS))
             ok.append(inside)
         V = np.array(rows, dtype=float).reshape(len(Z), len(FUNCTIONS))
         return ArcBatch(z_next=V[:, :2], dq1=V[:, 2], l=V[:, 3], s=V[:, 4], ok=np.array(ok, dtype=bool))

@@ -58,14 +58,19 @@ def _power_matrix(basis: str, degree: int) -> np.ndarray:
     return np.column_stack([np.pad(c, (0, degree + 1 - len(c))) for c in columns])
 
 
-def _horner_pairs(basis: str, degree: int, coefficients) -> tuple:
-    """The fit in monomial form u1^i u2^j, arranged for ``_horner``: one (head, tail) pair per
-    power of u1, highest first, each holding the u2-coefficients highest first."""
+def monomial_matrix(basis: str, degree: int, coefficients) -> np.ndarray:
+    """M with value = sum_ij M[i, j] u1^i u2^j (change of basis in each variable; keeps the degree)."""
     C = np.zeros((degree + 1, degree + 1))
     e = exponents(degree)
     C[e[:, 0], e[:, 1]] = coefficients
     P = _power_matrix(basis, degree)
-    M = P @ C @ P.T  # change of basis in each variable; keeps the total degree
+    return P @ C @ P.T
+
+
+def _horner_pairs(basis: str, degree: int, coefficients) -> tuple:
+    """The fit in monomial form u1^i u2^j, arranged for ``_horner``: one (head, tail) pair per
+    power of u1, highest first, each holding the u2-coefficients highest first."""
+    M = monomial_matrix(basis, degree, coefficients)
     pairs = []
     for i in range(degree, -1, -1):
         row = [float(c) for c in M[i, degree - i::-1]]
