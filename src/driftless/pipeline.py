@@ -343,8 +343,9 @@ class Pipeline:
                                   goal_bias=pc.goal_bias if goal_bias is None else goal_bias,
                                   dwell=max(pc.dwell, self.dwell))
         model = self.actions(actions)
+        penv = self.planning_environment(env)
         t0 = time.perf_counter()
-        out = rrt_plan(self.planning_environment(env), model, self.fixed_points[0], cfg)
+        out = rrt_plan(penv, model, self.fixed_points[0], cfg)
         self.timings[f"plan_{actions}"] = time.perf_counter() - t0
         return out
 
@@ -352,5 +353,5 @@ class Pipeline:
         from .experiments.execute import execute_plan
         t0 = time.perf_counter()
         out = execute_plan(self, plan, env, mode)
-        self.timings[f"execute_{mode}"] = time.perf_counter() - t0
+        self.timings[f"execute_{mode}_{plan.action}"] = time.perf_counter() - t0
         return out
