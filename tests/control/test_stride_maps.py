@@ -137,3 +137,41 @@ def test_full_order_detects_a_fall(model, lib):
     with pytest.raises(GaitFailure) as e:
         weak.stride(gait, weak.initial_state(gait, lib.reports[0].z_star))
     assert e.value.kind in {"friction", "impact_friction"}
+
+
+def test_stride_with_a_genuine_right_stance_model(model, lib, full):
+    """The right step simulated with a genuine right-stance model (hip offset flipped) in world
+    coordinates, no mirrored frame: same CoM path end, heading and z as the mirrored bookkeeping."""
+    from driftless.control.hzd import IOLinearizingController, StepOutputs, theta_of
+    from driftless.model.chain import MIRROR_SIGNS
+    from driftless.model.impact import impact
+    from driftless.model.robot import BipedModel
+    from driftless.model.simulate import pinocchio_dynamics, simulate_phase
+
+    gait = lib.gaits[1]
+    z0 = np.array(lib.reports[1].z_star) + [0.01, -0.004]
+    start = full.initial_state(gait, z0, (0.5, -1.0, 0.7))
+    ref = full.stride(gait, start)
+    frame_left, rec_left = ref.records[1]  # the left step, world frame not mirrored
+    q, qd = rec_left.q_end, rec_left.qd_end
+    imp = impact(model, q, qd)
+    F = np.diag(MIRROR_SIGNS)
+    qR, qdR = F @ imp.q, F @ imp.qd  # genuine right-stance coordinates
+    p_right = frame_left.point(imp.swing_toe)  # world position of the new stance toe
+    right = BipedModel(model.params, side=-1)
+    out = StepOutputs.after_impact(gait, full.surface(gait), imp.q, imp.qd, -1.0)
+    ctrl = IOLinearizingController(out, full.kp, full.kd)
+
+    def control_right(qq, vv, M, h):  # the right-stance law: the left law read in mirrored coordinates
+        return F[2:, 2:] @ ctrl(F @ qq, F @ vv, F @ M @ F, F @ h)
+    dyn = pinocchio_dynamics(right, control_right)
+    half = 0.5 * (out.theta_plus + out.theta_minus)
+    r1 = simulate_phase(right, qR, qdR, dyn, stop=lambda x: theta_of(x) - out.theta_c,
+                        touchdown_ok=lambda x: False, rtol=1e-11, atol=1e-12)
+    r2 = simulate_phase(right, r1.q_end, r1.qd_end, dyn, r1.t_end, touchdown_ok=lambda x: theta_of(x) > half,
+                        rtol=1e-11, atol=1e-12)
+    com_end = p_right + right.com(r2.q_end)
+    assert np.allclose(com_end, ref.com_end, atol=1e-8)
+    assert right.heading(r2.q_end) == pytest.approx(ref.heading_end, abs=1e-8)
+    z_right = np.array([-r2.qd_end[0], -r2.qd_end[1] - r2.qd_end[3] / 2])  # back to model coordinates
+    assert np.allclose(z_right, ref.z_next, atol=1e-8)
