@@ -172,7 +172,6 @@ def cmd_animate(args) -> int:
 
 
 def cmd_reproduce(args) -> int:
-    from importlib import resources
     from .experiments.report import reproduce
     env = args.env or _default_env()
     pipe = _pipe(args)
@@ -182,9 +181,9 @@ def cmd_reproduce(args) -> int:
 
 
 def _default_env() -> str:
+    """environments/fig5.toml of the working folder or of the source tree."""
     here = Path(__file__).resolve()
     for cand in (Path.cwd() / "environments" / "fig5.toml", here.parents[2] / "environments" / "fig5.toml"):
         if cand.is_file():
             return str(cand)
-    from importlib import resources
-    return str(resources.files("driftless") / "data" / "fig5.toml")
+    raise DriftlessError("reproduce: environments/fig5.toml not found; give --env FILE")

@@ -18,7 +18,7 @@ import numpy as np
 
 from .artifacts import content_hash, load_artifact, save_artifact
 from .config import RobotParams, load_dataclass, read_toml
-from .errors import ConfigError, DriftlessError, GaitFailure
+from .errors import ConfigError, DriftlessError
 
 
 @dataclass(frozen=True)

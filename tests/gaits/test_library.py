@@ -7,7 +7,6 @@ import sys
 import numpy as np
 import pytest
 
-from driftless.control.stride_map import StrideMap
 from driftless.gaits import GaitOptConfig, initial_guess, load_library
 from driftless.gaits.optimize import optimise_library
 

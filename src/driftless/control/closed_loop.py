@@ -8,7 +8,6 @@ to C. ``hzd.IOLinearizingController`` with Pinocchio is the reference it is test
 from __future__ import annotations
 
 import casadi as ca
-import numpy as np
 
 from ..model.chain import THETA_GRAD
 from ..model.robot import B_MATRIX, BipedModel

@@ -14,9 +14,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..model.chain import THETA_GRAD
+from ..model.impact import impact
 from ..model.mirror import S_MIRROR
 from ..model.robot import BipedModel
-from ..model.simulate import StepRecord, pinocchio_dynamics, simulate_phase
+from ..model.simulate import pinocchio_dynamics, simulate_phase
 from .gait import GaitParams
 from .hzd import IOLinearizingController, StepOutputs, compiled_dynamics, theta_of
 from .surface import Surface, build_surface
@@ -134,7 +135,6 @@ class FullOrderModel:
         com_start = frame.point(m.com(q))
         t, ymax, heading_start = 0.0, 0.0, None
         for k, sign in enumerate((1.0, -1.0)):
-            from ..model.impact import impact
             imp = impact(m, q, qd)
             frame = Frame(frame.point(imp.swing_toe), not frame.mirrored)
             q, qd = imp.q, imp.qd

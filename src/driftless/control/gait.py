@@ -8,7 +8,7 @@ stance-leg angle ``theta_minus``, the correction fraction of h_c) plus the turni
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np

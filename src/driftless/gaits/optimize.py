@@ -16,7 +16,7 @@ feasibility prototype found to work; SLSQP over the whole space jumps into falli
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 from scipy.optimize import minimize
