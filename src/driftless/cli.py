@@ -23,7 +23,9 @@ def _common(p: argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="driftless", description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(prog="driftless", description="Almost-driftless navigation of 3D "
+                                 "limit-cycle walking bipeds (Veer, Motahar, Poulakakis): gaits, "
+                                 "certificate, walking-arc actions, drift study, RRT planning.")
     sub = ap.add_subparsers(dest="command", required=True)
 
     p = sub.add_parser("urdf", help="write the biped's URDF")

@@ -302,9 +302,13 @@ class Pipeline:
     def drift(self, sequences=None, length=None, seed=None):
         from .experiments.drift import drift_study
         d = self.cfg.drift
-        n, L, s = sequences or d.sequences, length or d.length, d.seed if seed is None else seed
+        n = d.sequences if sequences is None else sequences
+        L = d.length if length is None else length
+        s = d.seed if seed is None else seed
         if n < 1 or L < 1:
             raise ConfigError(f"drift: --sequences and --length must be >= 1, got {n} and {L}", "drift")
+        if s < 0:
+            raise ConfigError(f"drift: --seed must be >= 0, got {s}", "seed", s)
         awaf, nwa = self.awaf, self.nwa
         t0 = time.perf_counter()
         res = drift_study(self.exact, nwa, awaf, self.fixed_points[0], n, L, s, self.dwell,

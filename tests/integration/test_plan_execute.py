@@ -96,3 +96,20 @@ def test_cli_bad_environment_exit_2(tmp_path, edit, word):
     r = run("plan", "--env", str(env), "--out", str(tmp_path / "p.json"))
     assert r.returncode == 2
     assert word in r.stderr and "Traceback" not in r.stderr and len(r.stderr.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize("args, word", [(("--sequences", "0"), "sequences"), (("--seed", "-1"), "seed"),
+                                        (("--length", "0"), "length")])
+def test_cli_drift_bad_arguments_exit_2(args, word):
+    r = run("drift", *args)
+    assert r.returncode == 2 and word in r.stderr and "Traceback" not in r.stderr
+
+
+def test_cli_drift_json_contract(pipe):
+    r = run("drift", "--sequences", "3", "--length", "6", "--seed", "2", "--json", "--cache", str(pipe.cache),
+            "--quiet")
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)
+    assert {"nwa", "awaf", "sequences", "length", "seed"} <= set(d)
+    assert set(d["nwa"]) == set(d["awaf"]) == {"mean_m", "std_m", "min_m", "max_m"}
+    assert (d["sequences"], d["length"], d["seed"]) == (3, 6, 2)
