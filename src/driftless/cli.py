@@ -37,7 +37,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("action", nargs="?", choices=["show"])
     p.add_argument("file", nargs="?")
     p.add_argument("--out")
-    p.add_argument("--seed", type=int)
+    p.add_argument("--seed", type=int, help="seed of the start-point perturbation ([gaits] init_jitter; "
+                   "the optimiser itself is deterministic)")
     p.add_argument("--json", action="store_true")
     _common(p)
 
