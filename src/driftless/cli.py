@@ -103,6 +103,9 @@ def main(argv: list[str] | None = None) -> int:
     except DriftlessError as exc:
         print(f"driftless {args.command}: error: {exc}", file=sys.stderr)
         return 2
+    except OSError as exc:
+        print(f"driftless {args.command}: error: {exc.strerror or exc}: {exc.filename or ''}", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130

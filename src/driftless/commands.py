@@ -50,8 +50,6 @@ def cmd_gaits(args) -> int:
         lib = load_library(args.file)
         _emit([r.to_dict() for r in lib.reports], args.json, _gait_table(lib))
         return 0
-    if args.file:
-        raise DriftlessError(f"unexpected argument {args.file!r} (did you mean 'gaits show {args.file}'?)")
     if not args.out:
         raise DriftlessError("gaits: give --out FILE to optimise a library, or 'gaits show [FILE]'")
     pipe = _pipe(args)
@@ -67,17 +65,10 @@ def cmd_certify(args) -> int:
     d = cert.to_dict()
     if args.out:
         from .artifacts import save_artifact
-        save_artifact(args.out, "certificate", d, {"library": pipe.library.config()})
-    s = certificate_summary(cert)
+        save_artifact(args.out, "certificate", d, pipe._key("certificate"))
+    s = cert.summary()
     _emit(s, args.json, "\n".join(f"{k:>18}: {v}" for k, v in s.items()))
     return 0
-
-
-def certificate_summary(cert) -> dict:
-    return {"epsilon": cert.epsilon, "kappa": cert.kappa, "mu": cert.mu, "omega": list(cert.omega),
-            "dwell_bound": cert.dwell_bound, "N_d": cert.N_d, "R": cert.R, "R_required": cert.R_required,
-            "z_bar": list(cert.z_bar), "levels_c": [p.c for p in cert.primitives],
-            "mbar_in_domain": cert.mbar_in_domain}
 
 
 def cmd_fit(args) -> int:
@@ -85,7 +76,7 @@ def cmd_fit(args) -> int:
     awaf = pipe.awaf
     if args.out:
         from .artifacts import save_artifact
-        save_artifact(args.out, "awaf", awaf.to_dict(), {"library": pipe.library.config()})
+        save_artifact(args.out, "awaf", awaf.to_dict(), pipe._key("certificate", "fit"))
     errs = awaf.fit_errors()
     lines = [f"B_R: centre {tuple(round(c, 6) for c in awaf.box.center)}, R = {awaf.box.radius}"]
     for prim, fns in errs.items():
@@ -134,20 +125,29 @@ def cmd_plan(args) -> int:
     return 0
 
 
-def load_plan(path):
+def load_plan(path, pipe=None):
+    """A plan artifact and its environment; with ``pipe``, check it was made with pipe's gaits."""
     from .artifacts import load_artifact
+    from .errors import ConfigError
     from .planning import Environment, Plan
-    doc = load_artifact(path, "plan")["payload"]
-    env = Environment.from_dict(doc["environment"])
-    keep = {k: v for k, v in doc.items() if k not in ("env_file", "environment")}
-    return Plan.from_dict(keep), env
+    art = load_artifact(path, "plan")
+    doc = art["payload"]
+    try:
+        env = Environment.from_dict(doc["environment"])
+        plan = Plan.from_dict({k: v for k, v in doc.items() if k not in ("env_file", "environment")})
+    except (KeyError, TypeError, ValueError) as exc:
+        raise ConfigError(f"{path}: malformed plan artifact ({exc!r})", str(path)) from None
+    if pipe is not None and art["config"].get("library") != pipe.library.config():
+        raise ConfigError(f"{path}: the plan was made with another gait library or robot than this run's "
+                          "(give the same --library/--robot/--config as for 'plan')", "library")
+    return plan, env
 
 
 def cmd_execute(args) -> int:
-    plan, env = load_plan(args.plan)
+    pipe = _pipe(args)
+    plan, env = load_plan(args.plan, pipe)
     if not plan.found:
         raise DriftlessError(f"{args.plan}: the plan did not reach the goal; nothing to execute")
-    pipe = _pipe(args)
     ex = pipe.execute(plan, env, "reduced" if args.reduced else "full")
     if args.out:
         from .artifacts import save_artifact
@@ -164,8 +164,8 @@ def cmd_execute(args) -> int:
 
 def cmd_animate(args) -> int:
     from .viz.animate import animate
-    plan, env = load_plan(args.plan)
     pipe = _pipe(args)
+    plan, env = load_plan(args.plan, pipe)
     a = animate(pipe, plan, env, args.out, args.fps, args.max_frames, args.max_strides)
     print(f"wrote {a.gif} ({a.frames} frames, {a.strides} strides)" + (f" and {a.mp4}" if a.mp4 else ""))
     return 0

@@ -100,7 +100,8 @@ class RunConfig:
                 if hasattr(obj, "validate"):
                     obj.validate(f"{name}.")
             except ConfigError as exc:
-                raise ConfigError(f"{path}: {exc}", exc.field, exc.value) from None
+                msg = str(exc) if str(exc).startswith(f"{name}.") else f"[{name}] {exc}"
+                raise ConfigError(f"{path}: {msg}", exc.field, exc.value) from None
             secs[name] = obj
         if robot is not None:
             secs["robot"] = RobotParams.from_toml(robot)
@@ -178,11 +179,15 @@ class Pipeline:
         elif self.cfg.robot == RobotParams() and self.cfg.gaits == GaitOptConfig():
             lib = load_library()
         else:
-            key = {"robot": self.cfg.robot.to_dict(), "gaits": _asdict(self.cfg.gaits)}
+            from . import __version__
+            from .gaits import initial_guess
+            tpl, z0, beta0 = initial_guess()
+            key = {"driftless": __version__, "stage_version": STAGE_VERSION, "robot": self.cfg.robot.to_dict(),
+                   "gaits": _asdict(self.cfg.gaits), "start": [tpl.to_dict(), z0.tolist(), beta0]}
             path = self.cache / f"gait_library-{content_hash(key)}.json"
-            if path.is_file():
+            try:
                 lib = GaitLibrary.load(path)
-            else:
+            except ConfigError:  # not there, stale or corrupt: optimise
                 lib = self.optimise_library()
                 lib.save(path)
         if lib.robot != self.cfg.robot:
@@ -214,7 +219,7 @@ class Pipeline:
 
         def compute():
             maps = [(lambda Z, p=p: self.exact(p, Z).z_next) for p in range(len(lib.names))]
-            zs = [sm.fixed_point(z) for sm, z in zip(self.stride_maps, lib.fixed_points)]
+            zs = list(self.fixed_points)
             Js = [sm.jacobian(z) for sm, z in zip(self.stride_maps, zs)]
             return certify(maps, zs, Js, self.cfg.certificate)
         return self._cached("certificate", self._key("certificate"), compute,
@@ -233,17 +238,20 @@ class Pipeline:
         cert, fc, names = self.certificate, self.cfg.fit, tuple(self.library.names)
 
         def compute():
-            box = Box(tuple(self.fixed_points.mean(axis=0)), cert.R)
+            self._check_mbar_feasible(cert)
+            box = Box(tuple(self.fixed_points.mean(axis=0)), max(cert.R, fc.R))
             mesh = Mesh(box, fc.mesh_n)
             values = sample_mesh(self.exact, mesh, names, self.progress, fc.workers)
-            self._check_mbar_feasible(cert)
             falls = {n: int(np.sum(~v.ok)) for n, v in zip(names, values.nodes)}
+            if fc.infeasible == "error" and any(falls.values()):
+                raise DriftlessError(f"the robot falls at mesh nodes of B_R (per primitive: {falls}); shrink "
+                                     "R or set [fit] infeasible = \"drop\"")
             keep_n, keep_c = self._near_mbar(cert, mesh.nodes, mesh), self._near_mbar(cert, mesh.check, mesh)
             values = dataclasses.replace(values, nodes=tuple(_mask(v, keep_n) for v in values.nodes),
                                          check=tuple(_mask(v, keep_c) for v in values.check))
             return {"awaf": fit_awaf(values, fc).to_dict(), "falls_at_nodes": falls,
                     "nodes_in_fit": {n: int(np.sum(v.ok)) for n, v in zip(names, values.nodes)},
-                    "mesh_nodes": fc.mesh_n ** 2, "mbar_feasible": True}
+                    "mesh_nodes": fc.mesh_n ** 2}
         return self._cached("awaf", self._key("certificate", "fit"), compute, lambda d: d, lambda d: d)
 
     @cached_property
@@ -323,7 +331,8 @@ class Pipeline:
         stride endpoints (Section V-B); inflating the obstacles by this much more keeps the
         executed, swaying CoM path clear as well."""
         from .control.full_order import FullOrderModel
-        fo = FullOrderModel(self.model, n_samples=25)
+        ec = self.cfg.execute
+        fo = FullOrderModel(self.model, ec.kp, ec.kd, ec.friction, ec.rtol, ec.atol, n_samples=25)
         worst = 0.0
         for g, z in zip(self.library.gaits, self.fixed_points):
             o = fo.stride(g, fo.initial_state(g, z))
@@ -337,7 +346,12 @@ class Pipeline:
 
     def planning_environment(self, env):
         """``env`` with its obstacles inflated by the robot radius plus the CoM sway."""
-        return dataclasses.replace(env, robot_radius=env.robot_radius + self.sway_margin)
+        try:
+            return dataclasses.replace(env, robot_radius=env.robot_radius + self.sway_margin)
+        except ConfigError as exc:
+            raise ConfigError(f"{env.name}: with the obstacles inflated by robot_radius + the CoM sway of the "
+                              f"gaits ({env.robot_radius} + {self.sway_margin:.3f} m): {exc}", exc.field,
+                              exc.value) from None
 
     def plan(self, env, actions="awaf", seed=None, max_iter=None, goal_bias=None):
         from .planning.rrt import plan as rrt_plan

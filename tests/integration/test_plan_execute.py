@@ -113,3 +113,27 @@ def test_cli_drift_json_contract(pipe):
     assert {"nwa", "awaf", "sequences", "length", "seed"} <= set(d)
     assert set(d["nwa"]) == set(d["awaf"]) == {"mean_m", "std_m", "min_m", "max_m"}
     assert (d["sequences"], d["length"], d["seed"]) == (3, 6, 2)
+
+
+def test_cli_execute_rejects_foreign_or_broken_plans(tmp_path, pipe):
+    env = tmp_path / "small.toml"
+    env.write_text(SMALL)
+    out = tmp_path / "plan.json"
+    assert run("plan", "--env", str(env), "--seed", "1", "--out", str(out), "--cache", str(pipe.cache)).returncode == 0
+    doc = json.loads(out.read_text())
+    doc["config"]["library"]["betas"] = [0.0, 0.1, -0.1]  # made with another library
+    other = tmp_path / "other.json"
+    other.write_text(json.dumps(doc))
+    r = run("execute", str(other), "--reduced")
+    assert r.returncode == 2 and "another gait library" in r.stderr
+    del doc["payload"]["environment"]
+    other.write_text(json.dumps(doc))
+    r = run("execute", str(other), "--reduced")
+    assert r.returncode == 2 and "malformed plan" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_cli_unwritable_output_is_one_line(tmp_path):
+    blocker = tmp_path / "file"  # a path under a file cannot be created
+    blocker.write_text("x")
+    r = run("urdf", "--out", str(blocker / "x.urdf"))
+    assert r.returncode == 2 and "Traceback" not in r.stderr and len(r.stderr.strip().splitlines()) == 1

@@ -1,7 +1,8 @@
 """Building the AWAF (18): mesh B_R(z_bar) (19), evaluate (17) at the nodes, fit polynomials.
 
 Section V-A: z_bar is the centroid of the fixed points, R = 0.05, 400 nodes, and rho_p, dq1_p, l_p,
-s_p are fitted with polynomials of degrees 3, 6, 3 and 5 (the two components of rho_p share a degree).
+s_p are fitted with polynomials of degrees 3, 6, 3 and 5 (the two components of rho_p share a degree):
+``PAPER_FIT``. Our default is Chebyshev, degrees (8, 12, 10, 12), with R from the certificate.
 """
 
 from __future__ import annotations
@@ -21,8 +22,9 @@ from .polyfit import BASES, MAX_DEGREE, fit_poly, n_terms
 
 @dataclass(frozen=True)
 class FitConfig:
-    """AWAF fit settings. ``degrees`` = (rho_p, dq1_p, l_p, s_p); ``R`` is the half-width of B_R
-    (19), which a certificate's R may override; ``workers`` > 1 evaluates the mesh in processes."""
+    """AWAF fit settings. ``degrees`` = (rho_p, dq1_p, l_p, s_p); ``R`` is the least half-width of
+    B_R (19): the pipeline uses the larger of it and the certificate's R (the box must hold M-bar);
+    ``workers`` > 1 evaluates the mesh in processes when the exact map can be pickled."""
 
     mesh_n: int = 20
     R: float = 0.05

@@ -64,7 +64,9 @@ class StrideOutcome:
 
     @property
     def dq1(self) -> float:
-        return self.heading_end - self.heading_start
+        """Heading change over the stride, wrapped to (-pi, pi]."""
+        d = self.heading_end - self.heading_start
+        return float(d - 2 * np.pi * np.ceil((d - np.pi) / (2 * np.pi)))
 
     @property
     def dXY(self) -> np.ndarray:

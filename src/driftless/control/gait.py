@@ -75,7 +75,7 @@ class GaitParams:
             raise ConfigError(f"{path}: cannot read gait parameters: {exc}", str(path)) from None
 
 
-def path_terms(theta, alpha, th_p, th_m, th_c, y0, dy0, hs, hc_on, xp=np):
+def path_terms(theta, alpha, th_p, th_m, th_c, y0, dy0, hs, hc_on):
     """q_a(theta) = h_d + h_c + h_s and its first two theta-derivatives (DESIGN §3, paper (5)-(6)).
 
     h_d: Bezier in s = (theta - theta+)/(theta- - theta+).
@@ -107,7 +107,7 @@ def path_terms(theta, alpha, th_p, th_m, th_c, y0, dy0, hs, hc_on, xp=np):
     return (hd + hs * b + hc_on * hc, hd1 + hs * b1 + hc_on * hc1, hd2 + hs * b2 + hc_on * hc2)
 
 
-def configuration(theta, qa, dqa=None, ddqa=None, q1=0.0, xp=np):
+def configuration(theta, qa, dqa=None, ddqa=None, q1=0.0):
     """Psi(q1, theta): the configuration on the zero-dynamics surface, with d/dtheta terms.
 
     q2 = -theta - q4/2 (theta = -q2 - q4/2); returns (q, dq/dtheta, d2q/dtheta2) for numpy input.

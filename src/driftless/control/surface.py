@@ -38,11 +38,6 @@ class Surface:
     def qa_plus(self) -> np.ndarray:
         return self.q_plus[2:]
 
-    def post_impact(self, z: np.ndarray):
-        """Post-impact (q1', theta') and qd+ for pre-impact z."""
-        qd = self.D @ z
-        return np.array([qd[0], -qd[1] - qd[3] / 2]), qd
-
 
 def _rotz(a):
     c, s = np.cos(a), np.sin(a)

@@ -82,7 +82,7 @@ _FOLD_MIN = (0, 1, 3, 12, 14, 15)  # rows of the node diagnostics folded by min;
 
 
 def _fold(d):
-    """Fold node diagnostics (15 x n) over the nodes of a step."""
+    """Fold the node diagnostics (one row per DIAG_NAMES entry but the last, n columns) over a step."""
     return ca.vertcat(*[(ca.mmin if i in _FOLD_MIN else ca.mmax)(d[i, :]) for i in range(d.shape[0])])
 
 

@@ -83,12 +83,12 @@ def _f(x, n=4):
 
 def reproduce(pipe, out_dir: str | Path, env_path: str | Path, log=print) -> Path:
     """Run the whole pipeline and write out_dir/report.md, report.html and the figures."""
-    from ..commands import certificate_summary
     from ..experiments.figures import plot_drift
     from ..planning import load_environment
     from ..planning.plot import plot_plan
     from ..viz.fig3 import plot_fig3
 
+    env = load_environment(env_path)  # a bad file fails now, not after the expensive stages
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     t_all = time.perf_counter()
@@ -115,7 +115,7 @@ def reproduce(pipe, out_dir: str | Path, env_path: str | Path, log=print) -> Pat
 
     log("[2/6] certificate (Lyapunov, SOS, Theorem 1)")
     cert = pipe.certificate
-    cs = certificate_summary(cert)
+    cs = cert.summary()
     rep.h("Certificate (Theorem 1)")
     rep.table(["quantity", "ours", "paper"],
               [["epsilon", _f(cs["epsilon"]), "-"], ["kappa", cs["kappa"], 0.0002], ["mu(kappa)", _f(cs["mu"]), "-"],
@@ -129,8 +129,10 @@ def reproduce(pipe, out_dir: str | Path, env_path: str | Path, log=print) -> Pat
     awaf = pipe.awaf
     rep.h("AWAF fits (18)")
     fc = pipe.cfg.fit
-    rep.p(f"{fc.mesh_n} x {fc.mesh_n} mesh of B_R, basis {fc.basis}, degrees (rho, dq1, l, s) = {fc.degrees}; "
-          "errors on held-out cell centres:")
+    info = pipe.awaf_info
+    rep.p(f"{fc.mesh_n} x {fc.mesh_n} mesh of B_R, basis {fc.basis}, degrees (rho, dq1, l, s) = {fc.degrees}. "
+          f"Nodes in the fit (within one spacing of M-bar, robot standing): {info['nodes_in_fit']}; nodes "
+          f"of B_R where the robot falls: {info['falls_at_nodes']}. Errors on held-out cell centres:")
     rows = []
     for prim, fns in awaf.fit_errors().items():
         rows.append([prim] + [f"{fns[f]['heldout_max']:.2e}" for f in ("rho1", "rho2", "dq1", "l", "s")])
@@ -161,7 +163,6 @@ def reproduce(pipe, out_dir: str | Path, env_path: str | Path, log=print) -> Pat
     plot_drift(res, 0, out / "fig4.png")
     rep.img("fig4.png", "Fig. 4: drift of NWA (blue) and AWAF (red) predictions along one sequence")
 
-    env = load_environment(env_path)
     log(f"[5/6] planning in the '{env.name}' environment (AWAF and NWA)")
     rep.h(f"Planning and execution: environment '{env.name}'")
     rows, plans = [], {}

@@ -10,8 +10,6 @@ from ..control.gait import GaitParams
 from ..control.stride_map import StrideMap
 from ..model.robot import BipedModel
 
-G0 = 9.81
-
 
 @dataclass(frozen=True)
 class PrimitiveReport:

@@ -25,7 +25,6 @@ import numpy as np
 from ..config import RobotParams
 
 NQ = 9
-ACTUATED = slice(2, 9)  # q3..q9
 JOINT_NAMES = (
     "q1_stance_yaw", "q2_stance_pitch", "q3_stance_roll", "q4_stance_knee", "q5_stance_hip_pitch",
     "q6_stance_hip_roll", "q7_swing_hip_roll", "q8_swing_hip_pitch", "q9_swing_knee",

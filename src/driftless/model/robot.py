@@ -83,9 +83,6 @@ class BipedModel:
         """h(q, qd) = C(q, qd) qd + G(q) of the pinned dynamics."""
         return pin.nonLinearEffects(self.model, self.data, self.ext(q), self.ext(qd))[3:].copy()
 
-    def gravity(self, q: np.ndarray) -> np.ndarray:
-        return pin.computeGeneralizedGravity(self.model, self.data, self.ext(q))[3:].copy()
-
     def extended_terms(self, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Extended 12x12 inertia matrix and bias forces at p_toe = 0, p_toe' = 0."""
         qe, ve = self.ext(q), self.ext(qd)

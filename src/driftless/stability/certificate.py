@@ -151,6 +151,13 @@ class Certificate:
         config.validate()
         return _assemble(self.primitives, self.epsilon, config)
 
+    def summary(self) -> dict:
+        """The numbers of Theorem 1 a reader wants (``driftless certify``, the report)."""
+        return {"epsilon": self.epsilon, "kappa": self.kappa, "mu": self.mu, "omega": self.omega.tolist(),
+                "dwell_bound": self.dwell_bound, "N_d": self.N_d, "R": self.R, "R_required": self.R_required,
+                "z_bar": self.z_bar.tolist(), "levels_c": [p.c for p in self.primitives],
+                "mbar_in_domain": self.mbar_in_domain}
+
     def to_dict(self) -> dict:
         out = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
         out["primitives"] = [p.to_dict() for p in self.primitives]

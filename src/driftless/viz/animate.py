@@ -53,6 +53,8 @@ def walk_frames(pipe, plan, samples_per_phase: int = 5, max_strides: int | None 
                 labels.append(f"stride {k + 1}/{len(prims)}: {names[p]}")
         state = o.state
         done += 1
+    if done == 0:
+        raise DriftlessError(f"the robot falls in the first stride of the plan ({labels[-1]}); nothing to animate")
     n = len(skeletons)
     return np.array(skeletons), np.array(torso), labels[:n], np.array(com), done
 
