@@ -141,14 +141,21 @@ class AWAF:
             out.append((T.reshape(-1, d + 1).copy(), np.arange(d + 1)))
         return tuple(out)
 
+    def _scalar(self, p: int, z1: float, z2: float):
+        """The 5 values at one state of B_R, or None outside it (primitive index p already checked)."""
+        (c1, c2), r = self.box.center, self.box.radius
+        u1, u2 = (z1 - c1) / r, (z2 - c2) / r
+        if abs(u1) > 1.0 + TOL or abs(u2) > 1.0 + TOL:
+            return None
+        T, k = self._tensors[p]
+        return np.dot(np.dot(T, u2 ** k).reshape(len(FUNCTIONS), -1), u1 ** k)
+
     def action(self, p: int, z) -> tuple[float, float, float, float, float]:
         """(z1_next, z2_next, dq1, l, s) at one state z (fast scalar path); DomainError outside B_R."""
-        (c1, c2), r = self.box.center, self.box.radius
-        u1, u2 = (z[0] - c1) / r, (z[1] - c2) / r
-        if abs(u1) > 1.0 + TOL or abs(u2) > 1.0 + TOL:
+        v = self._scalar(_primitive(p, self.primitives), z[0], z[1])
+        if v is None:
             raise self.box.domain_error(z)
-        T, k = self._tensors[_primitive(p, self.primitives)]
-        return tuple(np.dot(np.dot(T, u2 ** k).reshape(len(FUNCTIONS), -1), u1 ** k).tolist())
+        return tuple(v.tolist())
 
     def batch(self, p: int, Z) -> ArcBatch:
         p, Z = _primitive(p, self.primitives), _states(Z)
@@ -160,17 +167,11 @@ class AWAF:
 
     def _batch_small(self, p: int, Z: np.ndarray) -> ArcBatch:
         """``batch`` for a few states: the scalar path per state (numpy's per-call cost dominates)."""
-        (c1, c2), r = self.box.center, self.box.radius
         rows, ok = [], []
         for z1, z2 in Z.tolist():
-            u1, u2 = (z1 - c1) / r, (z2 - c2) / r
-            inside = abs(u1) <= 1.0 + TOL and abs(u2) <= 1.0 + TOL
-            if inside:
-                T, k = self._tensors[p]
-                rows.append(np.dot(np.dot(T, u2 ** k).reshape(len(FUNCTIONS), -1), u1 ** k))
-            else:
-                rows.append([np.nan] * len(FUNCTIONS))
-            ok.append(inside)
+            v = self._scalar(p, z1, z2)
+            rows.append([np.nan] * len(FUNCTIONS) if v is None else v)
+            ok.append(v is not None)
         V = np.array(rows, dtype=float).reshape(len(Z), len(FUNCTIONS))
         return ArcBatch(z_next=V[:, :2], dq1=V[:, 2], l=V[:, 3], s=V[:, 4], ok=np.array(ok, dtype=bool))
 

@@ -49,29 +49,35 @@ class Execution:
                                  "z": self.z.tolist()}
 
 
-def _full(pipe, plan):
+def replay_full(pipe, plan, samples_per_phase: int, max_strides: int | None = None):
+    """Run the plan's primitives from its initial state on the full-order model: yields
+    (stride index, primitive, StrideOutcome) and stops at the end or raises GaitFailure at a fall."""
     from ..control.full_order import FullOrderModel
     ec = pipe.cfg.execute
-    fo = FullOrderModel(pipe.model, ec.kp, ec.kd, ec.friction, ec.rtol, ec.atol, ec.samples_per_phase)
+    fo = FullOrderModel(pipe.model, ec.kp, ec.kd, ec.friction, ec.rtol, ec.atol, samples_per_phase)
     gaits = pipe.library.gaits
-    prims = [int(p) for p in plan.primitives]
+    prims = [int(p) for p in plan.primitives][:max_strides]
     state = fo.initial_state(gaits[prims[0] if prims else 0], plan.z[0], tuple(plan.poses[0]))
+    for k, p in enumerate(prims):
+        o = fo.stride(gaits[p], state)
+        yield k, p, o
+        state = o.state
+
+
+def _full(pipe, plan):
     xy = [plan.poses[0, :2].copy()]
     path = [plan.poses[0, :2].copy()]
-    zs = [state.z]
+    zs = [plan.z[0].copy()]
     failure = ""
-    for p in prims:
-        try:
-            o = fo.stride(gaits[p], state)
-        except GaitFailure as exc:
-            failure = str(exc)
-            break
-        for frame, rec in o.records:
-            for q in rec.q:
-                path.append(frame.point(pipe.model.com(q))[:2])
-        xy.append(o.com_end[:2])
-        zs.append(o.z_next)
-        state = o.state
+    try:
+        for _, _, o in replay_full(pipe, plan, pipe.cfg.execute.samples_per_phase):
+            for frame, rec in o.records:
+                for q in rec.q:
+                    path.append(frame.point(pipe.model.com(q))[:2])
+            xy.append(o.com_end[:2])
+            zs.append(o.z_next)
+    except GaitFailure as exc:
+        failure = str(exc)
     return np.array(xy), np.array(path), np.array(zs), failure
 
 

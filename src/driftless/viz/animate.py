@@ -28,35 +28,27 @@ class Animation:
 
 def walk_frames(pipe, plan, samples_per_phase: int = 5, max_strides: int | None = None):
     """Simulate the plan on the full-order model and return per-frame skeletons and labels."""
-    from ..control.full_order import FullOrderModel
-    ec = pipe.cfg.execute
-    fo = FullOrderModel(pipe.model, ec.kp, ec.kd, ec.friction, ec.rtol, ec.atol, samples_per_phase)
-    gaits, names = pipe.library.gaits, pipe.library.names
-    prims = [int(p) for p in plan.primitives][:max_strides]
-    if not prims:
+    from ..experiments.execute import replay_full
+    names = pipe.library.names
+    n_strides = len(plan.primitives[:max_strides])
+    if n_strides == 0:
         raise DriftlessError("the plan has no strides to animate")
-    state = fo.initial_state(gaits[prims[0]], plan.z[0], tuple(plan.poses[0]))
     skeletons, torso, labels, com = [], [], [], []
     done = 0
-    for k, p in enumerate(prims):
-        try:
-            o = fo.stride(gaits[p], state)
-        except GaitFailure as exc:
-            labels.append(f"fell: {exc.kind}")
-            break
-        for frame, rec in o.records:
-            for q in rec.q:
-                pos = pipe.model.body_positions(q)
-                skeletons.append(np.array([frame.point(pos[n]) for n in CHAIN]))
-                torso.append(np.array([frame.point(pos["pelvis"]), frame.point(pos["torso_top"])]))
-                com.append(frame.point(pipe.model.com(q)))
-                labels.append(f"stride {k + 1}/{len(prims)}: {names[p]}")
-        state = o.state
-        done += 1
-    if done == 0:
-        raise DriftlessError(f"the robot falls in the first stride of the plan ({labels[-1]}); nothing to animate")
-    n = len(skeletons)
-    return np.array(skeletons), np.array(torso), labels[:n], np.array(com), done
+    try:
+        for k, p, o in replay_full(pipe, plan, samples_per_phase, max_strides):
+            for frame, rec in o.records:
+                for q in rec.q:
+                    pos = pipe.model.body_positions(q)
+                    skeletons.append(np.array([frame.point(pos[n]) for n in CHAIN]))
+                    torso.append(np.array([frame.point(pos["pelvis"]), frame.point(pos["torso_top"])]))
+                    com.append(frame.point(pipe.model.com(q)))
+                    labels.append(f"stride {k + 1}/{n_strides}: {names[p]}")
+            done += 1
+    except GaitFailure as exc:
+        if done == 0:
+            raise DriftlessError(f"the robot falls in the first stride of the plan ({exc}); nothing to animate") from None
+    return np.array(skeletons), np.array(torso), labels, np.array(com), done
 
 
 def animate(pipe, plan, env, out: str | Path, fps: int = 20, max_frames: int = 400,
