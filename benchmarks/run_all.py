@@ -16,6 +16,7 @@ import numpy as np
 
 
 def timeit(fn, repeat=5, number=1):
+    fn()  # warm up (first-call loading, caches)
     ts = []
     for _ in range(repeat):
         t0 = time.perf_counter()
@@ -56,9 +57,11 @@ def bench_strides():
     out["reduced_stride_checked_N40_us"] = 1e6 * timeit(lambda: sm.evaluate(z), 5, 200)
     fo = FullOrderModel(pipe.model)
     st = fo.initial_state(g, z)
-    out["full_order_stride_ms"] = 1e3 * timeit(lambda: fo.stride(g, st), 3, 1)
+    out["full_order_stride_ms"] = 1e3 * timeit(lambda: fo.stride(g, st), 5, 1)
     fo8 = FullOrderModel(pipe.model, rtol=1e-8, atol=1e-9)
-    out["full_order_stride_rtol1e-8_ms"] = 1e3 * timeit(lambda: fo8.stride(g, st), 3, 1)
+    fo10 = FullOrderModel(pipe.model, rtol=1e-10, atol=1e-11)
+    out["full_order_stride_rtol1e-10_ms"] = 1e3 * timeit(lambda: fo10.stride(g, st), 5, 1)
+    out["full_order_stride_rtol1e-8_ms"] = 1e3 * timeit(lambda: fo8.stride(g, st), 5, 1)
     out["full_order_step_ms"] = out["full_order_stride_ms"] / 2
     return out
 

@@ -50,8 +50,8 @@ class ExecConfig:
 
     kp: float = 100.0
     kd: float = 20.0
-    rtol: float = 1e-10
-    atol: float = 1e-11
+    rtol: float = 1e-9
+    atol: float = 1e-10
     friction: float = 0.7
     samples_per_phase: int = 8
 

@@ -79,7 +79,7 @@ class FullOrderModel:
     """Closed-loop full-order simulation of strides for a set of gait primitives."""
 
     def __init__(self, model: BipedModel, kp: float = 100.0, kd: float = 20.0, friction: float = 0.7,
-                 rtol: float = 1e-10, atol: float = 1e-11, n_samples: int = 0, backend: str = "compiled"):
+                 rtol: float = 1e-9, atol: float = 1e-10, n_samples: int = 0, backend: str = "compiled"):
         if backend not in ("compiled", "pinocchio"):
             raise ValueError("backend must be 'compiled' or 'pinocchio'")
         self.backend = backend
