@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -15,7 +16,10 @@ class FigureResult:
     ax: Axes
 
     def save(self, path: str | Path, dpi: int = 150) -> Path:
+        """Write atomically (temporary name, then rename), format from the file's suffix."""
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
-        self.fig.savefig(path, dpi=dpi, bbox_inches="tight")
+        tmp = path.with_name(f".{path.name}.part")
+        self.fig.savefig(tmp, dpi=dpi, bbox_inches="tight", format=path.suffix.lstrip(".") or "png")
+        os.replace(tmp, path)
         return path
