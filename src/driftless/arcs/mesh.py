@@ -72,9 +72,10 @@ def _picklable(obj) -> bool:
     return True
 
 
-def evaluate_mesh(exact: ExactMap, n_primitives: int, nodes, progress: bool = True,
+def evaluate_mesh(exact: ExactMap, n_primitives, nodes, progress: bool = True,
                   workers: int = 1) -> tuple[ArcBatch, ...]:
-    """Exact actions A_p(z) (17) at ``nodes`` ((n, 2)) for p = 0..n_primitives-1.
+    """Exact actions A_p(z) (17) at ``nodes`` ((n, 2)) for p = 0..n_primitives-1; ``n_primitives``
+    may also be the primitives' names (used in the progress bars).
 
     Nodes go to ``exact`` in chunks (a tqdm bar per primitive); with ``workers > 1`` the chunks are
     spread over processes, provided ``exact`` can be pickled (otherwise a warning and serial).
@@ -86,11 +87,13 @@ def evaluate_mesh(exact: ExactMap, n_primitives: int, nodes, progress: bool = Tr
     if workers > 1 and not _picklable(exact):
         warnings.warn("exact map cannot be pickled; evaluating the mesh serially", stacklevel=2)
         workers = 1
+    names = tuple(n_primitives) if not isinstance(n_primitives, int) else \
+        tuple(f"R{p + 1}" for p in range(n_primitives))
     pool = ProcessPoolExecutor(workers) if workers > 1 else None
     try:
         out = []
-        for p in range(n_primitives):
-            bar = tqdm(total=len(nodes), desc=f"mesh R{p + 1}", unit="node", disable=not progress)
+        for p, name in enumerate(names):
+            bar = tqdm(total=len(nodes), desc=f"mesh {name}", unit="node", disable=not progress)
             if pool is None:
                 results = (exact(p, c) for c in chunks)
             else:
@@ -141,7 +144,7 @@ def sample_mesh(exact: ExactMap, mesh: Mesh, primitives: tuple[str, ...], progre
                 workers: int = 1) -> MeshValues:
     """Evaluate (17) at the nodes and check points of ``mesh`` for every primitive (one pass each)."""
     n = len(mesh.nodes)
-    both = evaluate_mesh(exact, len(primitives), np.vstack([mesh.nodes, mesh.check]), progress, workers)
+    both = evaluate_mesh(exact, tuple(primitives), np.vstack([mesh.nodes, mesh.check]), progress, workers)
     nodes = tuple(ArcBatch(*(getattr(b, f)[:n] for f in _FIELDS)) for b in both)
     check = tuple(ArcBatch(*(getattr(b, f)[n:] for f in _FIELDS)) for b in both)
     return MeshValues(mesh, tuple(primitives), nodes, check)

@@ -40,7 +40,7 @@ def _stride(step, sequences: np.ndarray, k: int, pose: np.ndarray, z: np.ndarray
         if not arc.ok.all():
             i = idx[np.flatnonzero(~arc.ok)[0]]
             raise DriftlessError(f"{what} fails (fall, or state outside its domain) in sequence {i} "
-                                 f"at stride {k + 1} (primitive R{p + 1}, z = {np.round(z[i], 6).tolist()})")
+                                 f"at stride {k + 1} (primitive index {p}, z = {np.round(z[i], 6).tolist()})")
         pose[idx] = advance(pose[idx], arc)
         z[idx] = arc.z_next
     return pose, z
