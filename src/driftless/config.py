@@ -68,6 +68,11 @@ def load_dataclass(cls, data: dict, prefix: str = ""):
     return obj
 
 
+def dataclass_dict(obj) -> dict:
+    """A config dataclass as a JSON/TOML-friendly dict (tuples become lists)."""
+    return {k: (list(v) if isinstance(v, tuple) else v) for k, v in dataclasses.asdict(obj).items()}
+
+
 def read_toml(path: str | Path) -> dict:
     """Read a TOML file; a missing file or a syntax error is a ConfigError naming the file."""
     p = Path(path)
@@ -142,7 +147,7 @@ class RobotParams:
         return self.torso_mass + 2 * (self.femur_mass + self.tibia_mass)
 
     def to_dict(self) -> dict:
-        return {k: (list(v) if isinstance(v, tuple) else v) for k, v in dataclasses.asdict(self).items()}
+        return dataclass_dict(self)
 
     @classmethod
     def from_dict(cls, data: dict) -> "RobotParams":

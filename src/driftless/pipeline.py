@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from .artifacts import content_hash, load_artifact, save_artifact
-from .config import RobotParams, load_dataclass, read_toml
+from .config import RobotParams, dataclass_dict, load_dataclass, read_toml
 from .errors import ConfigError, DriftlessError
 
 
@@ -109,8 +109,7 @@ class RunConfig:
 
 
 def _asdict(obj) -> dict:
-    return obj.to_dict() if hasattr(obj, "to_dict") else {
-        k: (list(v) if isinstance(v, tuple) else v) for k, v in dataclasses.asdict(obj).items()}
+    return obj.to_dict() if hasattr(obj, "to_dict") else dataclass_dict(obj)
 
 
 STAGE_VERSION = 2  # bump when a stage's computation changes, so cached artifacts are recomputed

@@ -8,11 +8,11 @@ s_p are fitted with polynomials of degrees 3, 6, 3 and 5 (the two components of 
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 
 import numpy as np
 
-from ..config import load_dataclass
+from ..config import dataclass_dict, load_dataclass
 from ..errors import ConfigError, DriftlessError
 from .actions import AWAF, FUNCTIONS, default_primitives
 from .box import Box
@@ -60,7 +60,7 @@ class FitConfig:
             raise bad("infeasible", "'drop' or 'error'")
 
     def to_dict(self) -> dict:
-        return {k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(self).items()}
+        return dataclass_dict(self)
 
     @classmethod
     def from_dict(cls, data: dict) -> "FitConfig":

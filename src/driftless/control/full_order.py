@@ -20,7 +20,7 @@ from ..model.robot import BipedModel
 from ..model.simulate import pinocchio_dynamics, simulate_phase
 from .gait import GaitParams
 from .hzd import IOLinearizingController, StepOutputs, compiled_dynamics, theta_of
-from .surface import Surface, build_surface
+from .surface import Surface, build_surface, to_heading_frame
 
 
 @dataclass(frozen=True)
@@ -70,9 +70,7 @@ class StrideOutcome:
 
     @property
     def dXY(self) -> np.ndarray:
-        c, s = np.cos(self.heading_start), np.sin(self.heading_start)
-        d = self.com_end - self.com_start
-        return np.array([c * d[0] + s * d[1], -s * d[0] + c * d[1]])
+        return to_heading_frame(self.com_end - self.com_start, self.heading_start)
 
 
 class FullOrderModel:

@@ -19,7 +19,7 @@ from ..errors import GaitFailure
 from ..model.robot import BipedModel
 from .codegen import FastCall, compile_functions
 from .gait import GaitParams
-from .surface import Surface, build_surface, stride_displacement
+from .surface import Surface, build_surface, stride_displacement, to_heading_frame
 from .zero_dynamics import DIAG_NAMES, stride_function
 
 
@@ -101,8 +101,7 @@ class StrideMap:
         if check:
             self._check(metrics)
         dC, dq1, heading = stride_displacement(self.surface, 0.0, meta[0], meta[1])
-        c, s_ = np.cos(heading), np.sin(heading)
-        dX, dY = c * dC[0] + s_ * dC[1], -s_ * dC[0] + c * dC[1]
+        dX, dY = to_heading_frame(dC, heading)
         return StrideResult(zn, float(dq1), float(dX), float(dY), float(meta[2] + meta[3]),
                             (float(meta[0]), float(meta[1])), (float(meta[2]), float(meta[3])), metrics)
 

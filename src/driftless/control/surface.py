@@ -81,6 +81,12 @@ def build_surface(model: BipedModel, gait: GaitParams) -> Surface:
     )
 
 
+def to_heading_frame(d: np.ndarray, heading: float) -> np.ndarray:
+    """The horizontal part of a world displacement d in the frame rotated by ``heading``."""
+    c, s = np.cos(heading), np.sin(heading)
+    return np.array([c * d[0] + s * d[1], -s * d[0] + c * d[1]])
+
+
 def stride_displacement(surf: Surface, psi: float, dq1_left: float, dq1_right: float):
     """CoM displacement over a stride, world axes, for a stride starting with stance yaw ``psi``.
 

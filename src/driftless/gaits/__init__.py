@@ -7,6 +7,7 @@ from importlib import resources
 
 import numpy as np
 
+from ..config import dataclass_dict
 from ..control.gait import GaitParams
 from ..model.robot import BipedModel
 from .library import GaitLibrary, build_library, load_library, shipped_library_path
@@ -26,6 +27,5 @@ def optimise_gaits(model: BipedModel, cfg: GaitOptConfig, progress: bool = True)
     """Optimise the shared base gait and the beta_p, then evaluate every primitive."""
     template, z0, beta0 = initial_guess()
     base, betas, zs, history = optimise_library(model, template, cfg, z0, beta0, progress)
-    prov = {"optimiser": "SLSQP in a re-centred box", "config": {k: (list(v) if isinstance(v, tuple) else v)
-            for k, v in cfg.__dict__.items()}, "history": history}
+    prov = {"optimiser": "SLSQP in a re-centred box", "config": dataclass_dict(cfg), "history": history}
     return build_library(model, base, cfg.names, betas, zs[0], cfg.steps_per_step, prov)
