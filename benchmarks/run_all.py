@@ -14,6 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
+from driftless.config import DriftConfig
+
 
 def timeit(fn, repeat=5, number=1):
     fn()  # warm up (first-call loading, caches)
@@ -37,7 +39,8 @@ def bench_model():
 
 
 def _pipe():
-    from driftless.pipeline import Pipeline, RunConfig
+    from driftless.config import RunConfig
+    from driftless.pipeline import Pipeline
     return Pipeline(RunConfig.load(), progress=False)
 
 
@@ -75,9 +78,9 @@ def bench_arcs():
     nodes = np.random.default_rng(1).random((400, 2)) * 0.02 + z - 0.01
     out = {"awaf_single_action_us": 1e6 * timeit(lambda: awaf.action(1, z), 5, 20000),
            "awaf_batched_actions_per_s": 1e6 / t_batch,
-           "waf_mesh_400_nodes_one_primitive_s": timeit(lambda: pipe.exact(1, nodes), 3, 1)}
+           "waf_mesh_400_nodes_one_primitive_s": timeit(lambda: pipe.waf.batch(1, nodes), 3, 1)}
     t0 = time.perf_counter()
-    res = pipe.drift(50, 100, 0)
+    res = pipe.drift(DriftConfig(50, 100, 0))
     out["drift_study_50x100_s"] = time.perf_counter() - t0
     d = res.to_dict()
     out["drift_awaf_mean_m"], out["drift_nwa_mean_m"] = d["awaf"]["mean_m"], d["nwa"]["mean_m"]

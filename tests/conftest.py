@@ -4,12 +4,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from driftless.config import RobotParams
+from driftless.model.params import RobotParams
 from driftless.control.gait import GaitParams
 from driftless.model.robot import BipedModel
 
-ROOT = Path(__file__).resolve().parents[1]
-REFERENCE = ROOT.parent / "shared" / "reference" / "prototype-gaits.json"
+# The feasibility prototype's straight gait pf01k (the subset of its gait file the tests read).
+REFERENCE = Path(__file__).resolve().parent / "data" / "prototype_reference.json"
 
 
 @pytest.fixture(scope="session")
@@ -19,8 +19,9 @@ def model():
 
 @pytest.fixture(scope="session")
 def reference():
+    """The prototype reference data; a missing or unreadable file fails the tests that need it."""
     if not REFERENCE.is_file():
-        pytest.skip("shared/reference/prototype-gaits.json not available")
+        pytest.fail(f"reference data {REFERENCE} is missing (it is part of the repository)")
     return json.loads(REFERENCE.read_text())
 
 

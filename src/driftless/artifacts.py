@@ -1,9 +1,10 @@
-"""Small, versioned, serialisable artifacts (DESIGN §1).
+"""Small, versioned, serialisable artifacts (docs/architecture.md §1).
 
 Each artifact is a JSON object ``{"kind", "version", "created_with", "config", "config_hash",
-"payload"}``. ``config_hash`` is the SHA-256 of the canonical JSON of the config (and of the hashes
-of the artifacts it was computed from), so a cache hit means "same inputs". Writes are atomic:
-temporary file in the same folder, fsync, rename.
+"payload_hash", "payload"}``. ``config_hash`` is the SHA-256 of the canonical JSON of the config
+(the inputs, including the configs of the artifacts it was computed from), so a cache hit means
+"same inputs"; ``payload_hash`` lets a reader detect an edited or damaged payload. Writes are
+atomic: temporary file in the same folder, fsync, rename.
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ import json
 import os
 import tempfile
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 
@@ -40,17 +41,62 @@ def canonical_json(obj: Any) -> str:
 
 
 def content_hash(obj: Any) -> str:
+    """First 16 hex digits of the SHA-256 of the canonical JSON of ``obj``.
+
+    Args:
+        obj: JSON-friendly data (numpy arrays and tuples allowed).
+    Returns:
+        str.
+    """
     return hashlib.sha256(canonical_json(obj).encode()).hexdigest()[:16]
 
 
-def atomic_write_text(path: str | Path, text: str) -> Path:
+def check_output_path(path: str | Path, suffixes: tuple[str, ...] | None = None) -> Path:
+    """An output file path that can be written: not a folder, in an existing folder, with one of
+    the expected suffixes.
+
+    Args:
+        path: the output file.
+        suffixes: allowed suffixes (lower case, with the dot), or None for any.
+    Returns:
+        Path.
+    Raises:
+        ConfigError: naming the path and what is wrong.
+    """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".part")
+    if path.is_dir():
+        raise ConfigError(f"{path}: is a folder; give a file name", str(path))
+    if not path.parent.is_dir():
+        raise ConfigError(f"{path}: folder {path.parent} does not exist", str(path))
+    if suffixes is not None and path.suffix.lower() not in suffixes:
+        raise ConfigError(f"{path}: unknown file type {path.suffix or '(none)'!r}; expected one of "
+                          f"{', '.join(suffixes)}", str(path))
+    return path
+
+
+def atomic_write(path: str | Path, write: Callable[[Path], None], make_parents: bool = False) -> Path:
+    """Write a file atomically: ``write`` fills a temporary file in the same folder (named
+    ``.STEM.XXXX.partSUFFIX``, so writers that go by the suffix pick the right format), which is
+    then renamed over ``path``; on any failure (or interruption) the temporary file is removed.
+
+    Args:
+        path: the output file.
+        write: called with the temporary path; writes the whole file there.
+        make_parents: create missing folders (the cache) instead of refusing.
+    Returns:
+        The path written.
+    Raises:
+        ConfigError: the path is a folder, or its folder is missing (without make_parents).
+    """
+    path = Path(path)
+    if make_parents:
+        path.parent.mkdir(parents=True, exist_ok=True)
+    check_output_path(path)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=f".part{path.suffix}")
+    os.close(fd)
     try:
-        with os.fdopen(fd, "w") as f:
-            f.write(text)
-            f.flush()
+        write(Path(tmp))
+        with open(tmp, "rb") as f:
             os.fsync(f.fileno())
         umask = os.umask(0)
         os.umask(umask)
@@ -63,19 +109,57 @@ def atomic_write_text(path: str | Path, text: str) -> Path:
     return path
 
 
-def save_artifact(path: str | Path, kind: str, payload: dict, config: dict) -> Path:
+def atomic_write_text(path: str | Path, text: str, make_parents: bool = False) -> Path:
+    """Write a text file (UTF-8) atomically (see ``atomic_write``).
+
+    Args:
+        path: the output file.
+        text: its contents.
+        make_parents: create missing folders.
+    Returns:
+        The path written.
+    """
+    return atomic_write(path, lambda tmp: tmp.write_text(text, encoding="utf-8"), make_parents)
+
+
+def save_artifact(path: str | Path, kind: str, payload: dict, config: dict, make_parents: bool = False) -> Path:
+    """Write an artifact atomically, with the hashes of its config and of its payload.
+
+    Args:
+        path: the file.
+        kind: the artifact kind (gait_library, certificate, awaf, plan, execution, ...).
+        payload: the data.
+        config: the inputs it was computed from (their hash is the cache key).
+        make_parents: create missing folders (the cache).
+    Returns:
+        The path written.
+    """
+    payload = json.loads(json.dumps(payload, default=_default))  # the form a reader sees
     doc = {"kind": kind, "version": SCHEMA_VERSION, "created_with": f"driftless {__version__}",
-           "config": config, "config_hash": content_hash(config), "payload": payload}
-    return atomic_write_text(path, json.dumps(doc, indent=1, default=_default) + "\n")
+           "config": config, "config_hash": content_hash(config), "payload_hash": content_hash(payload),
+           "payload": payload}
+    return atomic_write_text(path, json.dumps(doc, indent=1, default=_default) + "\n", make_parents)
 
 
-def load_artifact(path: str | Path, kind: str) -> dict:
-    """Load and check an artifact; a wrong kind, version or a corrupt file is a ConfigError."""
+def load_artifact(path: str | Path, kind: str, verify: bool = False) -> dict:
+    """Load and check an artifact.
+
+    Args:
+        path: the file.
+        kind: the expected kind.
+        verify: also require the recorded payload hash and check it (cached artifacts: an edited
+            or damaged file is detected, never trusted).
+    Returns:
+        The artifact document (kind, version, config, payload, ...).
+    Raises:
+        ConfigError: a missing or unreadable file, a wrong kind or version, or (verify) a payload
+            that does not match its hash.
+    """
     p = Path(path)
     if not p.is_file():
-        raise ConfigError(f"{p}: no such file", str(p))
+        raise ConfigError(f"{p}: no such file" if not p.exists() else f"{p}: not a file", str(p))
     try:
-        doc = json.loads(p.read_text())
+        doc = json.loads(p.read_bytes().decode("utf-8"))
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
         raise ConfigError(f"{p}: not a valid JSON artifact ({exc})", str(p)) from None
     if not isinstance(doc, dict) or doc.get("kind") != kind:
@@ -83,4 +167,8 @@ def load_artifact(path: str | Path, kind: str) -> dict:
         raise ConfigError(f"{p}: expected a '{kind}' artifact, got {got!r}", str(p))
     if doc.get("version") != SCHEMA_VERSION:
         raise ConfigError(f"{p}: artifact version {doc.get('version')!r} is not {SCHEMA_VERSION}", str(p))
+    if "payload" not in doc or "config" not in doc:
+        raise ConfigError(f"{p}: malformed artifact (no payload or config)", str(p))
+    if verify and doc.get("payload_hash") != content_hash(doc["payload"]):
+        raise ConfigError(f"{p}: the payload does not match its recorded hash (edited or damaged)", str(p))
     return doc

@@ -1,21 +1,25 @@
-"""Command-line interface: parses, calls the library, prints (DESIGN §7).
+"""Command-line interface: parses, calls the library, prints (docs/architecture.md §7).
 
-Every DriftlessError (bad config, bad environment, failed stage) is printed as one line on stderr
-with exit code 2; a plan not found within the iteration budget exits with code 1.
+Every DriftlessError (bad config, bad environment, failed stage, a fall in ``execute``) is printed
+as one line on stderr with exit code 2; a plan not found within the iteration budget exits with
+code 1; an interruption exits 130. Anything else is a bug: one line naming it, exit code 70 (set
+DRIFTLESS_DEBUG=1 for the traceback).
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 
 from .errors import DriftlessError
 
 
 def _common(p: argparse.ArgumentParser):
-    p.add_argument("--robot", help="robot parameters (TOML); default: the DESIGN defaults")
-    p.add_argument("--config", help="run configuration (TOML) with [gaits], [certificate], [fit], "
-                   "[drift], [planner] tables")
+    p.add_argument("--robot", help="robot parameters (TOML); default: the built-in robot "
+                   "(docs/architecture.md §2)")
+    p.add_argument("--config", help="run configuration (TOML) with any of the tables [gaits], [reduced], "
+                   "[certificate], [fit], [drift], [planner], [execute]")
     p.add_argument("--library", help="gait library JSON (default: the shipped one, or optimised "
                    "for a non-default robot)")
     p.add_argument("--cache", help="artifact cache folder (default: $DRIFTLESS_CACHE or ~/.cache/driftless)")
@@ -109,6 +113,12 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
+    except Exception as exc:  # a bug: one line, not a traceback (DRIFTLESS_DEBUG=1 shows it)
+        if os.environ.get("DRIFTLESS_DEBUG"):
+            raise
+        print(f"driftless {args.command}: internal error: {type(exc).__name__}: {str(exc)[:300]} (set "
+              "DRIFTLESS_DEBUG=1 for the traceback)", file=sys.stderr)
+        return 70
 
 
 if __name__ == "__main__":

@@ -1,4 +1,5 @@
-"""The CLI's commands: each parses nothing, calls the library (``pipeline``), prints a summary."""
+"""The CLI's commands: each turns the parsed options into a RunConfig (overrides applied with
+``RunConfig.replace``), calls the pipeline's stages, and prints a summary."""
 
 from __future__ import annotations
 
@@ -9,9 +10,13 @@ from pathlib import Path
 from .errors import DriftlessError
 
 
-def _pipe(args):
+def _pipe(args, **changes):
+    """The pipeline of the common options (--config, --robot, --library, --cache, --quiet), with
+    command-line overrides of config sections (``RunConfig.replace``; None leaves a value as it is)."""
+    from .config import RunConfig
     from .pipeline import Pipeline
-    return Pipeline.from_args(args)
+    cfg = RunConfig.load(args.config, args.robot).replace(**changes)
+    return Pipeline(cfg, args.library, args.cache, not args.quiet)
 
 
 def _emit(obj, as_json: bool, text: str):
@@ -19,11 +24,11 @@ def _emit(obj, as_json: bool, text: str):
 
 
 def cmd_urdf(args) -> int:
-    from .config import load_robot
+    from .artifacts import atomic_write_text, check_output_path
+    from .model.params import load_robot
     from .model.urdf import urdf_string
     params = load_robot(args.robot)
-    out = Path(args.out)
-    from .artifacts import atomic_write_text
+    out = check_output_path(args.out, (".urdf", ".xml"))
     atomic_write_text(out, urdf_string(params, 1 if args.side == "left" else -1))
     print(f"wrote {out}")
     return 0
@@ -52,31 +57,38 @@ def cmd_gaits(args) -> int:
         return 0
     if not args.out:
         raise DriftlessError("gaits: give --out FILE to optimise a library, or 'gaits show [FILE]'")
-    pipe = _pipe(args)
-    lib = pipe.optimise_library(seed=args.seed)
+    from .artifacts import check_output_path
+    check_output_path(args.out, (".json",))
+    pipe = _pipe(args, gaits={"seed": args.seed})
+    lib = pipe.optimize_library()
     lib.save(args.out)
     _emit([r.to_dict() for r in lib.reports], args.json, _gait_table(lib) + f"\nwrote {args.out}")
     return 0
 
 
 def cmd_certify(args) -> int:
+    from .artifacts import check_output_path, save_artifact
+    from .pipeline import stage_key
+    if args.out:
+        check_output_path(args.out, (".json",))
     pipe = _pipe(args)
     cert = pipe.certificate
-    d = cert.to_dict()
     if args.out:
-        from .artifacts import save_artifact
-        save_artifact(args.out, "certificate", d, pipe._key("certificate"))
+        save_artifact(args.out, "certificate", cert.to_dict(), stage_key("certificate", pipe.cfg, pipe.library.config()))
     s = cert.summary()
     _emit(s, args.json, "\n".join(f"{k:>18}: {v}" for k, v in s.items()))
     return 0
 
 
 def cmd_fit(args) -> int:
+    from .artifacts import check_output_path, save_artifact
+    from .pipeline import stage_key
+    if args.out:
+        check_output_path(args.out, (".json",))
     pipe = _pipe(args)
     awaf = pipe.awaf
     if args.out:
-        from .artifacts import save_artifact
-        save_artifact(args.out, "awaf", awaf.to_dict(), pipe._key("certificate", "fit"))
+        save_artifact(args.out, "awaf", awaf.to_dict(), stage_key("awaf", pipe.cfg, pipe.library.config()))
     errs = awaf.fit_errors()
     lines = [f"B_R: centre {tuple(round(c, 6) for c in awaf.box.center)}, R = {awaf.box.radius}"]
     for prim, fns in errs.items():
@@ -87,13 +99,17 @@ def cmd_fit(args) -> int:
 
 
 def cmd_drift(args) -> int:
-    pipe = _pipe(args)
-    res = pipe.drift(args.sequences, args.length, args.seed)
+    if args.figure:
+        from .artifacts import check_output_path
+        from .viz.figure import FIGURE_SUFFIXES
+        check_output_path(args.figure, FIGURE_SUFFIXES)
+    pipe = _pipe(args, drift={"sequences": args.sequences, "length": args.length, "seed": args.seed})
+    res = pipe.drift()
     d = res.to_dict()
     out = {"nwa": d["nwa"], "awaf": d["awaf"], "sequences": d["sequences"], "length": d["length"],
            "seed": d["seed"], "dwell": d["dwell"], "wall_s": pipe.timings.get("drift")}
     if args.figure:
-        from .experiments.figures import plot_drift
+        from .viz.fig4 import plot_drift
         plot_drift(res, 0, args.figure)
     text = "\n".join([f"{'method':>6} {'mean [m]':>10} {'std [m]':>10} {'min [m]':>10} {'max [m]':>10}"] +
                      [f"{m.upper():>6} " + " ".join(f"{d[m][k]:10.4f}" for k in ("mean_m", "std_m", "min_m", "max_m"))
@@ -104,14 +120,13 @@ def cmd_drift(args) -> int:
 
 
 def cmd_plan(args) -> int:
-    from .artifacts import save_artifact
-    from .planning import load_environment
+    from .artifacts import check_output_path
+    from .planning import load_environment, save_plan
+    check_output_path(args.out, (".json",))
     env = load_environment(args.env)
-    pipe = _pipe(args)
-    plan = pipe.plan(env, args.actions, args.seed, args.max_iter, args.goal_bias)
-    save_artifact(args.out, "plan", plan.to_dict() | {"env_file": str(Path(args.env).resolve()),
-                                                    "environment": env.to_dict()},
-                  {"library": pipe.library.config(), "actions": args.actions})
+    pipe = _pipe(args, planner={"seed": args.seed, "max_iter": args.max_iter, "goal_bias": args.goal_bias})
+    plan = pipe.plan(env, args.actions)
+    save_plan(args.out, plan, env, pipe.library.config())
     out = {"found": plan.found, "strides": plan.strides, "iterations": plan.iterations, "nodes": plan.nodes,
            "wall_s": plan.wall_s, "actions": args.actions}
     if not plan.found:
@@ -125,57 +140,62 @@ def cmd_plan(args) -> int:
     return 0
 
 
-def load_plan(path, pipe=None):
-    """A plan artifact and its environment; with ``pipe``, check it was made with pipe's gaits."""
-    from .artifacts import load_artifact
-    from .errors import ConfigError
-    from .planning import Environment, Plan
-    art = load_artifact(path, "plan")
-    doc = art["payload"]
-    try:
-        env = Environment.from_dict(doc["environment"])
-        plan = Plan.from_dict({k: v for k, v in doc.items() if k not in ("env_file", "environment")})
-    except (KeyError, TypeError, ValueError) as exc:
-        raise ConfigError(f"{path}: malformed plan artifact ({exc!r})", str(path)) from None
-    if pipe is not None and art["config"].get("library") != pipe.library.config():
-        raise ConfigError(f"{path}: the plan was made with another gait library or robot than this run's "
-                          "(give the same --library/--robot/--config as for 'plan')", "library")
-    return plan, env
+def _load_plan(args, pipe):
+    from .planning import load_plan
+    lib = pipe.library
+    return load_plan(args.plan, lib.config(), len(lib.names))
 
 
 def cmd_execute(args) -> int:
+    from .artifacts import check_output_path
+    from .viz.figure import FIGURE_SUFFIXES
+    if args.out:
+        check_output_path(args.out, (".json",))
+    if args.figure:
+        check_output_path(args.figure, FIGURE_SUFFIXES)
     pipe = _pipe(args)
-    plan, env = load_plan(args.plan, pipe)
+    plan, env = _load_plan(args, pipe)
     if not plan.found:
         raise DriftlessError(f"{args.plan}: the plan did not reach the goal; nothing to execute")
     ex = pipe.execute(plan, env, "reduced" if args.reduced else "full")
     if args.out:
         from .artifacts import save_artifact
-        save_artifact(args.out, "execution", ex.to_dict(), {"plan": str(args.plan)})
+        save_artifact(args.out, "execution", ex.to_dict(), {"plan": Path(args.plan).name})
     if args.figure:
-        from .planning.plot import plot_plan
+        from .viz.fig5 import plot_plan
         plot_plan(env, plan, ex.path_xy).save(args.figure)
     s = ex.summary()
     _emit(s, args.json, f"{ex.mode} dynamics: {s['strides']} strides, final drift {s['final_drift_m'] * 1e3:.3f} mm, "
           f"max drift {s['max_drift_m'] * 1e3:.3f} mm, collision {s['collision']}, reached goal "
           f"{s['reached_goal']}, fell {s['fell']}" + (f" ({ex.failure})" if ex.failure else ""))
+    if ex.fell:
+        print(f"driftless execute: error: the robot fell after {ex.strides} of {plan.strides} strides: "
+              f"{ex.failure}", file=sys.stderr)
+        return 2
     return 0
 
 
 def cmd_animate(args) -> int:
+    from .artifacts import check_output_path
     from .viz.animate import animate
+    check_output_path(args.out, (".gif", ".mp4"))
     pipe = _pipe(args)
-    plan, env = load_plan(args.plan, pipe)
-    a = animate(pipe, plan, env, args.out, args.fps, args.max_frames, args.max_strides)
-    print(f"wrote {a.gif} ({a.frames} frames, {a.strides} strides)" + (f" and {a.mp4}" if a.mp4 else ""))
+    plan, env = _load_plan(args, pipe)
+    lib = pipe.library
+    a = animate(pipe.model, lib.gaits, lib.names, pipe.cfg.execute, plan, env, args.out, args.fps,
+                args.max_frames, args.max_strides)
+    wrote = " and ".join(str(x) for x in (a.gif, a.mp4) if x is not None)
+    print(f"wrote {wrote} ({a.frames} frames, {a.strides} strides)")
     return 0
 
 
 def cmd_reproduce(args) -> int:
-    from .experiments.report import reproduce
-    env = args.env or _default_env()
+    from .planning import load_environment
+    env = load_environment(args.env or _default_env())  # a bad file fails now, not after the stages
+    if Path(args.out).exists() and not Path(args.out).is_dir():
+        raise DriftlessError(f"{args.out}: exists and is not a folder")
     pipe = _pipe(args)
-    path = reproduce(pipe, args.out, env, log=(lambda *a: None) if args.quiet else print)
+    path = pipe.reproduce(args.out, env, log=(lambda *a: None) if args.quiet else print)
     print(f"report: {path} (and {Path(path).with_suffix('.html')})")
     return 0
 

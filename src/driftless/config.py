@@ -1,170 +1,133 @@
-"""Typed configuration: dataclasses loaded from TOML with strict validation.
+"""The run configuration: one typed dataclass of typed sections, loaded from one TOML file.
 
-Every number a user may change lives here (DESIGN §7). ``load_dataclass`` rejects unknown keys and
-wrong types with a ConfigError that names the field and the value; each dataclass's ``validate``
-checks physical sense (positive masses, inertia triangle inequality, ...).
+``RunConfig.load(path, robot)`` reads the tables ``[gaits]``, ``[reduced]``, ``[certificate]``,
+``[fit]``, ``[drift]``, ``[planner]``, ``[execute]`` (each optional) and the robot parameters, and
+checks every value once (``driftless.schema``). Each stage owns its section's defaults
+(``GaitOptConfig`` in ``gaits``, ``CertificateConfig`` in ``stability``, ``FitConfig`` in ``arcs``,
+``PlannerConfig`` in ``planning``); the three sections of no single stage live here. Command-line
+options override a section with ``RunConfig.replace`` (``commands.py``), never by a second route.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import tomllib
-import typing
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
+from .arcs.fit import FitConfig
 from .errors import ConfigError
+from .gaits.optimize import GaitOptConfig
+from .model.params import RobotParams, load_robot
+from .planning.rrt import PlannerConfig
+from .schema import SEED_MAX, Section, bounded, read_toml
+from .stability.config import CertificateConfig
 
-
-def _check_type(name: str, value, typ):
-    origin = typing.get_origin(typ)
-    if typ is float:
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ConfigError(f"{name}: expected a number, got {value!r}", name, value)
-        return float(value)
-    if typ is int:
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise ConfigError(f"{name}: expected an integer, got {value!r}", name, value)
-        return value
-    if typ is bool:
-        if not isinstance(value, bool):
-            raise ConfigError(f"{name}: expected true or false, got {value!r}", name, value)
-        return value
-    if typ is str:
-        if not isinstance(value, str):
-            raise ConfigError(f"{name}: expected a string, got {value!r}", name, value)
-        return value
-    if origin is tuple:
-        args = typing.get_args(typ)
-        if not isinstance(value, (list, tuple)):
-            raise ConfigError(f"{name}: expected a list, got {value!r}", name, value)
-        if len(args) == 2 and args[1] is Ellipsis:
-            return tuple(_check_type(f"{name}[{i}]", v, args[0]) for i, v in enumerate(value))
-        if len(value) != len(args):
-            raise ConfigError(f"{name}: expected {len(args)} values, got {value!r}", name, value)
-        return tuple(_check_type(f"{name}[{i}]", v, a) for i, (v, a) in enumerate(zip(value, args)))
-    if dataclasses.is_dataclass(typ):
-        if not isinstance(value, dict):
-            raise ConfigError(f"{name}: expected a table, got {value!r}", name, value)
-        return load_dataclass(typ, value, prefix=f"{name}.")
-    raise TypeError(f"unsupported config type {typ} for {name}")
-
-
-def load_dataclass(cls, data: dict, prefix: str = ""):
-    """Build dataclass ``cls`` from a dict, rejecting unknown keys and wrong types."""
-    hints = typing.get_type_hints(cls)
-    names = {f.name for f in dataclasses.fields(cls)}
-    for key in data:
-        if key not in names:
-            raise ConfigError(
-                f"{prefix}{key} = {data[key]!r}: unknown key (known: {', '.join(sorted(names))})",
-                prefix + key, data[key]
-            )
-    kwargs = {k: _check_type(prefix + k, v, hints[k]) for k, v in data.items()}
-    obj = cls(**kwargs)
-    validate = getattr(obj, "validate", None)
-    if validate is not None:
-        validate(prefix)
-    return obj
-
-
-def dataclass_dict(obj) -> dict:
-    """A config dataclass as a JSON/TOML-friendly dict (tuples become lists)."""
-    return {k: (list(v) if isinstance(v, tuple) else v) for k, v in dataclasses.asdict(obj).items()}
-
-
-def read_toml(path: str | Path) -> dict:
-    """Read a TOML file; a missing file or a syntax error is a ConfigError naming the file."""
-    p = Path(path)
-    if not p.is_file():
-        raise ConfigError(f"{p}: no such file", str(p))
-    try:
-        return tomllib.loads(p.read_text())
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{p}: invalid TOML: {exc}", str(p)) from None
-
-
-def _positive(prefix: str, obj, *names: str):
-    for n in names:
-        v = getattr(obj, n)
-        if not v > 0:
-            raise ConfigError(f"{prefix}{n}: must be positive, got {v!r}", prefix + n, v)
-
-
-def _inertia(prefix: str, name: str, values: tuple[float, float, float]):
-    a, b, c = values
-    if min(values) <= 0:
-        raise ConfigError(f"{prefix}{name}: principal inertias must be positive, got {list(values)}",
-                          prefix + name, values)
-    if a + b < c or b + c < a or a + c < b:
-        raise ConfigError(
-            f"{prefix}{name}: principal inertias {list(values)} violate the triangle inequality "
-            "(each must be at most the sum of the other two)", prefix + name, values)
+__all__ = ["RunConfig", "ReducedConfig", "DriftConfig", "ExecConfig", "RobotParams", "load_robot"]
 
 
 @dataclass(frozen=True)
-class RobotParams:
-    """Physical parameters of the 9-DoF biped (DESIGN §2 defaults, RABBIT-like masses in 3D).
+class ReducedConfig(Section):
+    """The reduced stride map (14)-(15): ``steps_per_step`` RK4 steps in theta per step."""
 
-    Inertias are principal moments (roll, pitch, yaw) about each body's CoM in kg m^2. The pelvis
-    mass is lumped into the torso; the pelvis centre lies ``hip_width/2`` to the right of the left
-    hip. Femur and tibia CoMs lie at ``*_com_fraction`` of the link from the proximal joint of the
-    stance chain (0.5 = mid-link).
-    """
+    steps_per_step: int = bounded(40, 4, 2000)
 
-    femur_length: float = 0.4
-    femur_mass: float = 6.8
-    femur_inertia: tuple[float, float, float] = (0.47, 0.47, 0.02)
-    femur_com_fraction: float = 0.5
-    tibia_length: float = 0.4
-    tibia_mass: float = 3.2
-    tibia_inertia: tuple[float, float, float] = (0.20, 0.20, 0.01)
-    tibia_com_fraction: float = 0.5
-    torso_mass: float = 12.0
-    torso_com_height: float = 0.24
-    torso_inertia: tuple[float, float, float] = (1.33, 1.33, 0.30)
-    hip_width: float = 0.20
-    gravity: float = 9.81
 
-    def validate(self, prefix: str = ""):
-        _positive(prefix, self, "femur_length", "femur_mass", "tibia_length", "tibia_mass",
-                  "torso_mass", "gravity")
-        if self.hip_width < 0:
-            raise ConfigError(f"{prefix}hip_width: must be >= 0, got {self.hip_width!r}",
-                              prefix + "hip_width", self.hip_width)
-        if self.torso_com_height < 0:
-            raise ConfigError(f"{prefix}torso_com_height: must be >= 0, got {self.torso_com_height!r}",
-                              prefix + "torso_com_height", self.torso_com_height)
-        for n in ("femur_com_fraction", "tibia_com_fraction"):
-            v = getattr(self, n)
-            if not 0.0 <= v <= 1.0:
-                raise ConfigError(f"{prefix}{n}: must lie in [0, 1], got {v!r}", prefix + n, v)
-        for n in ("femur_inertia", "tibia_inertia", "torso_inertia"):
-            _inertia(prefix, n, getattr(self, n))
+@dataclass(frozen=True)
+class DriftConfig(Section):
+    """The drift study of Table I: ``sequences`` random sequences of ``length`` strides, ``seed``."""
 
-    @property
-    def total_mass(self) -> float:
-        return self.torso_mass + 2 * (self.femur_mass + self.tibia_mass)
+    sequences: int = bounded(50, 1, 1_000_000)
+    length: int = bounded(100, 1, 1_000_000)
+    seed: int = bounded(0, 0, SEED_MAX)
+
+
+@dataclass(frozen=True)
+class ExecConfig(Section):
+    """Full-order execution: PD gains on the outputs (kp in 1/s^2, kd in 1/s), integrator
+    tolerances, the friction coefficient mu_s, and the CoM samples per phase for paths."""
+
+    kp: float = bounded(100.0, 0.0, 1e4)
+    kd: float = bounded(20.0, 0.0, 1e3)
+    rtol: float = bounded(1e-9, 1e-13, 1e-3)
+    atol: float = bounded(1e-10, 1e-14, 1e-3)
+    friction: float = bounded(0.7, 0.0, 2.0, lo_open=True)
+    samples_per_phase: int = bounded(8, 1, 1000)
+
+
+def _sections() -> dict[str, type]:
+    return {"gaits": GaitOptConfig, "reduced": ReducedConfig, "certificate": CertificateConfig,
+            "fit": FitConfig, "drift": DriftConfig, "planner": PlannerConfig, "execute": ExecConfig}
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """Everything a run may change: the robot and one typed section per stage."""
+
+    robot: RobotParams = field(default_factory=RobotParams)
+    gaits: GaitOptConfig = field(default_factory=GaitOptConfig)
+    reduced: ReducedConfig = field(default_factory=ReducedConfig)
+    certificate: CertificateConfig = field(default_factory=CertificateConfig)
+    fit: FitConfig = field(default_factory=FitConfig)
+    drift: DriftConfig = field(default_factory=DriftConfig)
+    planner: PlannerConfig = field(default_factory=PlannerConfig)
+    execute: ExecConfig = field(default_factory=ExecConfig)
+
+    @classmethod
+    def load(cls, path: str | Path | None = None, robot: str | Path | None = None) -> "RunConfig":
+        """The configuration of a TOML file (and robot parameters), every value checked.
+
+        Args:
+            path: a TOML file with any of the section tables, or None for the defaults.
+            robot: a robot parameter TOML file, or None for the defaults.
+        Returns:
+            RunConfig.
+        Raises:
+            ConfigError: an unknown section, a table that is not a table, or a bad value, naming
+                the file, the section, the field and the value.
+        """
+        data = read_toml(path) if path else {}
+        kinds = _sections()
+        unknown = set(data) - set(kinds)
+        if unknown:
+            raise ConfigError(f"{path}: unknown section(s) {sorted(unknown)} (known: {sorted(kinds)})",
+                              sorted(unknown)[0])
+        secs = {}
+        for name, kind in kinds.items():
+            table = data.get(name, {})
+            if not isinstance(table, dict):
+                raise ConfigError(f"{path}: [{name}] must be a table", name)
+            try:
+                secs[name] = kind.from_dict(table, f"{name}.")
+            except ConfigError as exc:
+                raise ConfigError(f"{path}: {exc}", exc.field, exc.value) from None
+        return cls(robot=load_robot(robot), **secs)
+
+    def replace(self, **changes) -> "RunConfig":
+        """A copy with some sections replaced or some fields of a section changed.
+
+        Args:
+            changes: ``section=instance`` or ``section={field: value}``; a value of None means
+                "keep" (so unset command-line options pass through).
+        Returns:
+            RunConfig, the changed sections validated (messages name the section).
+        """
+        new = {}
+        for name, value in changes.items():
+            current = getattr(self, name)
+            if isinstance(value, dict):
+                value = {k: v for k, v in value.items() if v is not None}
+                if not value:
+                    continue
+                value = dataclasses.replace(current, **value)
+            value.validate(f"{name}.")
+            new[name] = value
+        return dataclasses.replace(self, **new) if new else self
 
     def to_dict(self) -> dict:
-        return dataclass_dict(self)
+        """Every section as a table (the run's configuration as TOML would hold it).
 
-    @classmethod
-    def from_dict(cls, data: dict) -> "RobotParams":
-        return load_dataclass(cls, data)
+        Returns:
+            dict of section name to dict.
+        """
+        return {f.name: getattr(self, f.name).to_dict() for f in dataclasses.fields(self)}
 
-    @classmethod
-    def from_toml(cls, path: str | Path) -> "RobotParams":
-        data = read_toml(path)
-        # allow either a bare table or a [robot] table
-        if set(data) == {"robot"} and isinstance(data["robot"], dict):
-            data = data["robot"]
-        try:
-            return load_dataclass(cls, data)
-        except ConfigError as exc:
-            raise ConfigError(f"{path}: {exc}", exc.field, exc.value) from None
-
-
-def load_robot(path: str | Path | None) -> RobotParams:
-    """RobotParams from a TOML file, or the defaults when ``path`` is None."""
-    return RobotParams() if path is None else RobotParams.from_toml(path)

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from driftless.arcs.actions import AWAF, FUNCTIONS, NWA, WAF
-from driftless.arcs.base import ArcBatch
+from driftless.arc import ArcBatch
 from driftless.errors import ConfigError, DomainError, DriftlessError
 
 
@@ -15,7 +15,7 @@ def states(n, seed=0, spread=0.05):
 
 
 def test_nwa_ignores_the_state_and_uses_the_fixed_point_values(exact):
-    nwa = NWA.from_exact(exact, exact.fixed_points)
+    nwa = NWA.from_waf(exact, exact.fixed_points)
     assert nwa.name == "nwa" and nwa.primitives == ("R1", "R2", "R3")
     Z = states(7)
     for p in range(3):
@@ -29,8 +29,8 @@ def test_nwa_ignores_the_state_and_uses_the_fixed_point_values(exact):
 
 def test_nwa_rejects_a_non_fixed_point_and_round_trips(exact):
     with pytest.raises(DriftlessError, match="not a fixed point"):
-        NWA.from_exact(exact, [(2.21, 0.78), *exact.fixed_points[1:]])
-    nwa = NWA.from_exact(exact, exact.fixed_points)
+        NWA.from_waf(exact, [(2.21, 0.78), *exact.fixed_points[1:]])
+    nwa = NWA.from_waf(exact, exact.fixed_points)
     assert NWA.from_dict(json.loads(json.dumps(nwa.to_dict()))) == nwa
     with pytest.raises(ConfigError):
         NWA.from_dict({"primitives": ["R1"]})

@@ -5,7 +5,7 @@ import json
 import numpy as np
 import pytest
 
-from driftless.arcs.base import ArcBatch
+from driftless.arc import ArcBatch
 from driftless.arcs.box import Box
 from driftless.arcs.mesh import Mesh, MeshValues, evaluate_mesh, sample_mesh
 from driftless.arcs.synthetic import AnalyticArcs

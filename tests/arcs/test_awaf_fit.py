@@ -63,9 +63,9 @@ def test_fit_refuses_or_drops_mesh_nodes_where_the_robot_falls():
 
 def test_build_awaf_centres_the_box_on_the_fixed_points():
     exact = AnalyticArcs(fixed_points=((2.20, 0.78), (2.24, 0.80), (2.18, 0.76)))
-    awaf = build_awaf(exact, exact.fixed_points, FitConfig(mesh_n=8, basis="monomial", degrees=(3, 6, 3, 5)), progress=False)
+    awaf = build_awaf(exact, exact.fixed_points, FitConfig(mesh_n=8, basis="monomial", degrees=(3, 6, 3, 5)), progress=False).awaf
     assert np.allclose(awaf.box.center, np.mean(exact.fixed_points, axis=0)) and awaf.box.radius == 0.05
-    smaller = build_awaf(exact, exact.fixed_points, FitConfig(mesh_n=8, basis="monomial", degrees=(3, 6, 3, 5)), R=0.04, progress=False)
+    smaller = build_awaf(exact, exact.fixed_points, FitConfig(mesh_n=8, basis="monomial", degrees=(3, 6, 3, 5)), R=0.04, progress=False).awaf
     assert smaller.box.radius == 0.04
     with pytest.raises(ConfigError, match="does not contain every fixed point"):
         build_awaf(exact, exact.fixed_points, FitConfig(mesh_n=8, basis="monomial", degrees=(3, 6, 3, 5)), R=0.02, progress=False)

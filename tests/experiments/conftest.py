@@ -12,9 +12,9 @@ def exact():
 
 @pytest.fixture(scope="session")
 def nwa(exact):
-    return NWA.from_exact(exact, exact.fixed_points)
+    return NWA.from_waf(exact, exact.fixed_points)
 
 
 @pytest.fixture(scope="session")
 def awaf(exact):
-    return build_awaf(exact, exact.fixed_points, FitConfig(), progress=False)
+    return build_awaf(exact, exact.fixed_points, FitConfig(), progress=False).awaf

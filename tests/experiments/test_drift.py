@@ -6,7 +6,7 @@ import time
 import numpy as np
 import pytest
 
-from driftless.arcs.base import ArcBatch
+from driftless.arc import ArcBatch
 from driftless.experiments.drift import draw_sequences, drift_study
 from driftless.errors import ConfigError, DriftlessError
 

@@ -3,7 +3,7 @@
 from matplotlib.colors import to_rgb
 
 from driftless.experiments.drift import drift_study
-from driftless.experiments.figures import plot_drift
+from driftless.viz.fig4 import plot_drift
 
 
 def test_fig4_png(tmp_path, exact, nwa, awaf):

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from driftless.gaits import GaitOptConfig, initial_guess, load_library
-from driftless.gaits.optimize import optimise_library
+from driftless.gaits.optimize import optimize_parameters
 
 SHOW_KEYS = {"name", "z_star", "eigenvalues", "dq1_deg", "l_m", "s_rad", "step_length_m", "speed_mps",
              "stride_time_s", "peak_torque_nm", "min_normal_force_n", "max_friction_ratio", "max_cop_offset_m"}
@@ -81,8 +81,8 @@ def test_short_optimisation_is_reproducible(model):
     """Two short runs from the same seed give bit-identical results."""
     template, z0, beta0 = initial_guess()
     cfg = GaitOptConfig(rounds=(1,), domain_margin=(0.03,), recentre_every=2, seed=3, init_jitter=1e-3)
-    a = optimise_library(model, template, cfg, z0, beta0, progress=False, require_feasible=False)
-    b = optimise_library(model, template, cfg, z0, beta0, progress=False, require_feasible=False)
+    a = optimize_parameters(model, template, cfg, z0, beta0, progress=False, require_feasible=False)
+    b = optimize_parameters(model, template, cfg, z0, beta0, progress=False, require_feasible=False)
     assert np.array_equal(a[0].alpha, b[0].alpha) and a[1] == b[1] and a[3] == b[3]
     assert not np.array_equal(a[0].alpha[:, 1:], template.alpha[:, 1:])  # it did move
 
@@ -90,7 +90,7 @@ def test_short_optimisation_is_reproducible(model):
 def test_other_primitive_sets_from_config(model, tmp_path):
     """Five turning rates from a [gaits] table: one beta per |turn|, mirrored signs."""
     from driftless.gaits.optimize import GaitProblem
-    from driftless.pipeline import RunConfig
+    from driftless.config import RunConfig
     cfg_file = tmp_path / "run.toml"
     cfg_file.write_text('[gaits]\nnames = ["S", "L20", "R20", "L45", "R45"]\nturn_deg = [0.0, 20.0, -20.0, 45.0, -45.0]\n')
     cfg = RunConfig.load(cfg_file).gaits
@@ -107,7 +107,7 @@ def test_other_primitive_sets_from_config(model, tmp_path):
 
 def test_bad_gait_config_is_rejected(tmp_path):
     from driftless.errors import ConfigError
-    from driftless.pipeline import RunConfig
+    from driftless.config import RunConfig
     f = tmp_path / "run.toml"
     f.write_text('[gaits]\nnames = ["A", "B"]\nturn_deg = [0.0]\n')
     with pytest.raises(ConfigError, match="turn_deg"):

@@ -1,6 +1,7 @@
 import pytest
 
-from driftless.pipeline import Pipeline, RunConfig
+from driftless.config import RunConfig
+from driftless.pipeline import Pipeline
 
 
 @pytest.fixture(scope="session")

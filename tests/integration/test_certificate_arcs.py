@@ -4,6 +4,8 @@ import json
 import math
 
 import numpy as np
+
+from driftless.config import DriftConfig
 import pytest
 
 from driftless.errors import DomainError
@@ -28,7 +30,7 @@ def test_decrease_holds_at_sampled_points_of_true_map(pipe, rng):
         u *= (rng.random((300, 1)) ** 0.5) / np.linalg.norm(u, axis=1, keepdims=True)
         Z = z + math.sqrt(c) * u @ L.T
         V = np.einsum("ij,jk,ik->i", Z - z, S, Z - z)
-        Zn = pipe.exact(p, Z).z_next
+        Zn = pipe.waf.batch(p, Z).z_next
         Vn = np.einsum("ij,jk,ik->i", Zn - z, S, Zn - z)
         assert np.all(np.isfinite(Vn))
         assert np.all(Vn <= cert.epsilon * V + 1e-15)
@@ -53,7 +55,7 @@ def test_awaf_reproduces_waf_at_nodes_within_fit_error(pipe):
     assert len(Z) > 50
     errs = awaf.fit_errors()
     for p, name in enumerate(awaf.primitives):
-        ex, ap = pipe.exact(p, Z), awaf.batch(p, Z)
+        ex, ap = pipe.waf.batch(p, Z), awaf.batch(p, Z)
         assert ex.ok.all() and ap.ok.all()
         tol = {f: e["train_max"] * (1 + 1e-6) + 1e-12 for f, e in errs[name].items()}
         assert np.max(np.abs(ap.z_next[:, 0] - ex.z_next[:, 0])) <= tol["rho1"]
@@ -84,8 +86,8 @@ def test_outside_domain_is_an_error(pipe):
 
 
 def test_drift_study_deterministic_and_awaf_beats_nwa(pipe):
-    a = pipe.drift(5, 20, 7).to_dict()
-    b = pipe.drift(5, 20, 7).to_dict()
+    a = pipe.drift(DriftConfig(5, 20, 7)).to_dict()
+    b = pipe.drift(DriftConfig(5, 20, 7)).to_dict()
     assert json.dumps(a, sort_keys=True) == json.dumps(b, sort_keys=True)
     assert set(a) >= {"nwa", "awaf", "sequences", "length", "seed"}
     assert a["awaf"]["mean_m"] * 50 < a["nwa"]["mean_m"]

@@ -4,6 +4,7 @@ from pathlib import Path
 
 import pytest
 
+from driftless.config import DriftConfig
 from driftless.planning import load_environment
 
 FIG5 = Path(__file__).resolve().parents[2] / "environments" / "fig5.toml"
@@ -12,7 +13,7 @@ FIG5 = Path(__file__).resolve().parents[2] / "environments" / "fig5.toml"
 @pytest.mark.slow
 def test_table_I_targets(pipe):
     """AWAF mean final drift at or below the paper's 4.7 mm, NWA at least 50x worse."""
-    d = pipe.drift(50, 100, 0).to_dict()
+    d = pipe.drift(DriftConfig(50, 100, 0)).to_dict()
     assert d["awaf"]["mean_m"] <= 0.0047
     assert d["nwa"]["mean_m"] >= 50 * d["awaf"]["mean_m"]
 

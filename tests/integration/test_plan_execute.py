@@ -7,7 +7,7 @@ import sys
 import numpy as np
 import pytest
 
-from driftless.arcs import advance
+from driftless.arc import advance
 from driftless.planning import Environment, PolygonObstacle
 
 SMALL = """

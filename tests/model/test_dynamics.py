@@ -5,7 +5,7 @@ import pinocchio as pin
 import pytest
 from scipy.integrate import solve_ivp
 
-from driftless.config import RobotParams
+from driftless.model.params import RobotParams
 from driftless.model.chain import MIRROR_SIGNS, build_chain
 from driftless.model.mirror import S_MIRROR
 from driftless.model.robot import BipedModel, build_pinocchio

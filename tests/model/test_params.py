@@ -3,7 +3,7 @@ import sys
 
 import pytest
 
-from driftless.config import RobotParams, load_robot
+from driftless.model.params import RobotParams, load_robot
 from driftless.errors import ConfigError
 
 

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from driftless.arcs.base import ArcBatch
+from driftless.arc import ArcBatch
 
 ENV_DIR = Path(__file__).resolve().parents[2] / "environments"
 SHIPPED = ("fig5", "corridor", "maze")

@@ -2,7 +2,8 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from driftless.planning.environment import load_environment
-from driftless.planning.plot import PlanFigure, plot_plan
+from driftless.viz.fig5 import plot_plan
+from driftless.viz.figure import FigureResult as PlanFigure
 from driftless.planning.rrt import PlannerConfig, plan
 
 from .conftest import ENV_DIR, Unicycle

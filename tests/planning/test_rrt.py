@@ -3,7 +3,7 @@ import json
 import numpy as np
 import pytest
 
-from driftless.arcs.base import ArcBatch, advance
+from driftless.arc import ArcBatch, advance
 from driftless.errors import ConfigError
 from driftless.planning.environment import Environment, load_environment
 from driftless.planning.rrt import Plan, PlannerConfig, plan
@@ -37,7 +37,7 @@ def _runs(primitives) -> list[int]:
 
 def _same(a: Plan, b: Plan) -> bool:
     da, db = a.to_dict(), b.to_dict()
-    da.pop("wall_s"), db.pop("wall_s")
+    assert "wall_s" not in da  # timings are kept out of the artifact (byte-reproducible plans)
     return da == db
 
 

@@ -13,10 +13,9 @@ from typing import ClassVar
 
 import numpy as np
 
+from ..arc import ArcBatch, ArcMap
 from ..errors import ConfigError, DriftlessError
-from .base import ArcBatch
 from .box import TOL, Box
-from .mesh import ExactMap, check_arcs
 from .polyfit import PolyFit, monomial_matrix
 
 FUNCTIONS = ("rho1", "rho2", "dq1", "l", "s")  # rho_p = (rho1, rho2): next (qdot1, thetadot)
@@ -60,12 +59,12 @@ class NWA:
             raise ConfigError("NWA: primitives, fixed_points, dq1, l and s must have one entry per primitive")
 
     @classmethod
-    def from_exact(cls, exact: ExactMap, fixed_points, primitives: tuple[str, ...] | None = None,
+    def from_waf(cls, waf: ArcMap, fixed_points, primitives: tuple[str, ...] | None = None,
                    fixed_point_tol: float = 1e-6) -> "NWA":
         """Evaluate (17) at each z*_p; DriftlessError if it falls there or rho_p(z*_p) != z*_p."""
         zs = np.asarray(fixed_points, dtype=float).reshape(-1, 2)
         primitives = default_primitives(len(zs)) if primitives is None else tuple(primitives)
-        arcs = [check_arcs(exact(p, zs[p:p + 1]), 1, p) for p in range(len(zs))]
+        arcs = [ArcBatch.checked(waf(p, zs[p:p + 1]), 1, p) for p in range(len(zs))]
         for p, arc in enumerate(arcs):
             err = float(np.max(np.abs(arc.z_next[0] - zs[p])))
             if not arc.ok[0] or not err <= fixed_point_tol:
@@ -97,13 +96,13 @@ class NWA:
 class WAF:
     """Walking arc functions (17): the exact map, tracking the low-level state z."""
 
-    exact: ExactMap
+    arc_map: ArcMap  # the reduced stride maps' batch evaluation, (p, Z) -> ArcBatch
     primitives: tuple[str, ...]
     name: ClassVar[str] = "waf"
 
     def batch(self, p: int, Z) -> ArcBatch:
         p, Z = _primitive(p, self.primitives), _states(Z)
-        return check_arcs(self.exact(p, Z), len(Z), p)
+        return ArcBatch.checked(self.arc_map(p, Z), len(Z), p)
 
 
 @dataclass(frozen=True)

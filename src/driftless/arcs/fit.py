@@ -7,64 +7,57 @@ s_p are fitted with polynomials of degrees 3, 6, 3 and 5 (the two components of 
 
 from __future__ import annotations
 
-import math
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
 
-from ..config import dataclass_dict, load_dataclass
+from ..schema import Section, bounded
 from ..errors import ConfigError, DriftlessError
 from .actions import AWAF, FUNCTIONS, default_primitives
 from .box import Box
-from .mesh import ExactMap, Mesh, MeshValues, sample_mesh
+from ..arc import ArcBatch, ArcMap
+from .mesh import Mesh, MeshValues, sample_mesh
 from .polyfit import BASES, MAX_DEGREE, fit_poly, n_terms
 
 
 @dataclass(frozen=True)
-class FitConfig:
-    """AWAF fit settings. ``degrees`` = (rho_p, dq1_p, l_p, s_p); ``R`` is the least half-width of
-    B_R (19): the pipeline uses the larger of it and the certificate's R (the box must hold M-bar);
-    ``workers`` > 1 evaluates the mesh in processes when the exact map can be pickled."""
+class FitConfig(Section):
+    """AWAF fit settings (Section IV-C, V-A).
 
-    mesh_n: int = 20
-    R: float = 0.05
-    basis: str = "chebyshev"  # "monomial" with degrees (3, 6, 3, 5) is the paper's mode
-    degrees: tuple[int, int, int, int] = (8, 12, 10, 12)
-    workers: int = 1
-    infeasible: str = "drop"  # mesh nodes where the robot falls: "drop" them from the fit, or "error"
+    mesh_n: nodes per axis of the mesh on B_R (19) (the paper: 20, so 400 nodes).
+    R: the least half-width of B_R (rad/s); ``build_awaf`` uses the larger of it and the
+        certificate's R (the box must hold M-bar).
+    basis: "chebyshev" or "monomial" ("monomial" with degrees (3, 6, 3, 5) is the paper's mode).
+    degrees: total degrees of the fits of (rho_p, dq1_p, l_p, s_p).
+    workers: > 1 evaluates the mesh in processes when the stride maps can be pickled.
+    infeasible: mesh nodes where the robot falls: "drop" them from the fit, or "error".
+    """
 
-    def validate(self, prefix: str = ""):
+    mesh_n: int = bounded(20, 2, 200)
+    R: float = bounded(0.05, 0.0, 1.0, lo_open=True)
+    basis: str = "chebyshev"
+    degrees: tuple[int, int, int, int] = bounded((8, 12, 10, 12), 0, MAX_DEGREE)
+    workers: int = bounded(1, 1, 256)
+    infeasible: str = "drop"
+
+    def check(self, prefix: str = ""):
+        """The basis and the policy are known, and the mesh determines every coefficient.
+
+        Args:
+            prefix: prepended to field names in messages.
+        """
         def bad(name, expected):
             value = getattr(self, name)
             return ConfigError(f"{prefix}{name}: expected {expected}, got {value!r}", prefix + name, value)
 
-        def is_int(v):
-            return isinstance(v, int) and not isinstance(v, bool)
-
-        if not is_int(self.mesh_n) or self.mesh_n < 2:
-            raise bad("mesh_n", "an integer >= 2")
-        if isinstance(self.R, bool) or not isinstance(self.R, (int, float)) or not (math.isfinite(self.R)
-                                                                                   and self.R > 0):
-            raise bad("R", "a positive number")
         if self.basis not in BASES:
             raise bad("basis", f"one of {BASES}")
-        if not (isinstance(self.degrees, (tuple, list)) and len(self.degrees) == 4
-                and all(is_int(d) and 0 <= d <= MAX_DEGREE for d in self.degrees)):
-            raise bad("degrees", f"4 integers in [0, {MAX_DEGREE}] (rho, dq1, l, s)")
         if n_terms(max(self.degrees)) > self.mesh_n ** 2:
             raise bad("degrees", f"degrees whose {n_terms(max(self.degrees))} coefficients a "
                       f"{self.mesh_n}x{self.mesh_n} mesh can determine")
-        if not is_int(self.workers) or self.workers < 1:
-            raise bad("workers", "an integer >= 1")
         if self.infeasible not in ("drop", "error"):
             raise bad("infeasible", "'drop' or 'error'")
-
-    def to_dict(self) -> dict:
-        return dataclass_dict(self)
-
-    @classmethod
-    def from_dict(cls, data: dict) -> "FitConfig":
-        return load_dataclass(cls, data)
 
 
 PAPER_FIT = FitConfig(basis="monomial", degrees=(3, 6, 3, 5))  # the paper's degrees, Section V-A
@@ -108,19 +101,129 @@ def _values(arc, fn: str) -> np.ndarray:
     return getattr(arc, fn)
 
 
-def build_awaf(exact: ExactMap, fixed_points, config: FitConfig = FitConfig(), R: float | None = None,
-               primitives: tuple[str, ...] | None = None, progress: bool = True) -> AWAF:
-    """The whole Section IV-C recipe: z_bar = centroid of the fixed points, B_R(z_bar) with
-    R = ``R`` (e.g. the certificate's) or ``config.R``, mesh, exact values (17), fits (18).
+@dataclass(frozen=True, eq=False)
+class AwafBuild:
+    """The AWAF artifact: the fits and what the mesh found.
 
-    ConfigError if a fixed point lies outside B_R.
+    awaf: the fitted AWAF (18); falls_at_nodes: per primitive, mesh nodes of B_R where the robot
+    falls; nodes_in_fit: per primitive, nodes used by the fits; mesh_nodes: nodes of the mesh.
+    """
+
+    awaf: AWAF
+    falls_at_nodes: dict
+    nodes_in_fit: dict
+    mesh_nodes: int
+
+    def to_dict(self) -> dict:
+        """JSON-friendly form (the cached ``awaf`` artifact's payload).
+
+        Returns:
+            dict with keys awaf, falls_at_nodes, nodes_in_fit, mesh_nodes.
+        """
+        return {"awaf": self.awaf.to_dict(), "falls_at_nodes": dict(self.falls_at_nodes),
+                "nodes_in_fit": dict(self.nodes_in_fit), "mesh_nodes": int(self.mesh_nodes)}
+
+    @classmethod
+    def from_dict(cls, data: dict) -> "AwafBuild":
+        """Inverse of ``to_dict``.
+
+        Args:
+            data: the dict.
+        Returns:
+            AwafBuild.
+        Raises:
+            ConfigError: malformed data.
+        """
+        try:
+            return cls(AWAF.from_dict(data["awaf"]), dict(data["falls_at_nodes"]), dict(data["nodes_in_fit"]),
+                       int(data["mesh_nodes"]))
+        except (KeyError, TypeError, ValueError) as exc:
+            raise ConfigError(f"awaf artifact: malformed ({exc!r})") from None
+
+
+def near_trapping_set(certificate, Z: np.ndarray, spacing: float) -> np.ndarray:
+    """Points within one mesh spacing of M-bar(kappa): Theorem 1 confines the reduced state to
+    M-bar, so the fits need (and get) accuracy there (Section IV-C).
+
+    Args:
+        certificate: a ``Certificate`` (its ``in_Mbar``).
+        Z: (n, 2) states (rad/s).
+        spacing: the mesh spacing (rad/s).
+    Returns:
+        (n,) bool.
+    """
+    offs = spacing * np.array([[a, b] for a in (-1, 0, 1) for b in (-1, 0, 1)])
+    return np.any([certificate.in_Mbar(Z + o) for o in offs], axis=0)
+
+
+def check_trapping_set_feasible(waf: ArcMap, certificate, primitives: tuple[str, ...], n: int = 90):
+    """The trapping set M-bar(kappa) must lie where every rho_p is defined (the mesh may drop
+    nodes of B_R outside it, never inside).
+
+    Args:
+        waf: the exact map (17).
+        certificate: the ``Certificate``.
+        primitives: the primitives' names.
+        n: boundary points per ellipse M_p.
+    Raises:
+        DriftlessError: naming the primitive and the state where the robot falls.
+    """
+    pts = [certificate.boundary(p, "M", n) for p in range(len(certificate.primitives))]
+    Z = np.vstack(pts + [np.array(certificate.z_stars)])
+    for p, name in enumerate(primitives):
+        ok = ArcBatch.checked(waf(p, Z), len(Z), p).ok
+        if not ok.all():
+            z = Z[np.flatnonzero(~ok)[0]]
+            raise DriftlessError(f"{name}: the robot falls at z = ({z[0]:.5g}, {z[1]:.5g}) inside the "
+                                 f"trapping set M-bar(kappa = {certificate.kappa:g}); choose a smaller kappa")
+
+
+def build_awaf(waf: ArcMap, fixed_points, config: FitConfig = FitConfig(), R: float | None = None,
+               primitives: tuple[str, ...] | None = None, progress: bool = True,
+               certificate=None) -> AwafBuild:
+    """The whole Section IV-C recipe: z_bar = centroid of the fixed points, the box B_R(z_bar) (19),
+    the mesh, the exact values (17) and the fits (18).
+
+    With a ``certificate`` (the shipped recipe), R is at least the certificate's, M-bar(kappa) must
+    lie where every map is defined, and the fits use the nodes within one mesh spacing of M-bar.
+
+    Args:
+        waf: the exact map (17), (p, Z) -> ArcBatch.
+        fixed_points: z*_p, (P, 2) (rad/s).
+        config: the fit settings.
+        R: half-width of B_R (rad/s); default config.R, raised to the certificate's R if given.
+        primitives: the primitives' names (default R1, R2, ...).
+        progress: progress bars while the mesh is evaluated.
+        certificate: a ``Certificate`` of Theorem 1, or None.
+    Returns:
+        AwafBuild.
+    Raises:
+        ConfigError: a fixed point outside B_R, or a mesh too large for the memory.
+        DriftlessError: the robot falls inside M-bar, or at a node when config.infeasible = "error".
     """
     config.validate()
     zs = np.asarray(fixed_points, dtype=float).reshape(-1, 2)
-    box = Box(tuple(zs.mean(axis=0)), config.R if R is None else R)
+    radius = config.R if R is None else R
+    if certificate is not None:
+        radius = max(radius, certificate.R)
+    box = Box(tuple(zs.mean(axis=0)), radius)
     if not box.contains(zs).all():
         raise ConfigError(f"R = {box.radius:.6g}: the box B_R around the centroid does not contain every "
                           f"fixed point {zs.tolist()}", "R", box.radius)
     primitives = default_primitives(len(zs)) if primitives is None else tuple(primitives)
-    values = sample_mesh(exact, Mesh(box, config.mesh_n), primitives, progress, config.workers)
-    return fit_awaf(values, config)
+    if certificate is not None:
+        check_trapping_set_feasible(waf, certificate, primitives)
+    mesh = Mesh(box, config.mesh_n)
+    values = sample_mesh(waf, mesh, primitives, progress, config.workers)
+    falls = {n: int(np.sum(~v.ok)) for n, v in zip(primitives, values.nodes)}
+    if config.infeasible == "error" and any(falls.values()):
+        raise DriftlessError(f"the robot falls at mesh nodes of B_R (per primitive: {falls}); shrink "
+                             "R or set [fit] infeasible = \"drop\"")
+    if certificate is not None:
+        h = 2 * box.radius / (mesh.n - 1)
+        keep_n, keep_c = near_trapping_set(certificate, mesh.nodes, h), near_trapping_set(certificate, mesh.check, h)
+        values = dataclasses.replace(values, nodes=tuple(v.mask(keep_n) for v in values.nodes),
+                                     check=tuple(v.mask(keep_c) for v in values.check))
+    awaf = fit_awaf(values, config)
+    return AwafBuild(awaf, falls, {n: int(np.sum(v.ok)) for n, v in zip(primitives, values.nodes)},
+                     config.mesh_n ** 2)

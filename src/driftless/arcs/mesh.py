@@ -2,7 +2,7 @@
 
 The nodes are an n x n tensor grid covering the box edge to edge (the paper: 20 x 20 = 400, Fig. 3);
 the held-out check points are the (n-1)^2 cell centres, never used for the fit. Primitives are
-indexed p = 0, 1, ... (the paper's R_1, R_2, ...). ``exact(p, Z)`` is the vectorised exact map.
+indexed p = 0, 1, ... (the paper's R_1, R_2, ...). ``waf(p, Z)`` is the vectorised exact map.
 """
 
 from __future__ import annotations
@@ -12,17 +12,13 @@ import warnings
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from functools import cached_property
-from typing import Callable
 
 import numpy as np
 from tqdm.auto import tqdm
 
+from ..arc import FIELDS, ArcBatch, ArcMap
 from ..errors import ConfigError, DriftlessError
-from .base import ArcBatch
 from .box import Box
-
-ExactMap = Callable[[int, np.ndarray], ArcBatch]
-_FIELDS = ("z_next", "dq1", "l", "s", "ok")
 
 
 @dataclass(frozen=True)
@@ -50,20 +46,6 @@ class Mesh:
         return np.array(self.box.center) + self.box.radius * np.column_stack([u1.ravel(), u2.ravel()])
 
 
-def _concat(batches: list[ArcBatch]) -> ArcBatch:
-    return ArcBatch(*(np.concatenate([getattr(b, f) for b in batches]) for f in _FIELDS))
-
-
-def check_arcs(arc: ArcBatch, n: int, p: int) -> ArcBatch:
-    """An exact map's output for n states of primitive p as float/bool arrays, shapes checked."""
-    out = ArcBatch(z_next=np.asarray(arc.z_next, float).reshape(-1, 2), dq1=np.asarray(arc.dq1, float),
-                   l=np.asarray(arc.l, float), s=np.asarray(arc.s, float), ok=np.asarray(arc.ok, bool))
-    if any(len(getattr(out, f)) != n for f in _FIELDS):
-        raise DriftlessError(f"exact map for primitive {p} returned arrays of the wrong length "
-                             f"(expected {n})")
-    return out
-
-
 def _picklable(obj) -> bool:
     try:
         pickle.dumps(obj)
@@ -72,7 +54,7 @@ def _picklable(obj) -> bool:
     return True
 
 
-def evaluate_mesh(exact: ExactMap, n_primitives, nodes, progress: bool = True,
+def evaluate_mesh(waf: ArcMap, n_primitives, nodes, progress: bool = True,
                   workers: int = 1) -> tuple[ArcBatch, ...]:
     """Exact actions A_p(z) (17) at ``nodes`` ((n, 2)) for p = 0..n_primitives-1; ``n_primitives``
     may also be the primitives' names (used in the progress bars).
@@ -84,7 +66,7 @@ def evaluate_mesh(exact: ExactMap, n_primitives, nodes, progress: bool = True,
     if len(nodes) == 0:
         raise DriftlessError("evaluate_mesh: no nodes")
     chunks = np.array_split(nodes, min(len(nodes), max(20, 4 * workers)))
-    if workers > 1 and not _picklable(exact):
+    if workers > 1 and not _picklable(waf):
         warnings.warn("exact map cannot be pickled; evaluating the mesh serially", stacklevel=2)
         workers = 1
     names = tuple(n_primitives) if not isinstance(n_primitives, int) else \
@@ -95,15 +77,15 @@ def evaluate_mesh(exact: ExactMap, n_primitives, nodes, progress: bool = True,
         for p, name in enumerate(names):
             bar = tqdm(total=len(nodes), desc=f"mesh {name}", unit="node", disable=not progress)
             if pool is None:
-                results = (exact(p, c) for c in chunks)
+                results = (waf(p, c) for c in chunks)
             else:
-                results = pool.map(exact, [p] * len(chunks), chunks)
+                results = pool.map(waf, [p] * len(chunks), chunks)
             parts = []
             for c, arc in zip(chunks, results):
-                parts.append(check_arcs(arc, len(c), p))
+                parts.append(ArcBatch.checked(arc, len(c), p))
                 bar.update(len(c))
             bar.close()
-            out.append(_concat(parts))
+            out.append(ArcBatch.concat(parts))
         return tuple(out)
     finally:
         if pool is not None:
@@ -121,7 +103,7 @@ class MeshValues:
 
     def to_dict(self) -> dict:
         def arcs(batches):
-            return [{f: getattr(b, f).tolist() for f in _FIELDS} for b in batches]
+            return [{f: getattr(b, f).tolist() for f in FIELDS} for b in batches]
         return {"center": list(self.mesh.box.center), "radius": self.mesh.box.radius, "n": self.mesh.n,
                 "primitives": list(self.primitives), "nodes": arcs(self.nodes), "check": arcs(self.check)}
 
@@ -129,7 +111,7 @@ class MeshValues:
     def from_dict(cls, data: dict) -> "MeshValues":
         try:
             mesh = Mesh(Box(tuple(data["center"]), data["radius"]), data["n"])
-            arcs = {k: tuple(check_arcs(ArcBatch(**{f: np.array(b[f]) for f in _FIELDS}), len(pts), p)
+            arcs = {k: tuple(ArcBatch.checked(ArcBatch(**{f: np.array(b[f]) for f in FIELDS}), len(pts), p)
                              for p, b in enumerate(data[k]))
                     for k, pts in (("nodes", mesh.nodes), ("check", mesh.check))}
             primitives = tuple(data["primitives"])
@@ -140,11 +122,11 @@ class MeshValues:
         return cls(mesh, primitives, arcs["nodes"], arcs["check"])
 
 
-def sample_mesh(exact: ExactMap, mesh: Mesh, primitives: tuple[str, ...], progress: bool = True,
+def sample_mesh(waf: ArcMap, mesh: Mesh, primitives: tuple[str, ...], progress: bool = True,
                 workers: int = 1) -> MeshValues:
     """Evaluate (17) at the nodes and check points of ``mesh`` for every primitive (one pass each)."""
     n = len(mesh.nodes)
-    both = evaluate_mesh(exact, tuple(primitives), np.vstack([mesh.nodes, mesh.check]), progress, workers)
-    nodes = tuple(ArcBatch(*(getattr(b, f)[:n] for f in _FIELDS)) for b in both)
-    check = tuple(ArcBatch(*(getattr(b, f)[n:] for f in _FIELDS)) for b in both)
+    both = evaluate_mesh(waf, tuple(primitives), np.vstack([mesh.nodes, mesh.check]), progress, workers)
+    nodes = tuple(b.take(slice(None, n)) for b in both)
+    check = tuple(b.take(slice(n, None)) for b in both)
     return MeshValues(mesh, tuple(primitives), nodes, check)

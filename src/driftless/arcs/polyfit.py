@@ -23,7 +23,7 @@ from functools import cached_property
 import numpy as np
 from numpy.polynomial import chebyshev, polynomial
 
-from ..config import load_dataclass
+from ..schema import load_dataclass
 from ..errors import ConfigError, DriftlessError
 from .box import TOL, Box
 

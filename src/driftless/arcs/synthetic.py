@@ -20,14 +20,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .base import ArcBatch
+from ..arc import ArcBatch
 
 _A = np.array([[0.15, 0.04], [-0.02, 0.08]])  # d rho / dz at the fixed point; eigenvalues 0.14, 0.09
 
 
 @dataclass(frozen=True)
 class AnalyticArcs:
-    """Callable ``exact(p, Z) -> ArcBatch`` for p = 0, 1, 2 (picklable, so usable with workers)."""
+    """Callable ``waf(p, Z) -> ArcBatch`` for p = 0, 1, 2 (picklable, so usable with workers)."""
 
     fixed_points: tuple[tuple[float, float], ...] = ((2.20, 0.78), (2.23, 0.79), (2.17, 0.77))
     headings: tuple[float, ...] = (0.0, math.pi / 4, -math.pi / 4)

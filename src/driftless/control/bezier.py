@@ -1,4 +1,6 @@
-"""Bezier polynomials for the virtual constraints h_d(theta) (paper Section II, DESIGN §3).
+"""Bezier polynomials for the virtual constraints h_d(theta) (paper Section II).
+
+See docs/architecture.md §3.
 
 h_d(s) = sum_k alpha_k C(M, k) s^k (1 - s)^(M - k), s = (theta - theta+)/(theta- - theta+).
 Written with generic array arithmetic so the same code serves numpy and CasADi symbols.

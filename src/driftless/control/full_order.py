@@ -2,7 +2,7 @@
 
 Independent of the reduced map: Pinocchio dynamics, an adaptive integrator in time, touchdown found
 by an event on the swing-toe height, the impact solved in extended coordinates. World bookkeeping
-follows DESIGN §2: each step's model frame sits at its stance toe; right steps are mirrored, so a
+follows docs/architecture.md §2: each step's model frame sits at its stance toe; right steps are mirrored, so a
 model point x is the world point p + S x. The stride's outputs (dq1, dX, dY) are measured in the
 world, which makes this the check on the reduced map's bookkeeping (tests: full vs reduced).
 """
@@ -10,6 +10,7 @@ world, which makes this the check on the reduced map's bookkeeping (tests: full 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -21,6 +22,9 @@ from ..model.simulate import pinocchio_dynamics, simulate_phase
 from .gait import GaitParams
 from .hzd import IOLinearizingController, StepOutputs, compiled_dynamics, theta_of
 from .surface import Surface, build_surface, to_heading_frame
+
+if TYPE_CHECKING:
+    from ..config import ExecConfig
 
 
 @dataclass(frozen=True)
@@ -70,7 +74,19 @@ class StrideOutcome:
 
     @property
     def dXY(self) -> np.ndarray:
+        """CoM displacement over the stride in the heading frame at its start (m)."""
         return to_heading_frame(self.com_end - self.com_start, self.heading_start)
+
+    def com_path(self, model: BipedModel) -> np.ndarray:
+        """World CoM at every recorded sample of the stride.
+
+        Args:
+            model: the robot the stride was simulated with.
+        Returns:
+            (n, 3) positions (m), in time order.
+        """
+        pts = [frame.point(model.com(q)) for frame, rec in self.records for q in rec.q]
+        return np.array(pts).reshape(-1, 3)
 
 
 class FullOrderModel:
@@ -85,6 +101,20 @@ class FullOrderModel:
         self.kp, self.kd, self.friction = kp, kd, friction
         self.rtol, self.atol, self.n_samples = rtol, atol, n_samples
         self._surfaces: dict = {}
+
+    @classmethod
+    def from_config(cls, model: BipedModel, config: "ExecConfig", n_samples: int | None = None) -> "FullOrderModel":
+        """The closed loop with the gains, tolerances and friction of an execution config.
+
+        Args:
+            model: the robot.
+            config: an ``ExecConfig`` (kp, kd, rtol, atol, friction, samples_per_phase).
+            n_samples: samples recorded per phase (default: config.samples_per_phase).
+        Returns:
+            FullOrderModel.
+        """
+        n = config.samples_per_phase if n_samples is None else n_samples
+        return cls(model, config.kp, config.kd, config.friction, config.rtol, config.atol, n)
 
     def surface(self, gait: GaitParams) -> Surface:
         key = id(gait)
@@ -156,3 +186,46 @@ class FullOrderModel:
             out.append(o)
             state = o.state
         return out
+
+
+def replay_full(fo: FullOrderModel, gaits: list[GaitParams], primitives, z0, pose0):
+    """Run a primitive sequence on the full-order model from a plan's root node.
+
+    Args:
+        fo: the closed loop.
+        gaits: the library's gaits, indexed by primitive.
+        primitives: the primitive index of each stride.
+        z0: the reduced state (q1', theta') at the root (rad/s).
+        pose0: the root pose (X [m], Y [m], Theta [rad]).
+    Yields:
+        (stride index, primitive, StrideOutcome); a fall raises GaitFailure.
+    """
+    prims = [int(p) for p in primitives]
+    state = fo.initial_state(gaits[prims[0] if prims else 0], z0, tuple(pose0))
+    for k, p in enumerate(prims):
+        o = fo.stride(gaits[p], state)
+        yield k, p, o
+        state = o.state
+
+
+def sway_margin(fo: FullOrderModel, gaits: list[GaitParams], fixed_points) -> float:
+    """Largest distance of the CoM from the chord of its stride over the primitives' orbits.
+
+    The planner checks straight segments between stride endpoints (Section V-B); inflating the
+    obstacles by this much more keeps the executed, swaying CoM path clear as well.
+
+    Args:
+        fo: the closed loop (its n_samples sets the sampling).
+        gaits: the primitives' gaits.
+        fixed_points: their fixed points z*_p (rad/s).
+    Returns:
+        The margin (m).
+    """
+    worst = 0.0
+    for g, z in zip(gaits, fixed_points):
+        o = fo.stride(g, fo.initial_state(g, z))
+        a, b = o.com_start[:2], o.com_end[:2]
+        d = (b - a) / np.linalg.norm(b - a)
+        c = o.com_path(fo.model)[:, :2] - a
+        worst = max(worst, float(np.max(np.abs(d[0] * c[:, 1] - d[1] * c[:, 0]))))
+    return worst

@@ -1,4 +1,6 @@
-"""Gait parameters: the virtual constraints of one step and the turning amplitude (DESIGN §3).
+"""Gait parameters: the virtual constraints of one step and the turning amplitude.
+
+See docs/architecture.md §3.
 
 A gait primitive is a base gait (Bezier coefficients ``alpha`` of h_d for q3..q9, the pre-impact
 stance-leg angle ``theta_minus``, the correction fraction of h_c) plus the turning amplitude
@@ -76,7 +78,9 @@ class GaitParams:
 
 
 def path_terms(theta, alpha, th_p, th_m, th_c, y0, dy0, hs, hc_on):
-    """q_a(theta) = h_d + h_c + h_s and its first two theta-derivatives (DESIGN §3, paper (5)-(6)).
+    """q_a(theta) = h_d + h_c + h_s and its first two theta-derivatives (paper (5)-(6)).
+
+    See docs/architecture.md §3.
 
     h_d: Bezier in s = (theta - theta+)/(theta- - theta+).
     h_c: cubic Hermite in tau = (theta - theta+)/(theta_c - theta+) on [theta+, theta_c] matching

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..arcs.base import ArcBatch
+from ..arc import ArcBatch
 from ..errors import GaitFailure
 from ..model.robot import BipedModel
 from .codegen import FastCall, compile_functions

@@ -90,8 +90,8 @@ def to_heading_frame(d: np.ndarray, heading: float) -> np.ndarray:
 def stride_displacement(surf: Surface, psi: float, dq1_left: float, dq1_right: float):
     """CoM displacement over a stride, world axes, for a stride starting with stance yaw ``psi``.
 
-    Left step in the world frame, right step in mirrored coordinates (DESIGN §4): the touchdown
-    point of the left step is Rz(psi + dL) p2; the right step starts with model yaw
+    Left step in the world frame, right step in mirrored coordinates (docs/architecture.md §4):
+    the touchdown point of the left step is Rz(psi + dL) p2; the right step starts with model yaw
     q_plus[0] - (psi + dL) and ends at that plus dR; its CoM maps back through S = diag(1, -1, 1).
     Returns (dC (3,), heading change dq1 = dL - dR, heading at the start).
     """

@@ -1,4 +1,6 @@
-"""Hybrid zero dynamics and the reduced step / stride maps rho_p (paper (14)-(15), DESIGN §3-§4).
+"""Hybrid zero dynamics and the reduced step / stride maps rho_p (paper (14)-(15)).
+
+See docs/architecture.md §3-§4.
 
 On Z~_p the configuration is q = Psi(q1, theta) and the two unactuated rows of (1) give a 2-DoF
 system in z = (q1', theta'). q1 is cyclic (yaw equivariance, (8)-(9)), so with theta as the

@@ -1,6 +1,7 @@
-"""Experiments of Section V: the drift study (Table I) and its figure (Fig. 4)."""
+"""Experiments of Section V: the drift study (Table I), plan execution (Fig. 5) and the report.
+The figures live in ``driftless.viz``."""
 
 from .drift import DriftResult, draw_sequences, drift_study
-from .figures import DriftFigure, plot_drift
+from .execute import Execution, execute_full, execute_reduced
 
-__all__ = ["DriftResult", "draw_sequences", "drift_study", "DriftFigure", "plot_drift"]
+__all__ = ["DriftResult", "draw_sequences", "drift_study", "Execution", "execute_full", "execute_reduced"]

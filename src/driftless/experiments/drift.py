@@ -16,8 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..arcs.base import ActionModel, advance
-from ..arcs.mesh import ExactMap, check_arcs
+from ..arc import ActionModel, ArcBatch, ArcMap, advance
 from ..errors import ConfigError, DriftlessError
 
 
@@ -36,7 +35,7 @@ def _stride(step, sequences: np.ndarray, k: int, pose: np.ndarray, z: np.ndarray
     pose, z = pose.copy(), z.copy()
     for p in np.unique(sequences[:, k]):
         idx = np.flatnonzero(sequences[:, k] == p)
-        arc = check_arcs(step(int(p), z[idx]), len(idx), int(p))
+        arc = ArcBatch.checked(step(int(p), z[idx]), len(idx), int(p))
         if not arc.ok.all():
             i = idx[np.flatnonzero(~arc.ok)[0]]
             raise DriftlessError(f"{what} fails (fall, or state outside its domain) in sequence {i} "
@@ -95,14 +94,14 @@ class DriftResult:
         return json.dumps(self.to_dict(), indent=1)
 
 
-def drift_study(exact: ExactMap, nwa: ActionModel, awaf: ActionModel, z0, n_sequences: int = 50,
+def drift_study(waf: ArcMap, nwa: ActionModel, awaf: ActionModel, z0, n_sequences: int = 50,
                 length: int = 100, seed: int = 0, dwell: int = 1, n_primitives: int = 3) -> DriftResult:
     """Table I: ``n_sequences`` random sequences of ``length`` strides; final and per-stride CoM
     errors of the NWA and AWAF predictions against the exact (WAF) chain. DriftlessError if any
     chain fails (the true one falls, or AWAF leaves its box B_R), naming the sequence and stride."""
     sequences = draw_sequences(n_sequences, length, n_primitives, seed, dwell)
     z0 = np.asarray(z0, dtype=float).reshape(2)
-    true_xy = _run_chain(exact, sequences, z0, "the exact map (true chain)")
+    true_xy = _run_chain(waf, sequences, z0, "the exact map (true chain)")
 
     def errors(model: ActionModel) -> np.ndarray:
         xy = _run_chain(model.batch, sequences, z0, f"the {model.name.upper()} prediction")

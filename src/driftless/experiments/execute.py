@@ -1,4 +1,4 @@
-"""Executing a plan on the robot's dynamics (paper Section V-B, Fig. 5; DESIGN §6).
+"""Executing a plan on the robot's dynamics (paper Section V-B, Fig. 5; docs/architecture.md §6).
 
 The plan's primitive sequence is run from the plan's initial state (pose of its root node, z = z*_1)
 on the full-order closed loop (or, with ``mode="reduced"``, on the exact reduced map), and the CoM
@@ -11,7 +11,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..arcs.base import advance
+from ..arc import ArcMap, advance
+from ..control.full_order import FullOrderModel, replay_full
 from ..errors import GaitFailure
 
 
@@ -49,44 +50,44 @@ class Execution:
                                  "z": self.z.tolist()}
 
 
-def replay_full(pipe, plan, samples_per_phase: int, max_strides: int | None = None):
-    """Run the plan's primitives from its initial state on the full-order model: yields
-    (stride index, primitive, StrideOutcome) and stops at the end or raises GaitFailure at a fall."""
-    from ..control.full_order import FullOrderModel
-    ec = pipe.cfg.execute
-    fo = FullOrderModel(pipe.model, ec.kp, ec.kd, ec.friction, ec.rtol, ec.atol, samples_per_phase)
-    gaits = pipe.library.gaits
-    prims = [int(p) for p in plan.primitives][:max_strides]
-    state = fo.initial_state(gaits[prims[0] if prims else 0], plan.z[0], tuple(plan.poses[0]))
-    for k, p in enumerate(prims):
-        o = fo.stride(gaits[p], state)
-        yield k, p, o
-        state = o.state
+def execute_full(plan, env, fo: FullOrderModel, gaits) -> Execution:
+    """Run a plan on the full-order closed loop and compare with its prediction (Fig. 5).
 
-
-def _full(pipe, plan):
-    xy = [plan.poses[0, :2].copy()]
-    path = [plan.poses[0, :2].copy()]
-    zs = [plan.z[0].copy()]
+    Args:
+        plan: the Plan.
+        env: its Environment (collision and goal checks), or None.
+        fo: the full-order closed loop (``FullOrderModel.from_config``).
+        gaits: the library's gaits, indexed by primitive.
+    Returns:
+        Execution (a fall ends it early, with ``fell`` and ``failure``).
+    """
+    xy, path, zs = [plan.poses[0, :2].copy()], [plan.poses[0, :2].copy()], [plan.z[0].copy()]
     failure = ""
     try:
-        for _, _, o in replay_full(pipe, plan, pipe.cfg.execute.samples_per_phase):
-            for frame, rec in o.records:
-                for q in rec.q:
-                    path.append(frame.point(pipe.model.com(q))[:2])
+        for _, _, o in replay_full(fo, gaits, plan.primitives, plan.z[0], plan.poses[0]):
+            path.extend(o.com_path(fo.model)[:, :2])
             xy.append(o.com_end[:2])
             zs.append(o.z_next)
     except GaitFailure as exc:
         failure = str(exc)
-    return np.array(xy), np.array(path), np.array(zs), failure
+    return _compare("full", plan, env, np.array(xy), np.array(path), np.array(zs), failure)
 
 
-def _reduced(pipe, plan):
+def execute_reduced(plan, env, waf: ArcMap) -> Execution:
+    """Run a plan on the exact reduced map (17) and compare with its prediction.
+
+    Args:
+        plan: the Plan.
+        env: its Environment, or None.
+        waf: the exact map, (p, Z) -> ArcBatch.
+    Returns:
+        Execution.
+    """
     pose = plan.poses[0].copy()
     z = plan.z[0].copy()
     xy, zs, failure = [pose[:2].copy()], [z.copy()], ""
     for k, p in enumerate(plan.primitives):
-        arc = pipe.exact(int(p), z[None, :])
+        arc = waf(int(p), z[None, :])
         if not arc.ok[0]:
             failure = f"stride {k}: the robot falls (reduced map infeasible at z = {z.tolist()})"
             break
@@ -94,13 +95,10 @@ def _reduced(pipe, plan):
         z = arc.z_next[0]
         xy.append(pose[:2].copy())
         zs.append(z.copy())
-    return np.array(xy), np.array(xy), np.array(zs), failure
+    return _compare("reduced", plan, env, np.array(xy), np.array(xy), np.array(zs), failure)
 
 
-def execute_plan(pipe, plan, env=None, mode: str = "full") -> Execution:
-    if mode not in ("full", "reduced"):
-        raise ValueError("mode must be 'full' or 'reduced'")
-    xy, path, zs, failure = (_full if mode == "full" else _reduced)(pipe, plan)
+def _compare(mode, plan, env, xy, path, zs, failure) -> Execution:
     planned = plan.poses[:, :2]
     m = len(xy) - 1
     drift = np.linalg.norm(xy[1:] - planned[1:m + 1], axis=1)

@@ -6,7 +6,6 @@ the paper's numbers are quoted beside ours for comparison only.
 
 from __future__ import annotations
 
-import dataclasses
 import html
 import platform
 import time
@@ -81,40 +80,61 @@ def _f(x, n=4):
     return f"{x:.{n}f}"
 
 
-def reproduce(pipe, out_dir: str | Path, env_path: str | Path, log=print) -> Path:
-    """Run the whole pipeline and write out_dir/report.md, report.html and the figures."""
-    from ..experiments.figures import plot_drift
-    from ..planning import load_environment
-    from ..planning.plot import plot_plan
-    from ..viz.fig3 import plot_fig3
+@dataclass(frozen=True, eq=False)
+class Reproduction:
+    """Everything the report shows, computed by ``Pipeline.reproduce``.
 
-    env = load_environment(env_path)  # a bad file fails now, not after the expensive stages
+    robot: RobotParams; library: GaitLibrary; certificate: Certificate; awaf_build: AwafBuild;
+    fit: the FitConfig of the default fits; drift, drift_paper: DriftResult of the default fits and
+    of the paper's mode; env: the planning Environment; runs: {"awaf"/"nwa": (Plan, Execution or
+    None)}; timings: stage name -> wall time (s).
+    """
+
+    robot: object
+    library: object
+    certificate: object
+    awaf_build: object
+    fit: object
+    drift: object
+    drift_paper: object
+    env: object
+    runs: dict
+    timings: dict
+
+
+def write_report(r: Reproduction, out_dir: str | Path) -> Path:
+    """Write out_dir/report.md, report.html and the figures (Figs. 3-5).
+
+    Args:
+        r: the results.
+        out_dir: the folder (created).
+    Returns:
+        The path of report.md.
+    """
+    from ..viz.fig3 import plot_fig3
+    from ..viz.fig4 import plot_drift
+    from ..viz.fig5 import plot_plan
+
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    t_all = time.perf_counter()
+    lib, cert, fc, env = r.library, r.certificate, r.fit, r.env
     rep = Report()
     rep.p(f"driftless {__version__}; Python {platform.python_version()} on {platform.machine()}, "
           f"{platform.processor() or 'CPU'}; generated {time.strftime('%Y-%m-%d %H:%M:%S')}. "
           "Every number below comes from this run.")
-
-    log("[1/6] gait library")
-    lib = pipe.library
-    p = pipe.cfg.robot
     rep.h("Model")
     rep.p("9-DoF 3D biped (knees, 2-DoF hips, hip width, torso, point feet), 7 actuators; stance yaw q1 and "
           "pitch q2 unactuated. Parameters:")
-    rep.table(["parameter", "value"], [[k, v] for k, v in p.to_dict().items()] + [["total mass", p.total_mass]])
+    rep.table(["parameter", "value"], [[k, v] for k, v in r.robot.to_dict().items()] + [["total mass", r.robot.total_mass]])
     rep.h("Gait primitives")
     rep.table(["primitive", "beta", "z* (q1', theta')", "|eig|max", "dq1 [deg]", "step [m]", "speed [m/s]",
                "stride [s]", "peak torque [N m]", "min F_z [N]", "friction", "CoP offset [m]", "yaw excursion [deg]"],
-              [[r.name, _f(b, 4), f"({r.z_star[0]:.6f}, {r.z_star[1]:.6f})", _f(r.spectral_radius),
-                f"{r.dq1_deg:+.2f}", _f(r.step_length_m, 3), _f(r.speed_mps, 3), _f(r.stride_time_s, 3),
-                _f(max(r.peak_torque_nm), 1), _f(r.min_normal_force_n, 1), _f(r.max_friction_ratio, 3),
-                _f(r.max_cop_offset_m, 3), "/".join(f"{x:.1f}" for x in r.stance_yaw_excursion_deg)]
-               for r, b in zip(lib.reports, lib.betas)])
+              [[g.name, _f(b, 4), f"({g.z_star[0]:.6f}, {g.z_star[1]:.6f})", _f(g.spectral_radius),
+                f"{g.dq1_deg:+.2f}", _f(g.step_length_m, 3), _f(g.speed_mps, 3), _f(g.stride_time_s, 3),
+                _f(max(g.peak_torque_nm), 1), _f(g.min_normal_force_n, 1), _f(g.max_friction_ratio, 3),
+                _f(g.max_cop_offset_m, 3), "/".join(f"{x:.1f}" for x in g.stance_yaw_excursion_deg)]
+               for g, b in zip(lib.reports, lib.betas)])
 
-    log("[2/6] certificate (Lyapunov, SOS, Theorem 1)")
-    cert = pipe.certificate
     cs = cert.summary()
     rep.h("Certificate (Theorem 1)")
     rep.table(["quantity", "ours", "paper"],
@@ -125,33 +145,23 @@ def reproduce(pipe, out_dir: str | Path, env_path: str | Path, log=print) -> Pat
                ["certified levels c_p", ", ".join(f"{c:.3g}" for c in cs["levels_c"]), "-"],
                ["M-bar inside the certified domain", cs["mbar_in_domain"], "-"]])
 
-    log("[3/6] AWAF fits on the mesh of B_R")
-    awaf = pipe.awaf
+    awaf = r.awaf_build.awaf
     rep.h("AWAF fits (18)")
-    fc = pipe.cfg.fit
-    info = pipe.awaf_info
     rep.p(f"{fc.mesh_n} x {fc.mesh_n} mesh of B_R, basis {fc.basis}, degrees (rho, dq1, l, s) = {fc.degrees}. "
-          f"Nodes in the fit (within one spacing of M-bar, robot standing): {info['nodes_in_fit']}; nodes "
-          f"of B_R where the robot falls: {info['falls_at_nodes']}. Errors on held-out cell centres:")
+          f"Nodes in the fit (within one spacing of M-bar, robot standing): {r.awaf_build.nodes_in_fit}; nodes "
+          f"of B_R where the robot falls: {r.awaf_build.falls_at_nodes}. Errors on held-out cell centres:")
     rows = []
     for prim, fns in awaf.fit_errors().items():
         rows.append([prim] + [f"{fns[f]['heldout_max']:.2e}" for f in ("rho1", "rho2", "dq1", "l", "s")])
     rep.table(["primitive", "rho_1 max", "rho_2 max", "dq1 max [rad]", "l max [m]", "s max [rad]"], rows)
-    plot_fig3(cert, awaf, list(lib.names), fc.mesh_n).save(out / "fig3.png")
+    plot_fig3(cert, list(lib.names), fc.mesh_n).save(out / "fig3.png")
     rep.img("fig3.png", "Fig. 3: mesh on B_R, fixed points, sub-level sets M_p(kappa) (solid) and certified "
             "domains (dotted)")
 
-    log("[4/6] Table I drift study")
-    dc = pipe.cfg.drift
-    res = pipe.drift(dc.sequences, dc.length, dc.seed)
-    d = res.to_dict()
+    d, dp = r.drift.to_dict(), r.drift_paper.to_dict()
     rep.h("Table I: final drift error of NWA and AWAF predictions")
     rep.p(f"{d['sequences']} sequences of {d['length']} strides drawn uniformly from {list(lib.names)}, seed "
           f"{d['seed']}, dwell {d['dwell']}; truth = the exact reduced map (WAF chain).")
-    from ..arcs.fit import PAPER_FIT
-    paper_mode = pipe.with_fit(dataclasses.replace(PAPER_FIT, mesh_n=fc.mesh_n))
-    dp = paper_mode.drift(dc.sequences, dc.length, dc.seed).to_dict()
-    pipe.timings["drift_paper_degrees"] = paper_mode.timings.get("drift", 0.0)
     stats = ("mean_m", "std_m", "min_m", "max_m")
     rep.table(["method", "mean [m]", "std [m]", "min [m]", "max [m]", "paper mean", "paper std", "paper min",
                "paper max"],
@@ -160,21 +170,15 @@ def reproduce(pipe, out_dir: str | Path, env_path: str | Path, log=print) -> Pat
                + list(PAPER_TABLE_I["awaf"]),
                ["AWAF (paper's mode: monomial, degrees (3, 6, 3, 5))"] + [f"{dp['awaf'][k]:.4g}" for k in stats]
                + list(PAPER_TABLE_I["awaf"])])
-    plot_drift(res, 0, out / "fig4.png")
+    plot_drift(r.drift, 0, out / "fig4.png")
     rep.img("fig4.png", "Fig. 4: drift of NWA (blue) and AWAF (red) predictions along one sequence")
 
-    log(f"[5/6] planning in the '{env.name}' environment (AWAF and NWA)")
     rep.h(f"Planning and execution: environment '{env.name}'")
-    rows, plans = [], {}
-    for name in ("awaf", "nwa"):
-        pl = pipe.plan(env, name)
-        plans[name] = pl
-        if not pl.found:
+    rows = []
+    for name, (pl, ex) in r.runs.items():
+        if ex is None:
             rows.append([name.upper(), "no plan", pl.iterations, pl.nodes, _f(pl.wall_s, 3), "-", "-", "-", "-"])
             continue
-        log(f"      executing the {name.upper()} plan ({pl.strides} strides) on the full-order dynamics")
-        ex = pipe.execute(pl, env, "full")
-        plans[name] = (pl, ex)
         rows.append([name.upper(), pl.strides, pl.iterations, pl.nodes, _f(pl.wall_s, 3),
                      f"{ex.final_drift_m * 1e3:.3f} mm", f"{ex.max_drift_m * 1e3:.3f} mm",
                      ex.collision, ex.reached_goal and not ex.fell])
@@ -182,19 +186,16 @@ def reproduce(pipe, out_dir: str | Path, env_path: str | Path, log=print) -> Pat
                "max drift", "collision", "reached goal"], rows)
     rep.p(f"Paper: AWAF plan of {PAPER_FIG5['strides']} strides, final drift 3.40 mm; references [2] and [3] "
           f"with nominal arcs drifted {PAPER_FIG5['ref2_drift_m']} m and {PAPER_FIG5['ref3_drift_m']} m.")
-    if isinstance(plans.get("awaf"), tuple):
-        pl, ex = plans["awaf"]
-        plot_plan(env, pl, ex.path_xy).save(out / "fig5.png")
-        rep.img("fig5.png", "Fig. 5: AWAF plan (red circles) and CoM of the full-order simulation (blue)")
-    if isinstance(plans.get("nwa"), tuple):
-        pl, ex = plans["nwa"]
-        plot_plan(env, pl, ex.path_xy).save(out / "fig5_nwa.png")
-        rep.img("fig5_nwa.png", "NWA plan (red circles) and its full-order execution (blue)")
+    for name, fig, caption in (("awaf", "fig5.png", "Fig. 5: AWAF plan (red circles) and CoM of the full-order "
+                                "simulation (blue)"),
+                               ("nwa", "fig5_nwa.png", "NWA plan (red circles) and its full-order execution (blue)")):
+        pl, ex = r.runs.get(name, (None, None))
+        if ex is not None:
+            plot_plan(env, pl, ex.path_xy).save(out / fig)
+            rep.img(fig, caption)
 
-    log("[6/6] report")
     rep.h("Wall time of each stage")
-    pipe.timings["total"] = time.perf_counter() - t_all
-    rep.table(["stage", "wall [s]"], [[k, _f(v, 3)] for k, v in pipe.timings.items()])
+    rep.table(["stage", "wall [s]"], [[k, _f(v, 3)] for k, v in r.timings.items()])
     atomic_write_text(out / "report.md", rep.markdown())
     atomic_write_text(out / "report.html", rep.html())
     return out / "report.md"

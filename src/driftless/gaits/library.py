@@ -13,10 +13,10 @@ from pathlib import Path
 import numpy as np
 
 from ..artifacts import load_artifact, save_artifact
-from ..config import RobotParams
 from ..control.gait import GaitParams
 from ..control.stride_map import StrideMap
 from ..errors import ConfigError
+from ..model.params import RobotParams
 from ..model.robot import BipedModel
 from .primitive import PrimitiveReport, evaluate_primitive
 
@@ -53,10 +53,18 @@ class GaitLibrary:
         return {"robot": self.robot.to_dict(), "base": self.base.to_dict(), "names": list(self.names),
                 "betas": list(self.betas), "steps_per_step": self.steps_per_step}
 
-    def save(self, path: str | Path) -> Path:
+    def save(self, path: str | Path, make_parents: bool = False) -> Path:
+        """Write the library artifact atomically.
+
+        Args:
+            path: the output file.
+            make_parents: create missing folders (the cache).
+        Returns:
+            The path written.
+        """
         payload = {"primitives": [r.to_dict() | {"beta": b} for r, b in zip(self.reports, self.betas)],
                    "provenance": self.provenance}
-        return save_artifact(path, KIND, payload, self.config())
+        return save_artifact(path, KIND, payload, self.config(), make_parents)
 
     @classmethod
     def load(cls, path: str | Path) -> "GaitLibrary":

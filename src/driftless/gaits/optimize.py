@@ -16,63 +16,78 @@ feasibility prototype found to work; SLSQP over the whole space jumps into falli
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass
+from importlib import resources
 
 import numpy as np
 from scipy.optimize import minimize
 
-from ..config import ConfigError
 from ..control.gait import GaitParams, configuration
 from ..control.stride_map import StrideMap
 from ..control.surface import build_surface
-from ..errors import DriftlessError, GaitFailure
+from ..errors import ConfigError, DriftlessError, GaitFailure
 from ..model.impact import impact
 from ..model.robot import BipedModel
+from ..schema import SEED_MAX, Section, bounded, dataclass_dict
+from .library import GaitLibrary, build_library
 
 
 @dataclass(frozen=True)
-class GaitOptConfig:
-    names: tuple[str, ...] = ("R1", "R2", "R3")
-    turn_deg: tuple[float, ...] = (0.0, 45.0, -45.0)  # target heading change per stride
-    step_length_m: float = 0.34
-    step_length_tol_m: float = 0.05
-    max_spectral_radius: float = 0.8
-    min_normal_force_frac: float = 0.15  # of m g
-    max_friction: float = 0.6  # below mu_s = 0.7, for margin
-    min_knee_rad: float = 0.02
-    min_toe_distance_m: float = 0.08
-    max_cop_m: float = 0.15
-    min_thetadot: float = 0.3  # rad/s along the whole step: a margin against falling back
-    # continuation: the stride must stay feasible at z* + (+-d, +-d) (room for B_R), with d raised
-    # stage by stage; ``rounds`` trust-region rounds per stage
-    domain_margin: tuple[float, ...] = (0.03, 0.05, 0.06)
-    cop_weight: float = 1.0
-    turn_weight: float = 10.0
-    box: float = 0.08
-    recentre_every: int = 10
-    rounds: tuple[int, ...] = (14, 20, 20)
-    steps_per_step: int = 40
-    seed: int = 0
-    init_jitter: float = 0.0  # std of a seeded perturbation of the start point
+class GaitOptConfig(Section):
+    """Settings of the gait optimisation (targets, constraint limits, continuation, trust region).
 
-    def validate(self, prefix: str = ""):
+    names, turn_deg: the primitives and their target heading change per stride (deg).
+    step_length_m, step_length_tol_m: target step length and its tolerance (m).
+    max_spectral_radius: bound on the stride map's eigenvalues at z*.
+    min_normal_force_frac: least stance normal force, as a fraction of m g.
+    max_friction: friction-ratio limit for the design (below the simulation's mu_s = 0.7).
+    min_knee_rad, min_toe_distance_m, max_cop_m: knee bend (rad), toe separation (m), lateral CoP
+        offset |u3|/F_z (m).
+    min_thetadot: least theta' along the whole step (rad/s), a margin against falling back.
+    domain_margin, rounds: the continuation: the stride must stay feasible at z* + (+-d, +-d) for
+        d = domain_margin[i] (rad/s), with rounds[i] trust-region rounds at stage i.
+    cop_weight, turn_weight: cost weights; box, recentre_every: trust-region half-width and the
+        SLSQP iterations between re-centrings.
+    steps_per_step: RK4 steps in theta per step of the reduced map.
+    seed, init_jitter: seed and std of a perturbation of the start point.
+    """
+
+    names: tuple[str, ...] = ("R1", "R2", "R3")
+    turn_deg: tuple[float, ...] = bounded((0.0, 45.0, -45.0), -180.0, 180.0)
+    step_length_m: float = bounded(0.34, 0.0, 2.0, lo_open=True)
+    step_length_tol_m: float = bounded(0.05, 0.0, 1.0, lo_open=True)
+    max_spectral_radius: float = bounded(0.8, 0.0, 1.0, lo_open=True, hi_open=True)
+    min_normal_force_frac: float = bounded(0.15, 0.0, 1.0, hi_open=True)
+    max_friction: float = bounded(0.6, 0.0, 2.0, lo_open=True)
+    min_knee_rad: float = bounded(0.02, 0.0, 1.0)
+    min_toe_distance_m: float = bounded(0.08, 0.0, 1.0)
+    max_cop_m: float = bounded(0.15, 0.0, 1.0, lo_open=True)
+    min_thetadot: float = bounded(0.3, 0.0, 10.0)
+    domain_margin: tuple[float, ...] = bounded((0.03, 0.05, 0.06), 0.0, 0.5)
+    cop_weight: float = bounded(1.0, 0.0, 1e6)
+    turn_weight: float = bounded(10.0, 0.0, 1e6)
+    box: float = bounded(0.08, 0.0, 10.0, lo_open=True)
+    recentre_every: int = bounded(10, 1, 1000)
+    rounds: tuple[int, ...] = bounded((14, 20, 20), 1, 1000)
+    steps_per_step: int = bounded(40, 4, 2000)
+    seed: int = bounded(0, 0, SEED_MAX)
+    init_jitter: float = bounded(0.0, 0.0, 1.0)
+
+    def check(self, prefix: str = ""):
+        """One target per primitive, unique names, one round count per continuation stage.
+
+        Args:
+            prefix: prepended to field names in messages.
+        """
         if len(self.names) != len(self.turn_deg) or not self.names:
             raise ConfigError(f"{prefix}names/turn_deg: need one target per primitive", prefix + "names")
         if len(set(self.names)) != len(self.names):
             raise ConfigError(f"{prefix}names: primitive names must be unique, got {self.names}",
                               prefix + "names", self.names)
-        for n in ("step_length_m", "box", "max_friction", "max_spectral_radius"):
-            if not getattr(self, n) > 0:
-                raise ConfigError(f"{prefix}{n}: must be positive", prefix + n, getattr(self, n))
-        for n in ("recentre_every", "steps_per_step"):
-            if getattr(self, n) < 1:
-                raise ConfigError(f"{prefix}{n}: must be >= 1", prefix + n, getattr(self, n))
-        if len(self.rounds) != len(self.domain_margin) or min(self.rounds, default=0) < 1:
+        if len(self.rounds) != len(self.domain_margin) or not self.rounds:
             raise ConfigError(f"{prefix}rounds: one count >= 1 per domain_margin stage, got {self.rounds}",
                               prefix + "rounds", self.rounds)
-        if min(self.domain_margin) < 0:
-            raise ConfigError(f"{prefix}domain_margin: must be >= 0, got {self.domain_margin}",
-                              prefix + "domain_margin", self.domain_margin)
 
 
 def solve_theta_minus(model: BipedModel, qa: np.ndarray, guess: float) -> float:
@@ -247,10 +262,23 @@ def _trust_region(prob: GaitProblem, v, nb: int, n_rounds: int, cfg: GaitOptConf
     return v
 
 
-def optimise_library(model: BipedModel, template: GaitParams, cfg: GaitOptConfig, z0,
-                     beta0: float = 0.1, progress: bool = True, require_feasible: bool = True):
-    """Run the boxed, re-centred SLSQP for each domain-margin stage; returns (base gait, betas per
-    primitive, fixed points, history)."""
+def optimize_parameters(model: BipedModel, template: GaitParams, cfg: GaitOptConfig, z0,
+                        beta0: float = 0.1, progress: bool = True, require_feasible: bool = True):
+    """Run the boxed, re-centred SLSQP for each domain-margin stage.
+
+    Args:
+        model: the robot.
+        template: the start gait (its alpha[:, 1:] is the start point; degree and h_s index kept).
+        cfg: the settings.
+        z0: start guess of the fixed points (rad/s).
+        beta0: start turning amplitude.
+        progress: show a progress bar.
+        require_feasible: raise if a stage ends infeasible.
+    Returns:
+        (base gait, beta per primitive, fixed points, history).
+    Raises:
+        DriftlessError: no feasible library at some stage (naming it and the worst constraint).
+    """
     cfg.validate()
     nb = len({abs(t) for t in cfg.turn_deg if t != 0})
     v = np.concatenate([template.alpha[:, 1:].ravel(), np.full(nb, beta0)])
@@ -278,3 +306,30 @@ def optimise_library(model: BipedModel, template: GaitParams, cfg: GaitOptConfig
     tail, betas = prob.split(v)
     base = make_base(model, template, tail)
     return base, [prob.beta_of(p, betas) for p in range(len(cfg.names))], ev.z, history
+
+
+def initial_guess() -> tuple[GaitParams, np.ndarray, float]:
+    """The optimiser's starting point shipped with the package.
+
+    Returns:
+        (base gait, z0 (rad/s), beta0).
+    """
+    d = json.loads((resources.files("driftless") / "data" / "initial_gait.json").read_text())
+    return GaitParams.from_dict(d), np.array(d["z0"]), float(d["beta"])
+
+
+def optimize_library(model: BipedModel, cfg: GaitOptConfig, progress: bool = True) -> GaitLibrary:
+    """Optimise the shared base gait and the beta_p from the shipped start, then evaluate every
+    primitive.
+
+    Args:
+        model: the robot.
+        cfg: the settings.
+        progress: show a progress bar.
+    Returns:
+        GaitLibrary with provenance (settings and history).
+    """
+    template, z0, beta0 = initial_guess()
+    base, betas, zs, history = optimize_parameters(model, template, cfg, z0, beta0, progress)
+    prov = {"optimiser": "SLSQP in a re-centred box", "config": dataclass_dict(cfg), "history": history}
+    return build_library(model, base, cfg.names, betas, zs[0], cfg.steps_per_step, prov)

@@ -1,4 +1,4 @@
-"""The kinematic tree of the pinned 9-DoF biped as plain data (DESIGN §2).
+"""The kinematic tree of the pinned 9-DoF biped as plain data (docs/architecture.md §2).
 
 One description feeds three builders: the URDF generator (``urdf.py``), Pinocchio (through that URDF,
 or programmatically in the tests) and the CasADi symbolic dynamics of the hot loop
@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..config import RobotParams
+from .params import RobotParams
 
 NQ = 9
 JOINT_NAMES = (

@@ -1,4 +1,4 @@
-"""Left/right stance switching: relabeling and mirror symmetry (DESIGN §2).
+"""Left/right stance switching: relabeling and mirror symmetry (docs/architecture.md §2).
 
 Right stance is the left-stance model in mirrored coordinates: reflecting the robot in its sagittal
 plane (world y -> -y about the stance toe) maps a right-stance configuration to a left-stance one

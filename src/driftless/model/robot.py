@@ -1,4 +1,6 @@
-"""BipedModel: Pinocchio dynamics and kinematics of the pinned biped (DESIGN §2, paper (1)).
+"""BipedModel: Pinocchio dynamics and kinematics of the pinned biped (paper (1)).
+
+See docs/architecture.md §2 for the coordinates and the model frame.
 
 The Pinocchio model is built from the generated URDF with a 3-D translation root joint, i.e. in the
 *extended* coordinates q_e = (p_toe, q1..q9) of the impact map (2)-(3). The pinned swing-phase
@@ -16,7 +18,7 @@ from functools import cached_property
 import numpy as np
 import pinocchio as pin
 
-from ..config import RobotParams
+from .params import RobotParams
 from .chain import NQ, build_chain
 from .urdf import urdf_string
 
@@ -148,7 +150,7 @@ class BipedModel:
         return self.frame_jacobian(q, "swing_toe")[:3, 3:] @ qd
 
     def heading(self, q) -> float:
-        """Yaw of the pelvis x-axis about world z (the heading of DESIGN §4)."""
+        """Yaw of the pelvis x-axis about world z (the heading of docs/architecture.md §4)."""
         R = self.frame_rotation(q, "pelvis")
         return float(np.arctan2(R[1, 0], R[0, 0]))
 

@@ -1,5 +1,5 @@
 """Full-order hybrid simulation of one step: the swing dynamics (1) under a control law, with event
-detection on the swing-toe height and the impact map (2)-(3) (DESIGN §2, §4).
+detection on the swing-toe height and the impact map (2)-(3) (docs/architecture.md §2, §4).
 
 Every integrator step is checked: the stance normal force must stay positive, the friction ratio
 |F_xy|/F_z below ``friction``; touching down where the guard rejects it (e.g. a scuff before

@@ -2,14 +2,15 @@
 
 The URDF's root link is the stance toe; the toe's spherical joint is three revolute joints (yaw,
 pitch, roll) with massless links between them. Pinocchio loads it pinned (9 DoF) or, with a 3-D
-translation root joint, in the extended coordinates used by the impact map (DESIGN §2).
+translation root joint, in the extended coordinates used by the impact map
+(docs/architecture.md §2).
 """
 
 from __future__ import annotations
 
 from xml.sax.saxutils import quoteattr
 
-from ..config import RobotParams
+from .params import RobotParams
 from .chain import build_chain
 
 

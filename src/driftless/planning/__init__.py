@@ -1,10 +1,11 @@
 """RRT motion planning over walking-arc actions among obstacles (paper Section V-B, Fig. 5).
 
-The figure lives in ``driftless.planning.plot`` (imports matplotlib).
+The figure lives in ``driftless.viz.fig5`` (imports matplotlib).
 """
 
 from .environment import CircleObstacle, Environment, PolygonObstacle, load_environment
-from .rrt import Plan, PlannerConfig, plan
+from .plan import Plan, load_plan, save_plan
+from .rrt import PlannerConfig, plan
 
-__all__ = ["CircleObstacle", "Environment", "PolygonObstacle", "load_environment", "Plan",
-           "PlannerConfig", "plan"]
+__all__ = ["CircleObstacle", "Environment", "PolygonObstacle", "load_environment", "Plan", "load_plan",
+           "save_plan", "PlannerConfig", "plan"]

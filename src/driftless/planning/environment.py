@@ -28,6 +28,7 @@ a ConfigError naming the field.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -35,7 +36,7 @@ from pathlib import Path
 import numpy as np
 import shapely
 
-from ..config import read_toml
+from ..schema import read_toml
 from ..errors import ConfigError
 
 _TOP_KEYS = {"name", "bounds", "robot_radius", "start", "goal", "obstacles"}
@@ -74,10 +75,26 @@ def _positive(value: float, name: str):
 
 @dataclass(frozen=True)
 class PolygonObstacle:
+    """A polygonal obstacle (``type = "polygon"`` in an environment file).
+
+    Args:
+        points: vertices (x, y) in metres, world frame, in order; checked by ``shape``.
+    """
+
     points: tuple[tuple[float, float], ...]
 
     def shape(self, name: str = "obstacle") -> shapely.Polygon:
-        """The polygon, checked: at least 3 points, non-zero area, no self-intersection."""
+        """The polygon, checked: at least 3 points, non-zero area, no self-intersection.
+
+        Args:
+            name: how error messages name the obstacle (e.g. "obstacles[2]").
+
+        Returns:
+            The shapely Polygon (metres, not inflated).
+
+        Raises:
+            ConfigError: fewer than 3 points, zero area or a self-intersecting polygon.
+        """
         if len(self.points) < 3:
             raise ConfigError(f"{name}.points: a polygon needs at least 3 points, got "
                               f"{len(self.points)}", f"{name}.points", self.points)
@@ -90,19 +107,47 @@ class PolygonObstacle:
         return poly
 
     def to_dict(self) -> dict:
+        """The obstacle as in an environment file.
+
+        Returns:
+            {"type": "polygon", "points": [[x, y], ...]} (metres).
+        """
         return {"type": "polygon", "points": [list(p) for p in self.points]}
 
 
 @dataclass(frozen=True)
 class CircleObstacle:
+    """A circular obstacle (``type = "circle"`` in an environment file).
+
+    Args:
+        center: centre (x, y), metres, world frame.
+        radius: radius, metres; must be positive (checked by ``shape``).
+    """
+
     center: tuple[float, float]
     radius: float
 
     def shape(self, name: str = "obstacle") -> shapely.Polygon:
+        """The disk as a polygon (32 segments per quarter circle).
+
+        Args:
+            name: how error messages name the obstacle (e.g. "obstacles[2]").
+
+        Returns:
+            The shapely Polygon (metres, not inflated).
+
+        Raises:
+            ConfigError: the radius is not positive.
+        """
         _positive(self.radius, f"{name}.radius")
         return shapely.Point(self.center).buffer(self.radius, quad_segs=32)
 
     def to_dict(self) -> dict:
+        """The obstacle as in an environment file.
+
+        Returns:
+            {"type": "circle", "center": [x, y], "radius": r} (metres).
+        """
         return {"type": "circle", "center": list(self.center), "radius": self.radius}
 
 
@@ -130,7 +175,26 @@ def _obstacle(table, name: str) -> Obstacle:
 
 @dataclass(frozen=True)
 class Environment:
-    """A validated environment; construction raises ConfigError on any inconsistency."""
+    """A validated planning environment (paper Section V-B); lengths in metres, world frame.
+
+    The free space is the set of CoM positions at least ``robot_radius`` inside the bounds and
+    outside every obstacle inflated by ``robot_radius``. ``inflated`` (the inflated obstacles) and
+    ``blocked`` (their union) are derived at construction.
+
+    Args:
+        name: a non-empty name.
+        bounds: (xmin, xmax, ymin, ymax), metres.
+        robot_radius: clearance kept from walls and obstacles, metres, > 0.
+        start: start CoM position (X, Y), metres; must be free.
+        heading_deg: start heading Theta, degrees from the world X axis.
+        goal: goal CoM position (X, Y), metres; must be free.
+        tolerance: gamma, the radius of the goal region, metres, > 0.
+        obstacles: PolygonObstacle and CircleObstacle entries.
+
+    Raises:
+        ConfigError: on any inconsistency (empty bounds, no room for the robot, start or goal
+            outside the free space, an invalid obstacle).
+    """
 
     name: str
     bounds: tuple[float, float, float, float]  # xmin, xmax, ymin, ymax
@@ -170,12 +234,20 @@ class Environment:
 
     @property
     def start_pose(self) -> np.ndarray:
-        """(X, Y, Theta) at the start, Theta in radians."""
+        """The start pose of the planner's root node.
+
+        Returns:
+            Array (3,): (X, Y) in metres and the heading Theta in radians.
+        """
         return np.array([*self.start, math.radians(self.heading_deg)])
 
     @property
     def free_bounds(self) -> tuple[float, float, float, float]:
-        """The bounds shrunk by the robot radius: where the CoM may go."""
+        """The bounds shrunk by the robot radius: where the CoM may go.
+
+        Returns:
+            (xmin, xmax, ymin, ymax), metres.
+        """
         xmin, xmax, ymin, ymax = self.bounds
         r = self.robot_radius
         return xmin + r, xmax - r, ymin + r, ymax - r
@@ -187,15 +259,39 @@ class Environment:
         return (x >= xmin) & (x <= xmax) & (y >= ymin) & (y <= ymax)
 
     def points_free(self, xy: np.ndarray) -> np.ndarray:
-        """Free-space test of points ``xy`` (n, 2); bool array (n,)."""
+        """Free-space test of CoM positions.
+
+        Args:
+            xy: points (n, 2) or (2,), metres.
+
+        Returns:
+            Bool array (n,): inside ``free_bounds`` and outside every inflated obstacle.
+        """
         xy = np.atleast_2d(np.asarray(xy, dtype=float))
         return self._in_bounds(xy) & ~shapely.intersects_xy(self.blocked, xy[:, 0], xy[:, 1])
 
     def point_free(self, x: float, y: float) -> bool:
+        """Free-space test of one CoM position.
+
+        Args:
+            x: X, metres.
+            y: Y, metres.
+
+        Returns:
+            True iff (x, y) lies in the free space.
+        """
         return bool(self.points_free(np.array([[x, y]]))[0])
 
     def segments_free(self, p: np.ndarray, q: np.ndarray) -> np.ndarray:
-        """Whether each segment p[i]-q[i] ((n, 2) each) lies wholly in free space; bool (n,)."""
+        """Whether each straight segment p[i]-q[i] lies wholly in free space (the RRT's edge test).
+
+        Args:
+            p: segment starts, (n, 2) or (2,), metres.
+            q: segment ends, (n, 2) or (2,), metres.
+
+        Returns:
+            Bool array (n,).
+        """
         p, q = np.atleast_2d(p), np.atleast_2d(q)
         ends = np.empty((max(len(p), len(q)), 2, 2))
         ends[:, 0], ends[:, 1] = p, q
@@ -204,10 +300,27 @@ class Environment:
         return inside & ~shapely.intersects(self.blocked, shapely.linestrings(ends))
 
     def segment_free(self, p, q) -> bool:
+        """Whether one straight segment lies wholly in free space.
+
+        Args:
+            p: start (x, y), metres.
+            q: end (x, y), metres.
+
+        Returns:
+            True iff the segment p-q is free.
+        """
         return bool(self.segments_free(p, q)[0])
 
     def sample_free(self, rng: np.random.Generator, n: int) -> np.ndarray:
-        """``n`` points drawn uniformly from the free space (rejection sampling), shape (n, 2)."""
+        """Points drawn uniformly from the free space (rejection sampling), the RRT's samples.
+
+        Args:
+            rng: numpy Generator.
+            n: number of points.
+
+        Returns:
+            Array (n, 2), metres.
+        """
         xmin, xmax, ymin, ymax = self.free_bounds
         lo, hi = np.array([xmin, ymin]), np.array([xmax, ymax])
         out = np.empty((0, 2))
@@ -216,7 +329,29 @@ class Environment:
             out = np.vstack([out, cand[self.points_free(cand)]])
         return out[:n]
 
+    def inflated_by(self, margin: float, why: str) -> "Environment":
+        """The same environment with the obstacles inflated by ``margin`` more.
+
+        Args:
+            margin: added to robot_radius (m), >= 0.
+            why: names the margin in messages (e.g. "the CoM sway of the gaits").
+        Returns:
+            Environment.
+        Raises:
+            ConfigError: the inflated obstacles cover the start or the goal.
+        """
+        try:
+            return dataclasses.replace(self, robot_radius=self.robot_radius + margin)
+        except ConfigError as exc:
+            raise ConfigError(f"{self.name}: with the obstacles inflated by robot_radius + {why} "
+                              f"({self.robot_radius} + {margin:.3f} m): {exc}", exc.field, exc.value) from None
+
     def to_dict(self) -> dict:
+        """The environment in the layout of an environment file (see the module docstring).
+
+        Returns:
+            Dict with name, bounds, robot_radius, start, goal, obstacles; ``from_dict`` inverts it.
+        """
         return {
             "name": self.name,
             "bounds": list(self.bounds),
@@ -228,6 +363,18 @@ class Environment:
 
     @classmethod
     def from_dict(cls, data: dict) -> "Environment":
+        """Build and validate an environment from a parsed environment file.
+
+        Args:
+            data: the file's tables (layout of the module docstring).
+
+        Returns:
+            The Environment.
+
+        Raises:
+            ConfigError: an unknown or missing key, a wrong type, or an inconsistency; the message
+                names the field.
+        """
         _known(data, _TOP_KEYS, "")
         name = _require(data, "name", "")
         if not isinstance(name, str) or not name:
@@ -257,7 +404,18 @@ class Environment:
 
 
 def load_environment(path: str | Path) -> Environment:
-    """Read and validate an environment TOML file; errors name the file and the field."""
+    """Read and validate an environment TOML file.
+
+    Args:
+        path: the TOML file.
+
+    Returns:
+        The Environment.
+
+    Raises:
+        ConfigError: a missing file, a TOML syntax error or an invalid environment; the message
+            names the file and the field.
+    """
     data = read_toml(path)
     try:
         return Environment.from_dict(data)

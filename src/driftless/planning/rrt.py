@@ -21,79 +21,30 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..arcs.base import ActionModel, ArcBatch, advance
-from ..config import load_dataclass
+from ..arc import ActionModel, ArcBatch, advance
+from ..schema import SEED_MAX, Section, bounded
 from ..errors import ConfigError
 from .environment import Environment
+from .plan import Plan
 
 _SAMPLE_CHUNK = 256
 
 
 @dataclass(frozen=True)
-class PlannerConfig:
-    max_iter: int = 20000  # N: the most iterations (random samples)
-    seed: int = 0
-    goal_bias: float = 0.0  # probability that a sample is the goal itself
-    dwell: int = 1  # N_d: the least number of strides between two switches of primitive
+class PlannerConfig(Section):
+    """RRT settings (Section V-B).
 
-    def validate(self, prefix: str = ""):
-        for name in ("max_iter", "dwell"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
-                raise ConfigError(f"{prefix}{name}: must be an integer >= 1, got {v!r}",
-                                  prefix + name, v)
-        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
-            raise ConfigError(f"{prefix}seed: must be an integer >= 0, got {self.seed!r}",
-                              prefix + "seed", self.seed)
-        if not 0.0 <= self.goal_bias < 1.0:
-            raise ConfigError(f"{prefix}goal_bias: must lie in [0, 1), got {self.goal_bias!r}",
-                              prefix + "goal_bias", self.goal_bias)
+    max_iter: N, the most iterations (random samples).
+    seed: seed of the samples.
+    goal_bias: probability that a sample is the goal itself (0: the paper's plain RRT).
+    dwell: N_d, the least number of strides between two switches of primitive (the pipeline
+        raises it to the certificate's N_d).
+    """
 
-    def to_dict(self) -> dict:
-        return dataclasses.asdict(self)
-
-    @classmethod
-    def from_dict(cls, data: dict) -> "PlannerConfig":
-        return load_dataclass(cls, data)
-
-
-@dataclass(frozen=True, eq=False)
-class Plan:
-    """The planner's answer. When ``found`` is False the path leads to the node closest to the goal."""
-
-    found: bool
-    poses: np.ndarray  # (k+1, 3): X, Y, Theta of the CoM at the start and after each stride
-    z: np.ndarray  # (k+1, 2): reduced state at each node of the path
-    primitives: np.ndarray  # (k,): primitive applied on each stride
-    iterations: int
-    nodes: int
-    wall_s: float
-    closest: float  # least distance to the goal reached by any node of the tree
-    action: str  # action model name
-    env: str  # environment name
-    config: PlannerConfig
-    tree_xy: np.ndarray  # (nodes, 2): CoM position of every node of the tree
-
-    @property
-    def strides(self) -> int:
-        return len(self.primitives)
-
-    def to_dict(self) -> dict:
-        out = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
-        out["config"] = self.config.to_dict()
-        for key in ("poses", "z", "primitives", "tree_xy"):
-            out[key] = out[key].tolist()
-        return out
-
-    @classmethod
-    def from_dict(cls, data: dict) -> "Plan":
-        d = dict(data)
-        d["config"] = PlannerConfig.from_dict(d["config"])
-        d["poses"] = np.asarray(d["poses"], dtype=float).reshape(-1, 3)
-        d["z"] = np.asarray(d["z"], dtype=float).reshape(-1, 2)
-        d["primitives"] = np.asarray(d["primitives"], dtype=int).reshape(-1)
-        d["tree_xy"] = np.asarray(d["tree_xy"], dtype=float).reshape(-1, 2)
-        return cls(**d)
+    max_iter: int = bounded(20000, 1, 10_000_000)
+    seed: int = bounded(0, 0, SEED_MAX)
+    goal_bias: float = bounded(0.0, 0.0, 1.0, hi_open=True)
+    dwell: int = bounded(1, 1, 1000)
 
 
 class _Tree:
@@ -147,15 +98,6 @@ def _samples(env: Environment, rng: np.random.Generator, goal_bias: float):
         yield from pts
 
 
-_ARC_FIELDS = tuple(f.name for f in dataclasses.fields(ArcBatch))
-
-
-def _stack(arcs: list[ArcBatch]) -> ArcBatch:
-    if len(arcs) == 1:
-        return arcs[0]
-    return ArcBatch(*(np.concatenate([getattr(a, f) for a in arcs]) for f in _ARC_FIELDS))
-
-
 def plan(env: Environment, model: ActionModel, z0, config: PlannerConfig = PlannerConfig()) -> Plan:
     """Plan from ``env``'s start pose with reduced state ``z0`` to within gamma of its goal."""
     config.validate()
@@ -176,7 +118,7 @@ def plan(env: Environment, model: ActionModel, z0, config: PlannerConfig = Plann
         if k is None:
             break
         prims = all_prims if tree.run[k] >= config.dwell else tree.prim[k : k + 1]
-        arc = _stack([model.batch(int(p), tree.z[k : k + 1]) for p in prims])
+        arc = ArcBatch.concat([model.batch(int(p), tree.z[k : k + 1]) for p in prims])
         child = advance(tree.pose[k], arc)
         keep = np.asarray(arc.ok, dtype=bool).copy()
         if keep.any():

@@ -1,4 +1,4 @@
-"""Switched-system certificate of Theorem 1 (paper Sections III, IV-C; DESIGN §5).
+"""Switched-system certificate of Theorem 1 (paper Sections III, IV-C; docs/architecture.md §5).
 
 ``certify(maps, fixed_points, jacobians, config)`` returns a ``Certificate`` with the Lyapunov
 functions V_p, their SOS-certified and sample-checked levels, kappa, omega_p, mu, N_d (13), the sets

@@ -35,11 +35,20 @@ def _frozen(a) -> np.ndarray:
 class PrimitiveCertificate:
     """Lyapunov function V_p(z) = (z - z_star)' S (z - z_star) and its certified level.
 
-    c: level such that (12) holds with the certificate's epsilon on {V_p <= c} (after the sampling
-    re-check of the true map); c_sos: the level the SOS program gave on the polynomial model;
-    c_cap: the SOS search cap; linear_ratio: max V_p(J z)/V_p(z) for the linearisation;
-    sampled_max_ratio: max of V_p(rho_p(z))/V_p(z) over the re-check samples; fit_rms: RMS error
-    of the polynomial model on its fit samples (units of z).
+    V_p satisfies (11) with chi_1(r) = lambda_min(S) r^2, chi_2(r) = lambda_max(S) r^2, and (12) on
+    {V_p <= c}. States z = (q1', theta') are in rad/s, levels of V_p in (rad/s)^2.
+
+    Args:
+        z_star: fixed point z*_p of rho_p, (2,), rad/s.
+        S: Lyapunov matrix from the discrete Lyapunov equation of the linearisation, (2, 2).
+        jacobian: J_p = d rho_p/dz at z*_p, (2, 2).
+        c: level such that (12) holds with the certificate's epsilon on {V_p <= c} (after the
+            sampling re-check of the true map).
+        c_sos: the level the SOS program gave on the polynomial model.
+        c_cap: the SOS search cap.
+        linear_ratio: max V_p(J z)/V_p(z) for the linearisation.
+        sampled_max_ratio: max of V_p(rho_p(z))/V_p(z) over the re-check samples.
+        fit_rms: RMS error of the polynomial model on its fit samples, rad/s.
     """
 
     z_star: np.ndarray
@@ -57,23 +66,49 @@ class PrimitiveCertificate:
             object.__setattr__(self, name, _frozen(getattr(self, name)))
 
     def V(self, Z) -> np.ndarray:
+        """The Lyapunov function V_p.
+
+        Args:
+            Z: states, (n, 2) or (2,), rad/s.
+
+        Returns:
+            V_p at every row, (n,), (rad/s)^2.
+        """
         return lyapunov_value(Z, self.z_star, self.S)
 
     def to_dict(self) -> dict:
+        """JSON-friendly form (arrays as nested lists).
+
+        Returns:
+            {field: value}; ``PrimitiveCertificate(**d)`` rebuilds it.
+        """
         return {f.name: (v.tolist() if isinstance(v, np.ndarray) else v)
                 for f in dataclasses.fields(self) for v in [getattr(self, f.name)]}
 
 
 @dataclass(frozen=True, eq=False)
 class Certificate:
-    """Result of ``certify``; set memberships take points Z of shape (n, 2) and return (n,) bools.
+    """Result of ``certify``: Theorem 1 for the switched system (10), and the box B_R of (19).
 
-    omega: omega_p(kappa) for every p; mu: mu(kappa) (a numerical estimate, see dwell.py);
-    dwell_bound: right-hand side of (13); N_d: the smallest integer >= dwell_bound and >= 1;
-    z_bar: centroid of the fixed points; R_required: smallest R with M-bar inside B_R (19);
-    R: the box used, max(config.R, R_required); mbar_in_domain: whether M-bar(kappa) lies in D
-    (if not, Theorem 1 does not apply with these numbers); munder_fixed_points: the fixed points
-    inside M-underbar(kappa) (all of them in theory, so M-underbar is non-empty).
+    Set memberships take points Z of shape (n, 2) (rad/s) and return (n,) bools; boundary points
+    count as inside. Levels of V_p are in (rad/s)^2.
+
+    Args:
+        primitives: one PrimitiveCertificate per gait primitive (V_p satisfying (11)-(12)).
+        epsilon: the decrease rate of (12), common to all primitives, in (0, 1).
+        kappa: level of N(kappa), (rad/s)^2.
+        omega: omega_p(kappa) for every p, (P,), (rad/s)^2.
+        mu: mu(kappa) of Theorem 1 (a numerical estimate, see dwell.py).
+        dwell_bound: right-hand side of (13), strides.
+        N_d: the dwell time, the smallest integer >= dwell_bound and >= 1, strides.
+        z_bar: centroid of the fixed points, (2,), rad/s.
+        R_required: smallest R with M-bar inside B_R (19), rad/s.
+        R: the box used, max(config.R, R_required), rad/s.
+        mbar_in_domain: whether M-bar(kappa) lies in D (if not, Theorem 1 does not apply with
+            these numbers).
+        munder_fixed_points: indices of the fixed points inside M-underbar(kappa) (all of them in
+            theory, so M-underbar is non-empty).
+        config: the CertificateConfig it was computed with.
     """
 
     primitives: tuple[PrimitiveCertificate, ...]
@@ -98,67 +133,174 @@ class Certificate:
 
     @property
     def z_stars(self) -> list[np.ndarray]:
+        """The fixed points.
+
+        Returns:
+            z*_p for every primitive, P arrays (2,), rad/s.
+        """
         return [p.z_star for p in self.primitives]
 
     @property
     def Ss(self) -> list[np.ndarray]:
+        """The Lyapunov matrices.
+
+        Returns:
+            S_p for every primitive, P arrays (2, 2).
+        """
         return [p.S for p in self.primitives]
 
     @property
     def levels(self) -> np.ndarray:
-        """Certified levels c_p (D is the intersection of {V_p <= c_p})."""
+        """Certified levels c_p (D is the intersection of {V_p <= c_p}).
+
+        Returns:
+            Array (P,), (rad/s)^2.
+        """
         return np.array([p.c for p in self.primitives])
 
     @property
     def omega_max(self) -> float:
+        """omega_max(kappa) of (13).
+
+        Returns:
+            max_p omega_p(kappa), (rad/s)^2.
+        """
         return float(np.max(self.omega))
 
     @property
     def omega_min(self) -> float:
+        """omega_min(kappa) of (13).
+
+        Returns:
+            min_p omega_p(kappa), (rad/s)^2.
+        """
         return float(np.min(self.omega))
 
     @property
     def munder_nonempty(self) -> bool:
+        """Whether M-underbar(kappa), Theorem 1's set of initial states, is non-empty.
+
+        Returns:
+            True iff at least one fixed point lies in M-underbar(kappa).
+        """
         return len(self.munder_fixed_points) > 0
 
     def in_domain(self, Z) -> np.ndarray:
+        """Membership in D, the intersection of {V_p <= c_p}, where every V_p satisfies (11)-(12).
+
+        Args:
+            Z: states, (n, 2), rad/s.
+
+        Returns:
+            Bool array (n,).
+        """
         return sets.in_intersection(Z, self.z_stars, self.Ss, self.levels)
 
     def in_N(self, Z) -> np.ndarray:
+        """Membership in N(kappa) = union_p {V_p <= kappa}.
+
+        Args:
+            Z: states, (n, 2), rad/s.
+
+        Returns:
+            Bool array (n,).
+        """
         return sets.in_union(Z, self.z_stars, self.Ss, np.full(len(self.primitives), self.kappa))
 
     def in_M(self, p: int, Z) -> np.ndarray:
+        """Membership in M_p(kappa) = {V_p <= omega_p(kappa)}.
+
+        Args:
+            p: primitive index.
+            Z: states, (n, 2), rad/s.
+
+        Returns:
+            Bool array (n,).
+        """
         return sets.in_intersection(Z, [self.z_stars[p]], [self.Ss[p]], [self.omega[p]])
 
     def in_Mbar(self, Z) -> np.ndarray:
+        """Membership in M-bar(kappa) = union_p M_p(kappa), the trapping set of Theorem 1.
+
+        Args:
+            Z: states, (n, 2), rad/s.
+
+        Returns:
+            Bool array (n,).
+        """
         return sets.in_union(Z, self.z_stars, self.Ss, self.omega)
 
     def in_Munder(self, Z) -> np.ndarray:
+        """Membership in M-underbar(kappa) = intersection_p M_p(kappa) (Theorem 1's initial states).
+
+        Args:
+            Z: states, (n, 2), rad/s.
+
+        Returns:
+            Bool array (n,).
+        """
         return sets.in_intersection(Z, self.z_stars, self.Ss, self.omega)
 
     def in_ball(self, Z, R: float | None = None) -> np.ndarray:
-        """Membership in B_R(z_bar) of (19), with the certificate's R unless given."""
+        """Membership in B_R(z_bar) of (19).
+
+        Args:
+            Z: states, (n, 2), rad/s.
+            R: half-width of the box, rad/s; the certificate's R if None.
+
+        Returns:
+            Bool array (n,).
+        """
         return sets.in_box(Z, self.z_bar, self.R if R is None else R)
 
     def boundary(self, p: int, which: str = "M", n: int = 200) -> np.ndarray:
-        """Boundary points (n, 2) of M_p(kappa) ("M"), N_p(kappa) ("N") or {V_p <= c_p} ("D")."""
+        """Boundary points of M_p(kappa) ("M"), N_p(kappa) ("N") or {V_p <= c_p} ("D") (Fig. 3).
+
+        Args:
+            p: primitive index.
+            which: "M", "N" or "D".
+            n: number of points.
+
+        Returns:
+            Array (n, 2) of states, rad/s, counter-clockwise.
+        """
         level = {"M": self.omega[p], "N": self.kappa, "D": self.levels[p]}[which]
         return ellipse_boundary(self.primitives[p].z_star, self.primitives[p].S, level, n)
 
     def with_kappa(self, kappa: float) -> "Certificate":
-        """The same Lyapunov functions and levels, with the Theorem-1 quantities for another kappa."""
+        """The same Lyapunov functions and levels, with the Theorem-1 quantities for another kappa.
+
+        Args:
+            kappa: the new level of N(kappa), (rad/s)^2, > 0.
+
+        Returns:
+            A new Certificate (omega, mu, N_d of (13), R of (19) recomputed; epsilon, c_p kept).
+
+        Raises:
+            ConfigError: kappa is not positive.
+        """
         config = dataclasses.replace(self.config, kappa=kappa)
         config.validate()
         return _assemble(self.primitives, self.epsilon, config)
 
     def summary(self) -> dict:
-        """The numbers of Theorem 1 a reader wants (``driftless certify``, the report)."""
+        """The numbers of Theorem 1 a reader wants (``driftless certify``, the report).
+
+        Returns:
+            Dict with epsilon, kappa, mu, omega, dwell_bound, N_d, R, R_required, z_bar, levels_c
+            and mbar_in_domain (JSON-friendly).
+        """
         return {"epsilon": self.epsilon, "kappa": self.kappa, "mu": self.mu, "omega": self.omega.tolist(),
                 "dwell_bound": self.dwell_bound, "N_d": self.N_d, "R": self.R, "R_required": self.R_required,
                 "z_bar": self.z_bar.tolist(), "levels_c": [p.c for p in self.primitives],
                 "mbar_in_domain": self.mbar_in_domain}
 
     def to_dict(self) -> dict:
+        """JSON-friendly form (the payload of the ``certificate`` artifact).
+
+        Returns:
+            {field: value} with arrays as lists and the config as a dict; ``from_dict`` inverts it.
+        """
         out = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
         out["primitives"] = [p.to_dict() for p in self.primitives]
         out["omega"] = self.omega.tolist()
@@ -169,6 +311,17 @@ class Certificate:
 
     @classmethod
     def from_dict(cls, data: dict) -> "Certificate":
+        """Rebuild a Certificate from ``to_dict``'s output.
+
+        Args:
+            data: the dict (e.g. a loaded artifact payload).
+
+        Returns:
+            The Certificate.
+
+        Raises:
+            ConfigError: a field is missing or the config is invalid.
+        """
         names = [f.name for f in dataclasses.fields(cls)]
         missing = [n for n in names if n not in data]
         if missing:
@@ -224,10 +377,24 @@ def certify(maps: Sequence[Callable[[np.ndarray], np.ndarray]], fixed_points, ja
             config: CertificateConfig | None = None) -> Certificate:
     """Certificate of Theorem 1 for the switched system (10) of the primitives' stride maps.
 
-    maps[p]: vectorised rho_p, (n, 2) -> (n, 2), NaN rows where the map fails (outside its domain);
-    fixed_points[p]: z*_p (2,); jacobians[p]: d rho_p/dz at z*_p (2, 2).
-    Raises DriftlessError if a fixed point is unstable or not a fixed point, if epsilon is below
-    a primitive's linear rate, or if no positive level is certified for some primitive.
+    V_p from the discrete Lyapunov equation, satisfying (11); the level up to which (12) holds,
+    by SOS on a polynomial model and a re-check of the true map; then omega_p, mu, N_d of (13) and
+    B_R of (19) for config.kappa.
+
+    Args:
+        maps: per primitive p, the vectorised reduced stride map rho_p, (n, 2) -> (n, 2), with NaN
+            rows where the map fails (outside its domain); states z = (q1', theta') in rad/s.
+        fixed_points: per primitive, z*_p, (2,), rad/s.
+        jacobians: per primitive, d rho_p/dz at z*_p, (2, 2).
+        config: settings; the defaults (the paper's kappa = 0.0002, R = 0.05) if None.
+
+    Returns:
+        The Certificate.
+
+    Raises:
+        ConfigError: inconsistent inputs (counts, shapes, non-finite values) or an invalid config.
+        DriftlessError: a fixed point is unstable or not a fixed point, epsilon is below a
+            primitive's linear rate, or no positive level is certified for some primitive.
     """
     config = CertificateConfig() if config is None else config
     config.validate()

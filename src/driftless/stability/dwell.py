@@ -1,4 +1,4 @@
-"""The dwell-time bound of Theorem 1: mu(kappa) and N_d from (13).
+"""The dwell-time bound of Theorem 1 for the switched system (10): mu(kappa) and N_d from (13).
 
 mu(kappa) bounds V_pi / V_pj over D minus N(kappa) for all pairs of primitives; D is the
 intersection of the certified sub-level sets {V_p <= c_p}, where every V_p satisfies (11)-(12).
@@ -25,7 +25,21 @@ _N_REFINE = 3
 
 
 def mu(kappa: float, z_stars, Ss, levels_D, n_samples: int, rng) -> float:
-    """max over D minus N(kappa) of V_pi/V_pj, i != j (at least 1; 1 if the set is empty or P = 1)."""
+    """mu(kappa) of Theorem 1: the max over D minus N(kappa) of V_pi/V_pj, i != j.
+
+    A numerical estimate (see the module docstring), used in the dwell-time bound (13).
+
+    Args:
+        kappa: level of N(kappa) = union_p {V_p <= kappa}, (rad/s)^2.
+        z_stars: fixed points z*_p, P arrays (2,), rad/s.
+        Ss: Lyapunov matrices S_p, P arrays (2, 2).
+        levels_D: certified levels c_p, (P,), (rad/s)^2; D is the intersection of {V_p <= c_p}.
+        n_samples: uniform samples of the bounding box of D.
+        rng: numpy Generator for those samples.
+
+    Returns:
+        The estimate, at least 1 (exactly 1 if P = 1 or the set D minus N(kappa) is empty).
+    """
     P = len(z_stars)
     levels_D = np.asarray(levels_D, dtype=float)
     if P < 2:
@@ -73,11 +87,27 @@ def _refine(i, j, z0, kappa, z_stars, Ss, levels_D, scale) -> float:
 
 
 def dwell_bound(mu_value: float, omegas, epsilon: float) -> float:
-    """Right-hand side of (13): log(mu omega_max / omega_min) / log(1 / epsilon)."""
+    """Right-hand side of (13): log(mu omega_max / omega_min) / log(1 / epsilon).
+
+    Args:
+        mu_value: mu(kappa) of Theorem 1 (>= 1).
+        omegas: omega_p(kappa) for every primitive, (P,), (rad/s)^2.
+        epsilon: decrease rate of (12), in (0, 1).
+
+    Returns:
+        The lower bound on the dwell time, in strides (a real number; see ``dwell_time``).
+    """
     omegas = np.asarray(omegas, dtype=float)
     return float(math.log(mu_value * np.max(omegas) / np.min(omegas)) / math.log(1.0 / epsilon))
 
 
 def dwell_time(bound: float) -> int:
-    """Smallest integer N_d >= bound with N_d >= 1 (a dwell time counts strides)."""
+    """The dwell time N_d of (13) from its bound.
+
+    Args:
+        bound: right-hand side of (13), strides (``dwell_bound``).
+
+    Returns:
+        The smallest integer N_d >= bound with N_d >= 1 (a dwell time counts strides).
+    """
     return max(1, int(math.ceil(bound)))

@@ -1,4 +1,4 @@
-"""Region where V_p is a valid Lyapunov function with rate epsilon, (12) (paper Section IV-C).
+"""Region where V_p is a valid Lyapunov function with rate epsilon, (11)-(12) (paper Section IV-C).
 
 Two steps per primitive:
 
@@ -31,9 +31,16 @@ from .sos import is_feasible, sos_constraints, sos_polynomial
 
 @dataclass(frozen=True)
 class RegionEstimate:
-    """Levels of {V_p <= c}: ``cap`` searched up to, ``c_sos`` certified by SOS on the model, ``c``
-    after the sampling re-check of the true map (c <= c_sos <= cap; 0 = nothing certified);
-    ``max_ratio`` the sampled max of V(rho(z))/V(z) on {V <= c}; ``fit_rms`` the model error."""
+    """Levels of {V_p <= c} from ``estimate_region`` (all levels in (rad/s)^2).
+
+    Args:
+        cap: the level the SOS search started from (largest sub-level set in the fit disk).
+        c_sos: the level certified by SOS on the polynomial model.
+        c: the level after the sampling re-check of the true map (c <= c_sos <= cap; 0 = nothing
+            certified); (12) holds on {V_p <= c}.
+        max_ratio: the sampled max of V(rho(z))/V(z) on {V <= c} (NaN if c = 0).
+        fit_rms: RMS error of the polynomial model on its fit samples, rad/s.
+    """
 
     cap: float
     c_sos: float
@@ -46,7 +53,18 @@ def sos_level(model: PolynomialModel, S, epsilon: float, cap: float, iters: int)
     """Largest level c <= cap (bisection in log scale) at which the SOS decrease program holds.
 
     Descends geometrically (factor 4, at most ``iters`` times) from ``cap`` to a feasible level,
-    then bisects ``iters`` times; returns 0.0 if no feasible level was found.
+    then bisects ``iters`` times. The program: epsilon W(x) - W(f(x)) - lambda(x) (c/r^2 - W(x))
+    SOS with lambda SOS, so that (12) holds for the model on {V <= c}.
+
+    Args:
+        model: polynomial model rho~_p (its ``scale`` is the fit radius r).
+        S: Lyapunov matrix S_p, (2, 2).
+        epsilon: decrease rate of (12), in (0, 1).
+        cap: largest level tried, (rad/s)^2.
+        iters: SOS feasibility problems per phase (descent, then bisection).
+
+    Returns:
+        The level c, (rad/s)^2; 0.0 if no feasible level was found.
     """
     d = max(int(e[0] + e[1]) for e in model.exps)
     W = {(2, 0): float(S[0][0]), (1, 1): float(S[0][1] + S[1][0]), (0, 2): float(S[1][1])}
@@ -77,7 +95,17 @@ def sos_level(model: PolynomialModel, S, epsilon: float, cap: float, iters: int)
 
 
 def decrease_ratio(rho, Z, z_star, S) -> np.ndarray:
-    """V(rho(z)) / V(z) at the rows of Z (NaN where rho fails)."""
+    """The decrease ratio of (12), V(rho(z)) / V(z), at the rows of Z.
+
+    Args:
+        rho: vectorised stride map, (n, 2) -> (n, 2), NaN rows where it fails.
+        Z: states, (n, 2), rad/s (not z_star itself: V(z*) = 0).
+        z_star: fixed point z*_p, (2,), rad/s.
+        S: Lyapunov matrix S_p, (2, 2).
+
+    Returns:
+        Array (n,) of ratios (NaN where rho fails).
+    """
     return lyapunov_value(rho(Z), z_star, S) / lyapunov_value(Z, z_star, S)
 
 
@@ -85,7 +113,19 @@ def sampling_recheck(rho, z_star, S, epsilon: float, level: float, n: int, rng, 
                      shrink: float) -> tuple[float, float]:
     """Shrink ``level`` until n fresh samples of {V <= level} all satisfy (12) for the true map.
 
-    Returns (level, sampled max ratio); level 0.0 if ``rounds`` rounds did not end violation-free.
+    Args:
+        rho: vectorised true stride map, (n, 2) -> (n, 2), NaN rows where it fails.
+        z_star: fixed point z*_p, (2,), rad/s.
+        S: Lyapunov matrix S_p, (2, 2).
+        epsilon: decrease rate of (12), in (0, 1).
+        level: starting level, (rad/s)^2 (the SOS level).
+        n: samples per round.
+        rng: numpy Generator.
+        rounds: rounds before giving up.
+        shrink: factor in (0, 1) applied to the smallest V of the violating samples.
+
+    Returns:
+        (level, sampled max ratio); (0.0, NaN) if ``rounds`` rounds did not end violation-free.
     """
     for _ in range(rounds):
         if level <= 0.0:
@@ -103,7 +143,26 @@ def sampling_recheck(rho, z_star, S, epsilon: float, level: float, n: int, rng, 
 def estimate_region(rho, z_star, J, S, epsilon: float, *, degree: int, fit_radius: float,
                     n_fit: int, n_check: int, bisection_iters: int, check_rounds: int,
                     check_shrink: float, rng) -> RegionEstimate:
-    """SOS level on a polynomial model of ``rho``, then the sampling re-check of the true ``rho``."""
+    """SOS level on a polynomial model of ``rho``, then the sampling re-check of the true ``rho``.
+
+    Args:
+        rho: vectorised true stride map rho_p, (n, 2) -> (n, 2), NaN rows where it fails.
+        z_star: fixed point z*_p, (2,), rad/s.
+        J: Jacobian d rho_p/dz at z*_p, (2, 2).
+        S: Lyapunov matrix S_p, (2, 2).
+        epsilon: decrease rate of (12), in (0, 1).
+        degree: degree of the polynomial model.
+        fit_radius: radius of the sampling disk around z*_p, rad/s.
+        n_fit: samples of the true map for the model.
+        n_check: samples per re-check round.
+        bisection_iters: SOS problems per search phase.
+        check_rounds: re-check rounds.
+        check_shrink: shrink factor of the re-check, in (0, 1).
+        rng: numpy Generator for every sample.
+
+    Returns:
+        The RegionEstimate; (11) holds with the quadratic bounds of S_p, (12) on {V_p <= c}.
+    """
     z_star = np.asarray(z_star, dtype=float)
     Z = sample_disk(z_star, fit_radius, n_fit, rng)
     rho_Z = np.asarray(rho(Z), dtype=float)

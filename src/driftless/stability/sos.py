@@ -22,7 +22,14 @@ def _gram_coefficients(basis: list[Exponent], G) -> dict:
 
 
 def sos_polynomial(basis: list[Exponent]) -> dict:
-    """A new SOS polynomial variable m(x)' G m(x) with G PSD (the zero polynomial if basis is empty)."""
+    """A new SOS polynomial variable m(x)' G m(x) with G a PSD cvxpy variable.
+
+    Args:
+        basis: exponents (i, j) of the monomials of m(x).
+
+    Returns:
+        The polynomial {(i, j): affine cvxpy expression}; the zero polynomial {} if basis is empty.
+    """
     if not basis:
         return {}
     return _gram_coefficients(basis, cp.Variable((len(basis), len(basis)), PSD=True))
@@ -33,6 +40,13 @@ def sos_constraints(p: dict, basis: list[Exponent]) -> list:
 
     Every monomial of p must be a product of two basis monomials; a coefficient of p outside that
     set makes the constraints infeasible (correctly: p then cannot be SOS over this basis).
+
+    Args:
+        p: polynomial {(i, j): coefficient}.
+        basis: exponents (i, j) of the Gram basis m(x).
+
+    Returns:
+        List of cvxpy constraints: p = m' G m with a new PSD variable G.
     """
     G = cp.Variable((len(basis), len(basis)), PSD=True)
     gram = _gram_coefficients(basis, G)
@@ -46,7 +60,14 @@ def _is_zero(c) -> bool:
 
 
 def is_feasible(problem: cp.Problem) -> bool:
-    """Solve a feasibility problem with Clarabel (SCS as fallback); True iff solved feasible."""
+    """Solve a feasibility problem with Clarabel (SCS as fallback).
+
+    Args:
+        problem: a cvxpy Problem (objective constant).
+
+    Returns:
+        True iff a solver reports it optimal (feasible); False if infeasible, unbounded or unsolved.
+    """
     for solver in (cp.CLARABEL, cp.SCS):
         try:
             problem.solve(solver=solver)

@@ -13,37 +13,49 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import DriftlessError, GaitFailure
+from ..artifacts import atomic_write, check_output_path
+from ..control.full_order import FullOrderModel, replay_full
+from ..errors import ConfigError, DriftlessError, GaitFailure
 
 CHAIN = ("stance_toe", "stance_knee", "stance_hip", "swing_hip", "swing_knee", "swing_toe")
 
 
 @dataclass(frozen=True)
 class Animation:
-    gif: Path
+    gif: Path | None
     mp4: Path | None
     frames: int
     strides: int
 
 
-def walk_frames(pipe, plan, samples_per_phase: int = 5, max_strides: int | None = None):
-    """Simulate the plan on the full-order model and return per-frame skeletons and labels."""
-    from ..experiments.execute import replay_full
-    names = pipe.library.names
-    n_strides = len(plan.primitives[:max_strides])
-    if n_strides == 0:
+def walk_frames(fo: FullOrderModel, gaits, names, plan, max_strides: int | None = None):
+    """Simulate the plan on the full-order model and return per-frame skeletons and labels.
+
+    Args:
+        fo: the full-order closed loop (its n_samples sets the frames per phase).
+        gaits: the library's gaits, indexed by primitive.
+        names: the primitives' names.
+        plan: the Plan.
+        max_strides: simulate only the first strides (None: all).
+    Returns:
+        (skeletons (n, 6, 3), torso (n, 2, 3), labels, CoM (n, 3), strides done); positions in m.
+    Raises:
+        DriftlessError: no stride to animate, or a fall in the first stride.
+    """
+    prims = list(plan.primitives[:max_strides])
+    if not prims:
         raise DriftlessError("the plan has no strides to animate")
     skeletons, torso, labels, com = [], [], [], []
     done = 0
     try:
-        for k, p, o in replay_full(pipe, plan, samples_per_phase, max_strides):
+        for k, p, o in replay_full(fo, gaits, prims, plan.z[0], plan.poses[0]):
             for frame, rec in o.records:
                 for q in rec.q:
-                    pos = pipe.model.body_positions(q)
+                    pos = fo.model.body_positions(q)
                     skeletons.append(np.array([frame.point(pos[n]) for n in CHAIN]))
                     torso.append(np.array([frame.point(pos["pelvis"]), frame.point(pos["torso_top"])]))
-                    com.append(frame.point(pipe.model.com(q)))
-                    labels.append(f"stride {k + 1}/{n_strides}: {names[p]}")
+                    labels.append(f"stride {k + 1}/{len(prims)}: {names[p]}")
+            com.extend(o.com_path(fo.model))
             done += 1
     except GaitFailure as exc:
         if done == 0:
@@ -51,16 +63,36 @@ def walk_frames(pipe, plan, samples_per_phase: int = 5, max_strides: int | None 
     return np.array(skeletons), np.array(torso), labels, np.array(com), done
 
 
-def animate(pipe, plan, env, out: str | Path, fps: int = 20, max_frames: int = 400,
+def animate(model, gaits, names, exec_config, plan, env, out: str | Path, fps: int = 20, max_frames: int = 400,
             max_strides: int | None = None) -> Animation:
+    """A 3D stick-figure animation of the plan executed on the full-order model.
+
+    Args:
+        model: the robot (BipedModel).
+        gaits: the library's gaits; names: their names.
+        exec_config: the ``ExecConfig`` (gains, tolerances).
+        plan: the Plan; env: its Environment (obstacles drawn), or None.
+        out: the output file, .gif (an MP4 beside it too when ffmpeg exists) or .mp4.
+        fps: frames per second (>= 1); max_frames: the most frames (>= 1).
+        max_strides: animate only the first strides (>= 1, None: all).
+    Returns:
+        Animation.
+    Raises:
+        ConfigError: a bad number or output path; DriftlessError: nothing to animate.
+    """
     import matplotlib
     matplotlib.use("Agg")
     from matplotlib.animation import FFMpegWriter, FuncAnimation, PillowWriter
     from matplotlib.figure import Figure
 
-    if max_frames < 1 or fps < 1:
-        raise DriftlessError("animate: --max-frames and --fps must be >= 1")
-    sk, torso, labels, com, strides = walk_frames(pipe, plan, max_strides=max_strides)
+    for name, v in (("--max-frames", max_frames), ("--fps", fps), ("--max-strides", max_strides)):
+        if v is not None and (isinstance(v, bool) or not isinstance(v, int) or not 1 <= v <= 100_000):
+            raise ConfigError(f"animate: {name} must be an integer in [1, 100000], got {v!r}", name, v)
+    out = check_output_path(out, (".gif", ".mp4"))
+    if out.suffix.lower() == ".mp4" and not shutil.which("ffmpeg"):
+        raise ConfigError(f"{out}: writing MP4 needs ffmpeg, which is not installed; write a .gif", str(out))
+    fo = FullOrderModel.from_config(model, exec_config, n_samples=5)
+    sk, torso, labels, com, strides = walk_frames(fo, gaits, names, plan, max_strides)
     idx = np.unique(np.linspace(0, len(sk) - 1, min(max_frames, len(sk))).round().astype(int))
     fig = Figure(figsize=(6, 5))
     ax = fig.add_subplot(111, projection="3d")
@@ -89,13 +121,11 @@ def animate(pipe, plan, env, out: str | Path, fps: int = 20, max_frames: int = 4
         return legs, body, trail
 
     anim = FuncAnimation(fig, draw, frames=len(idx), blit=False)
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_suffix(".part.gif")
-    anim.save(tmp, writer=PillowWriter(fps=fps))
-    tmp.replace(out)
-    mp4 = None
-    if shutil.which("ffmpeg"):
-        mp4 = out.with_suffix(".mp4")
-        anim.save(mp4, writer=FFMpegWriter(fps=fps))
-    return Animation(out, mp4, len(idx), strides)
+    gif = mp4 = None
+    if out.suffix.lower() == ".gif":
+        gif = atomic_write(out, lambda tmp: anim.save(tmp, writer=PillowWriter(fps=fps)))
+        if shutil.which("ffmpeg"):
+            mp4 = atomic_write(out.with_suffix(".mp4"), lambda tmp: anim.save(tmp, writer=FFMpegWriter(fps=fps)))
+    else:
+        mp4 = atomic_write(out, lambda tmp: anim.save(tmp, writer=FFMpegWriter(fps=fps)))
+    return Animation(gif, mp4, len(idx), strides)

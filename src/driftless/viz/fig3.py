@@ -11,7 +11,16 @@ from .figure import FigureResult
 COLORS = ("tab:blue", "tab:red", "tab:green", "tab:purple", "tab:orange", "tab:brown")
 
 
-def plot_fig3(cert, awaf=None, names=None, mesh_n: int = 20) -> FigureResult:
+def plot_fig3(cert, names=None, mesh_n: int = 20) -> FigureResult:
+    """Fig. 3 of the paper for a certificate.
+
+    Args:
+        cert: the ``Certificate``.
+        names: the primitives' names (default R1, R2, ...).
+        mesh_n: nodes per axis of the mesh drawn on B_R.
+    Returns:
+        FigureResult.
+    """
     fig = Figure(figsize=(6.4, 5.2))
     ax = fig.add_subplot(111)
     zb, R = np.asarray(cert.z_bar), cert.R

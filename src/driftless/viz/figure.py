@@ -2,24 +2,35 @@
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass
 from pathlib import Path
 
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
+from ..artifacts import atomic_write, check_output_path
+
+FIGURE_SUFFIXES = (".png", ".pdf", ".svg", ".jpg", ".jpeg")
+
 
 @dataclass
 class FigureResult:
+    """A matplotlib figure and its main axes."""
+
     fig: Figure
     ax: Axes
 
     def save(self, path: str | Path, dpi: int = 150) -> Path:
-        """Write atomically (temporary name, then rename), format from the file's suffix."""
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(f".{path.name}.part")
-        self.fig.savefig(tmp, dpi=dpi, bbox_inches="tight", format=path.suffix.lstrip(".") or "png")
-        os.replace(tmp, path)
-        return path
+        """Write the figure atomically, in the format of the file's suffix.
+
+        Args:
+            path: the output file (.png, .pdf, .svg, .jpg; a missing folder is refused).
+            dpi: resolution of raster formats.
+        Returns:
+            The path written.
+        Raises:
+            ConfigError: an unknown suffix, a folder, or a missing folder.
+        """
+        path = check_output_path(path, FIGURE_SUFFIXES)
+        fmt = path.suffix.lower().lstrip(".")
+        return atomic_write(path, lambda tmp: self.fig.savefig(tmp, dpi=dpi, bbox_inches="tight", format=fmt))

@@ -7,16 +7,20 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from ..viz.figure import FigureResult
-from .drift import DriftResult
+from .figure import FigureResult
 
 
-DriftFigure = FigureResult
-
-
-def plot_drift(result: DriftResult, sequence: int = 0, path: str | Path | None = None) -> DriftFigure:
+def plot_drift(result, sequence: int = 0, path: str | Path | None = None) -> FigureResult:
     """Fig. 4: CoM position error after each stride of ``sequence`` on a log scale (strides 1..N;
-    the start has no error). Built without pyplot (no display needed); saved as PNG if ``path``."""
+    the start has no error). Built without pyplot (no display needed).
+
+    Args:
+        result: a ``DriftResult`` of the drift study.
+        sequence: which sequence to draw.
+        path: write the figure there if given.
+    Returns:
+        FigureResult.
+    """
     fig = Figure(figsize=(6.0, 3.6), layout="constrained")
     ax = fig.add_subplot()
     strides = np.arange(1, result.length + 1)
@@ -27,7 +31,7 @@ def plot_drift(result: DriftResult, sequence: int = 0, path: str | Path | None =
     ax.set_title(f"Drift error, sequence {sequence} (seed {result.seed})")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend()
-    out = DriftFigure(fig, ax)
+    out = FigureResult(fig, ax)
     if path is not None:
         out.save(path)
     return out

@@ -10,12 +10,9 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Circle
 from matplotlib.patches import Polygon as PolygonPatch
 
-from ..viz.figure import FigureResult
-from .environment import CircleObstacle, Environment
-from .rrt import Plan
-
-
-PlanFigure = FigureResult
+from ..planning.environment import CircleObstacle, Environment
+from ..planning.plan import Plan
+from .figure import FigureResult
 
 
 def _draw_environment(ax: Axes, env: Environment):
@@ -45,9 +42,19 @@ def _draw_environment(ax: Axes, env: Environment):
 
 
 def plot_plan(env: Environment, plan: Plan | None = None, com: np.ndarray | None = None, *,
-              show_tree: bool = True, ax: Axes | None = None) -> PlanFigure:
-    """Draw ``env`` and optionally ``plan`` (tree light grey, path nodes as red circles) and an
-    executed CoM path ``com`` ((n, 2) or wider; blue line)."""
+              show_tree: bool = True, ax: Axes | None = None) -> FigureResult:
+    """Fig. 5: ``env`` and optionally ``plan`` (tree light grey, path nodes as red circles) and an
+    executed CoM path (blue line).
+
+    Args:
+        env: the environment.
+        plan: the plan, or None.
+        com: (n, 2) or wider executed CoM path (m), or None.
+        show_tree: draw the RRT's nodes.
+        ax: draw into these axes instead of a new figure.
+    Returns:
+        FigureResult.
+    """
     if ax is None:
         fig = Figure(figsize=(7, 7))
         ax = fig.add_subplot()
@@ -66,4 +73,4 @@ def plot_plan(env: Environment, plan: Plan | None = None, com: np.ndarray | None
         com = np.asarray(com)
         ax.plot(com[:, 0], com[:, 1], "b-", linewidth=1.0, zorder=7, label="executed CoM")
     ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize="small")
-    return PlanFigure(fig, ax)
+    return FigureResult(fig, ax)
