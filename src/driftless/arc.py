@@ -103,6 +103,7 @@ class ActionModel(Protocol):
     primitives: tuple[str, ...]
 
     def batch(self, p: int, Z: np.ndarray) -> ArcBatch:  # Z: (n, 2)
+        """The actions of primitive p at states Z ((n, 2), rad/s), as an ArcBatch of length n."""
         ...
 
 

@@ -71,6 +71,16 @@ def stage_key(stage: str, cfg: RunConfig, library_config: dict | None = None) ->
     return key
 
 
+def artifact_dir() -> Path:
+    """The default artifact cache: ``$DRIFTLESS_CACHE/artifacts`` (``~/.cache/driftless/artifacts``).
+
+    Returns:
+        Path.
+    """
+    from .control.codegen import cache_dir
+    return cache_dir() / "artifacts"
+
+
 def _stderr(line: str):
     print(line, file=sys.stderr)
 
@@ -88,10 +98,9 @@ class Pipeline:
 
     def __init__(self, cfg: RunConfig, library: str | Path | None = None, cache: str | Path | None = None,
                  progress: bool = True, notice=_stderr):
-        from .control.codegen import cache_dir
         self.cfg = cfg
         self.library_path = library
-        self.cache = Path(cache) if cache else cache_dir() / "artifacts"
+        self.cache = Path(cache) if cache else artifact_dir()
         self.progress = progress
         self.notice = notice
         self.timings: dict[str, float] = {}

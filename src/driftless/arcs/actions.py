@@ -36,6 +36,7 @@ def _primitive(p: int, primitives: tuple[str, ...]) -> int:
 
 
 def default_primitives(n: int) -> tuple[str, ...]:
+    """Names R1, R2, ... for n primitives (the paper's R_p)."""
     return tuple(f"R{p + 1}" for p in range(n))
 
 
@@ -75,16 +76,34 @@ class NWA:
         return cls(primitives, tuple(map(tuple, zs.tolist())), *values)
 
     def batch(self, p: int, Z) -> ArcBatch:
+        """NWA (16) at states Z: the fixed-point actions of primitive p, whatever z.
+
+        Args:
+            p: primitive index.
+            Z: (n, 2) states (rad/s).
+        Returns:
+            ArcBatch (ok everywhere).
+        """
         p, n = _primitive(p, self.primitives), len(_states(Z))
         return ArcBatch(z_next=np.tile(self.fixed_points[p], (n, 1)), dq1=np.full(n, self.dq1[p]),
                         l=np.full(n, self.l[p]), s=np.full(n, self.s[p]), ok=np.ones(n, bool))
 
     def to_dict(self) -> dict:
+        """JSON-friendly form (inverse of ``from_dict``)."""
         return {"primitives": list(self.primitives), "fixed_points": [list(z) for z in self.fixed_points],
                 "dq1": list(self.dq1), "l": list(self.l), "s": list(self.s)}
 
     @classmethod
     def from_dict(cls, data: dict) -> "NWA":
+        """NWA from ``to_dict``'s output.
+
+        Args:
+            data: the dict.
+        Returns:
+            NWA.
+        Raises:
+            ConfigError: malformed data.
+        """
         try:
             return cls(tuple(data["primitives"]), tuple(tuple(map(float, z)) for z in data["fixed_points"]),
                        *(tuple(map(float, data[k])) for k in ("dq1", "l", "s")))
@@ -101,6 +120,14 @@ class WAF:
     name: ClassVar[str] = "waf"
 
     def batch(self, p: int, Z) -> ArcBatch:
+        """WAF (17) at states Z: the exact reduced map of primitive p.
+
+        Args:
+            p: primitive index.
+            Z: (n, 2) states (rad/s).
+        Returns:
+            ArcBatch (ok False where the robot falls).
+        """
         p, Z = _primitive(p, self.primitives), _states(Z)
         return ArcBatch.checked(self.arc_map(p, Z), len(Z), p)
 
@@ -126,6 +153,7 @@ class AWAF:
 
     @property
     def box(self) -> Box:
+        """The box B_R (19) all fits share."""
         return self.fits[0][0].box
 
     @cached_property
@@ -157,6 +185,14 @@ class AWAF:
         return tuple(v.tolist())
 
     def batch(self, p: int, Z) -> ArcBatch:
+        """AWAF (18) at states Z; states outside B_R get ok = False and NaN values.
+
+        Args:
+            p: primitive index.
+            Z: (n, 2) states (rad/s).
+        Returns:
+            ArcBatch.
+        """
         p, Z = _primitive(p, self.primitives), _states(Z)
         if len(Z) <= _SMALL:
             return self._batch_small(p, Z)
@@ -189,11 +225,21 @@ class AWAF:
                 for name, fp in zip(self.primitives, self.fits)}
 
     def to_dict(self) -> dict:
+        """JSON-friendly form (inverse of ``from_dict``)."""
         return {"primitives": list(self.primitives),
                 "fits": [{fn: f.to_dict() for fn, f in zip(FUNCTIONS, fp)} for fp in self.fits]}
 
     @classmethod
     def from_dict(cls, data: dict) -> "AWAF":
+        """AWAF from ``to_dict``'s output.
+
+        Args:
+            data: the dict.
+        Returns:
+            AWAF.
+        Raises:
+            ConfigError: malformed data.
+        """
         try:
             fits = tuple(tuple(PolyFit.from_dict(fp[fn], f"fits[{p}].{fn}.") for fn in FUNCTIONS)
                          for p, fp in enumerate(data["fits"]))

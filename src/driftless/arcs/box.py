@@ -43,6 +43,13 @@ class Box:
         return u1, u2, inside
 
     def contains(self, Z) -> np.ndarray:
+        """Membership of states in B_R (19).
+
+        Args:
+            Z: (n, 2) or (2,) states (rad/s).
+        Returns:
+            (n,) bool.
+        """
         return self.scale(Z)[2]
 
     def domain_error(self, Z, inside: np.ndarray | None = None) -> DomainError:

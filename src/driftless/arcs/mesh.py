@@ -34,10 +34,12 @@ class Mesh:
 
     @cached_property
     def nodes(self) -> np.ndarray:
+        """The n x n mesh nodes on the box, (n^2, 2) states (rad/s)."""
         return self._grid(np.linspace(-1.0, 1.0, self.n))
 
     @cached_property
     def check(self) -> np.ndarray:
+        """The (n-1)^2 cell centres, held out from the fit, (m, 2) states (rad/s)."""
         g = np.linspace(-1.0, 1.0, self.n)
         return self._grid(0.5 * (g[1:] + g[:-1]))
 
@@ -102,6 +104,7 @@ class MeshValues:
     check: tuple[ArcBatch, ...]
 
     def to_dict(self) -> dict:
+        """JSON-friendly form (inverse of ``from_dict``)."""
         def arcs(batches):
             return [{f: getattr(b, f).tolist() for f in FIELDS} for b in batches]
         return {"center": list(self.mesh.box.center), "radius": self.mesh.box.radius, "n": self.mesh.n,
@@ -109,6 +112,15 @@ class MeshValues:
 
     @classmethod
     def from_dict(cls, data: dict) -> "MeshValues":
+        """MeshValues from ``to_dict``'s output.
+
+        Args:
+            data: the dict.
+        Returns:
+            MeshValues.
+        Raises:
+            ConfigError: malformed or inconsistent data.
+        """
         try:
             mesh = Mesh(Box(tuple(data["center"]), data["radius"]), data["n"])
             arcs = {k: tuple(ArcBatch.checked(ArcBatch(**{f: np.array(b[f]) for f in FIELDS}), len(pts), p)

@@ -110,6 +110,13 @@ class PolyFit:
         self.validate()
 
     def validate(self, prefix: str = ""):
+        """Check the fit's basis, degree, coefficients and residuals.
+
+        Args:
+            prefix: prepended to field names in messages.
+        Raises:
+            ConfigError: naming the field.
+        """
         if self.basis not in BASES:
             raise ConfigError(f"{prefix}basis: expected one of {BASES}, got {self.basis!r}",
                               prefix + "basis", self.basis)
@@ -126,6 +133,7 @@ class PolyFit:
 
     @cached_property
     def box(self) -> Box:
+        """The box B_R (19) the fit lives on."""
         return Box(self.center, self.radius)
 
     @cached_property
@@ -161,6 +169,7 @@ class PolyFit:
         return values
 
     def to_dict(self) -> dict:
+        """JSON-friendly form (inverse of ``from_dict``)."""
         return {"basis": self.basis, "degree": self.degree, "center": list(self.center),
                 "radius": self.radius, "coefficients": list(self.coefficients),
                 "train_rms": self.train_rms, "train_max": self.train_max,
@@ -168,6 +177,14 @@ class PolyFit:
 
     @classmethod
     def from_dict(cls, data: dict, prefix: str = "") -> "PolyFit":
+        """PolyFit from ``to_dict``'s output.
+
+        Args:
+            data: the dict.
+            prefix: prepended to field names in messages.
+        Returns:
+            PolyFit.
+        """
         return load_dataclass(cls, data, prefix)
 
 

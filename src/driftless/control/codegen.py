@@ -14,20 +14,76 @@ import hashlib
 import os
 import shutil
 import subprocess
+import sys
 import tempfile
 from pathlib import Path
 
 import casadi as ca
 
+from ..errors import DriftlessError
+
 
 def cache_dir() -> Path:
+    """The cache folder ``$DRIFTLESS_CACHE`` (default ``~/.cache/driftless``), created.
+
+    Returns:
+        Path.
+    """
     d = Path(os.environ.get("DRIFTLESS_CACHE", Path.home() / ".cache" / "driftless"))
-    d.mkdir(parents=True, exist_ok=True)
+    try:
+        d.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise DriftlessError(f"cache folder {d}: {exc.strerror or exc}") from None
     return d
 
 
+def _digest(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def _intact(lib: Path) -> bool:
+    """The library matches the hash recorded when it was built (a truncated or replaced .so is
+    never handed to dlopen, where it could crash the process)."""
+    stamp = lib.with_name(lib.name + ".sha256")
+    try:
+        return lib.is_file() and stamp.read_text().strip() == _digest(lib)
+    except OSError:
+        return False
+
+
+def _build(cc: str, flags, src: str, lib: Path):
+    with tempfile.TemporaryDirectory() as tmp:
+        c = Path(tmp, "functions.c")
+        c.write_text(src)
+        out = Path(tmp, "lib.so")
+        r = subprocess.run([cc, *flags, "-shared", "-fPIC", str(c), "-o", str(out), "-lm"], capture_output=True,
+                           text=True)
+        if r.returncode != 0:
+            first = next((ln for ln in r.stderr.splitlines() if ln.strip()), "no message")
+            raise DriftlessError(f"compiling {lib.name} with {cc} failed: {first}")
+        for target, data in ((lib, out.read_bytes()), (lib.with_name(lib.name + ".sha256"), None)):
+            fd, part = tempfile.mkstemp(dir=lib.parent, prefix=f".{target.name}.", suffix=".part")
+            with os.fdopen(fd, "wb") as f:
+                f.write(data if data is not None else (_digest(lib) + "\n").encode())
+            os.replace(part, target)
+
+
 def compile_functions(name: str, functions: list[ca.Function], flags=("-O2",)) -> dict[str, ca.Function]:
-    """Generate C for ``functions``, compile to a cached .so, and load each as a CasADi external."""
+    """Generate C for ``functions``, compile to a cached .so, and load each as a CasADi external.
+
+    The library is named by the hash of its C source, flags and CasADi version; the hash of its
+    bytes is recorded beside it at build time and checked before every load, so a damaged library
+    is rebuilt (with a one-line notice on stderr), never loaded.
+
+    Args:
+        name: the library's base name.
+        functions: the CasADi functions.
+        flags: compiler flags.
+    Returns:
+        dict of function name to callable CasADi function.
+    Raises:
+        DriftlessError: the compiler failed.
+    """
     cc = shutil.which(os.environ.get("CC", "gcc")) or shutil.which("cc")
     if cc is None or os.environ.get("DRIFTLESS_NO_COMPILE"):
         return {f.name(): f for f in functions}
@@ -39,17 +95,11 @@ def compile_functions(name: str, functions: list[ca.Function], flags=("-O2",)) -
         src = Path(tmp, f"{name}.c").read_text()
     key = hashlib.sha256((src + " ".join(flags) + ca.__version__).encode()).hexdigest()[:16]
     lib = cache_dir() / f"{name}_{key}.so"
-    if not lib.exists():
-        with tempfile.TemporaryDirectory() as tmp:
-            c = Path(tmp, f"{name}.c")
-            c.write_text(src)
-            out = Path(tmp, "lib.so")
-            subprocess.run([cc, *flags, "-shared", "-fPIC", str(c), "-o", str(out), "-lm"],
-                           check=True, capture_output=True)
-            fd, part = tempfile.mkstemp(dir=lib.parent, suffix=".so.part")
-            os.close(fd)
-            shutil.copyfile(out, part)
-            os.replace(part, lib)
+    if not _intact(lib):
+        if lib.exists():
+            print(f"driftless: compiled library {lib.name} in the cache is damaged or unverified; rebuilding it",
+                  file=sys.stderr)
+        _build(cc, flags, src, lib)
     return {f.name(): ca.external(f.name(), str(lib)) for f in functions}
 
 

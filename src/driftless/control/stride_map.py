@@ -2,7 +2,7 @@
 
 ``StrideMap(model, gait)`` evaluates, from the pre-impact state z = (q1', theta') on S cap Z that
 ends one stride, the next such state rho_p(z), the heading change dq1_p(z), and the CoM
-displacement (dX_p, dY_p)(z) over the stride in the heading frame at its start (DESIGN §4), with
+displacement (dX_p, dY_p)(z) over the stride in the heading frame at its start (docs/architecture.md §4), with
 l_p = |(dX, dY)| and s_p = atan2(dY, dX). Every evaluation is checked for feasibility (normal force,
 friction cone, impact impulse, lift-off, swing-toe clearance, theta monotonic); a violation is a
 GaitFailure naming what failed, never a number.
@@ -25,7 +25,7 @@ from .zero_dynamics import DIAG_NAMES, stride_function
 
 @dataclass(frozen=True)
 class Limits:
-    """Feasibility limits checked on every step (DESIGN §4)."""
+    """Feasibility limits checked on every step (docs/architecture.md §4)."""
 
     friction: float = 0.7  # mu_s, for stance forces and the impact impulse
     min_normal_force: float = 0.0  # N; > this along the whole step

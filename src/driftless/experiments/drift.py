@@ -18,6 +18,11 @@ import numpy as np
 
 from ..arc import ActionModel, ArcBatch, ArcMap, advance
 from ..errors import ConfigError, DriftlessError
+from ..schema import check_memory
+
+# float64 bytes held per sequence and stride: 3 CoM paths (x, y), 2 error arrays, the draws and
+# the per-chain poses and states
+DRIFT_BYTES_PER_STRIDE = 8 * (3 * 2 + 2 + 1 + 5)
 
 
 def draw_sequences(n_sequences: int, length: int, n_primitives: int, seed: int, dwell: int = 1) -> np.ndarray:
@@ -99,6 +104,10 @@ def drift_study(waf: ArcMap, nwa: ActionModel, awaf: ActionModel, z0, n_sequence
     """Table I: ``n_sequences`` random sequences of ``length`` strides; final and per-stride CoM
     errors of the NWA and AWAF predictions against the exact (WAF) chain. DriftlessError if any
     chain fails (the true one falls, or AWAF leaves its box B_R), naming the sequence and stride."""
+    if all(isinstance(v, (int, np.integer)) for v in (n_sequences, length)):
+        check_memory(f"the drift study of {n_sequences} sequences x {length} strides",
+                     float(n_sequences) * (length + 1) * DRIFT_BYTES_PER_STRIDE,
+                     "lower --sequences or --length")
     sequences = draw_sequences(n_sequences, length, n_primitives, seed, dwell)
     z0 = np.asarray(z0, dtype=float).reshape(2)
     true_xy = _run_chain(waf, sequences, z0, "the exact map (true chain)")

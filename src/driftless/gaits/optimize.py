@@ -135,6 +135,7 @@ class GaitProblem:
         self.z = [self.z0.copy() for _ in cfg.names]
         self._cache: dict = {}
         self.best: tuple | None = None  # (merit, v) of the best point evaluated so far
+        self.last_failure = ""  # why the last point that could not be evaluated fell
         per = ["spectral_radius", "normal_force", "friction", "impact_friction", "clearance", "stance_knee",
                "swing_knee", "toe_distance", "liftoff", "min_thetadot", "cop", "margin_thetadot",
                "margin_normal_force", "margin_friction"]
@@ -159,7 +160,8 @@ class GaitProblem:
             tail, betas = self.split(v)
             base = make_base(self.model, self.template, tail)
             surf = build_surface(self.model, base)
-        except (GaitFailure, np.linalg.LinAlgError):
+        except (GaitFailure, np.linalg.LinAlgError) as exc:
+            self.last_failure = str(exc)
             self._cache[key] = bad
             return bad
         mg = self.model.total_mass * self.model.params.gravity
@@ -198,7 +200,8 @@ class GaitProblem:
                     half = r.l / 2
             cons += [cfg.step_length_tol_m - (half - cfg.step_length_m),
                      cfg.step_length_tol_m + (half - cfg.step_length_m)]
-        except (GaitFailure, np.linalg.LinAlgError):
+        except (GaitFailure, np.linalg.LinAlgError) as exc:
+            self.last_failure = str(exc)
             self._cache[key] = bad
             return bad
         cons = np.nan_to_num(np.array(cons), nan=-1.0, posinf=-1.0, neginf=-1.0)
@@ -247,6 +250,10 @@ def _trust_region(prob: GaitProblem, v, nb: int, n_rounds: int, cfg: GaitOptConf
         prob.evaluate(res.x)
         # move to the best point SLSQP visited (feasible and cheapest, else least violating in
         # total) and grow the box; if it found nothing better, stay and shrink the box
+        if prob.best is None:
+            raise DriftlessError(f"gait optimisation at domain margin {prob.margin}: no point near the start "
+                                 f"gait walks this robot (the robot falls at every point tried: "
+                                 f"{prob.last_failure}); the start gait does not suit it")
         best = prob.best[1]
         if not np.array_equal(best, v):
             v, box = best, min(cfg.box, 1.5 * box)

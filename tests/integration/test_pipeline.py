@@ -1,0 +1,101 @@
+"""The pipeline's wiring and its artifact cache: keys, invalidation, corrupt artifacts, reuse."""
+
+import json
+import re
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from driftless.config import RunConfig
+from driftless.model.params import RobotParams
+from driftless.pipeline import STAGE_SECTIONS, Pipeline, stage_key
+from driftless.artifacts import content_hash
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _keys(cfg: RunConfig, library_config: dict) -> dict:
+    return {s: content_hash(stage_key(s, cfg, library_config)) for s in STAGE_SECTIONS}
+
+
+@pytest.mark.parametrize("changes, changed", [
+    ({"fit": {"mesh_n": 12}}, {"awaf"}),
+    ({"certificate": {"kappa": 0.0003}}, {"certificate", "awaf"}),
+    ({"reduced": {"steps_per_step": 60}}, {"certificate", "awaf"}),
+    ({"gaits": {"step_length_m": 0.36}}, {"gait_library"}),
+    ({"drift": {"seed": 9}}, set()),
+    ({"planner": {"max_iter": 10}}, set()),
+    ({"execute": {"kp": 50.0}}, set()),
+])
+def test_a_changed_input_invalidates_exactly_the_stages_downstream(pipe, changes, changed):
+    lib = pipe.library.config()
+    before = _keys(pipe.cfg, lib)
+    after = _keys(pipe.cfg.replace(**changes), lib)
+    assert {s for s in STAGE_SECTIONS if before[s] != after[s]} == changed
+
+
+def test_another_robot_changes_every_stage_key(pipe):
+    """The library's config holds the robot, so the stages after the library move with it."""
+    cfg = RunConfig(robot=RobotParams(torso_mass=13.0))
+    lib = dict(pipe.library.config(), robot=cfg.robot.to_dict())
+    before, after = _keys(pipe.cfg, pipe.library.config()), _keys(cfg, lib)
+    assert all(before[s] != after[s] for s in STAGE_SECTIONS)
+
+
+@pytest.mark.parametrize("damage", ["truncate", "edit"])
+def test_a_corrupt_or_edited_artifact_is_recomputed_with_a_notice(pipe, tmp_path, damage):
+    cert = pipe.certificate
+    cache = tmp_path / "cache"
+    shutil.copytree(pipe.cache, cache)
+    path = cache / pipe.cache_path("certificate").name
+    if damage == "truncate":
+        path.write_bytes(path.read_bytes()[: path.stat().st_size // 2])
+    else:
+        doc = json.loads(path.read_text())
+        doc["payload"]["N_d"] = 99
+        path.write_text(json.dumps(doc))
+    notices = []
+    other = Pipeline(pipe.cfg, cache=cache, progress=False, notice=notices.append)
+    again = other.certificate
+    assert again.N_d == cert.N_d != 99
+    assert len(notices) == 1 and "\n" not in notices[0] and path.name in notices[0]
+    assert json.loads(path.read_text())["payload"]["N_d"] == cert.N_d  # rewritten, intact
+    fresh = Pipeline(pipe.cfg, cache=cache, progress=False, notice=notices.append)
+    assert fresh.certificate.N_d == cert.N_d and len(notices) == 1  # now a clean hit
+
+
+def test_with_config_shares_what_does_not_depend_on_the_change(pipe):
+    awaf, cert, maps = pipe.awaf, pipe.certificate, pipe.stride_maps
+    other = pipe.with_config(fit={"mesh_n": 12})
+    assert other.certificate is cert and other.stride_maps is maps and other.library is pipe.library
+    assert "awaf" not in other.__dict__ and "awaf_build" not in other.__dict__
+    same = pipe.with_config(drift={"seed": 4})
+    assert same.awaf is awaf and same.cfg.drift.seed == 4
+    new_cert = pipe.with_config(certificate={"kappa": 0.0003})
+    assert "certificate" not in new_cert.__dict__ and new_cert.stride_maps is maps
+
+
+def test_cli_overrides_go_through_one_route(pipe):
+    """--seed of plan becomes cfg.planner.seed via RunConfig.replace; None keeps the value."""
+    cfg = pipe.cfg.replace(planner={"seed": 7, "max_iter": None})
+    assert cfg.planner.seed == 7 and cfg.planner.max_iter == pipe.cfg.planner.max_iter
+    from driftless.errors import ConfigError
+    with pytest.raises(ConfigError, match=r"planner\.seed"):
+        pipe.cfg.replace(planner={"seed": -1})
+
+
+def test_readme_library_example_runs_as_written(pipe, monkeypatch, capsys):
+    """The README's Library example, executed verbatim (on this session's artifact cache)."""
+    text = (ROOT / "README.md").read_text()
+    block = re.search(r"## Library\s+```python\n(.*?)```", text, re.S)
+    assert block, "README has no Library example"
+    monkeypatch.chdir(ROOT)
+    monkeypatch.setattr("driftless.pipeline.artifact_dir", lambda: pipe.cache)
+    namespace = {}
+    exec(compile(block.group(1), "README.md", "exec"), namespace)
+    r, plan, ex = namespace["r"], namespace["plan"], namespace["ex"]
+    assert np.allclose(r.z_next, namespace["lib"].reports[1].z_star, atol=1e-8)  # z*_2 is a fixed point
+    assert plan.found and ex.final_drift_m < 1e-3 and not ex.fell
+    assert capsys.readouterr().out.split() == [str(plan.strides), str(ex.final_drift_m)]
