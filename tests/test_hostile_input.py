@@ -80,8 +80,10 @@ def part_files(folder: Path) -> list[Path]:
 
 
 def check_hostile(r: Run, out_dir: Path, expect_rc=(2,), limit_s: float = TIMEOUT_S, max_lines: int = 3):
-    """The common assertions of every hostile case."""
+    """The common assertions of every hostile case (DRIFTLESS_HOSTILE_VERBOSE=1 prints each run)."""
     why = r.describe()
+    if os.environ.get("DRIFTLESS_HOSTILE_VERBOSE"):
+        print(why)
     assert not r.timed_out, f"did not finish within {TIMEOUT_S:.0f} s" + why
     assert r.wall_s < limit_s, f"took {r.wall_s:.1f} s, limit {limit_s:.0f} s" + why
     assert "Traceback" not in r.stdout and "Traceback" not in r.stderr, "traceback printed" + why
@@ -340,7 +342,10 @@ def test_edited_cached_certificate(own_cache, tmp_path):
     n_d = json.loads(r.stdout)["N_d"]
     assert n_d != 99, "the edited cached certificate was trusted" + r.describe()
     assert n_d == original, f"N_d {n_d} after recomputing, {original} before" + r.describe()
-    assert len(r.stderr_lines) == 1, "expected a one-line notice about the edited cache file" + r.describe()
+    # exit 3 prints its own line (Theorem 1 does not hold), as in the first run: the notice is the new one
+    notice = [ln for ln in r.stderr_lines if ln not in first.stderr_lines]
+    assert len(notice) == 1 and "certificate" in notice[0], \
+        "expected a one-line notice about the edited cache file" + r.describe()
 
 
 # --- 8. corrupt compiled cache (last: its own copy of the cache) ----------------------------------

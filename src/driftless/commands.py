@@ -77,7 +77,17 @@ def cmd_certify(args) -> int:
         save_artifact(args.out, "certificate", cert.to_dict(), stage_key("certificate", pipe.cfg, pipe.library.config()))
     s = cert.summary()
     _emit(s, args.json, "\n".join(f"{k:>18}: {v}" for k, v in s.items()))
+    if not cert.theorem1_holds:
+        print(f"driftless certify: {cert.premise_failure(list(pipe.library.names))}", file=sys.stderr)
+        return 3
     return 0
+
+
+def _warn_theorem1(pipe):
+    """One line on stderr when the run's library does not satisfy Theorem 1's premise."""
+    cert = pipe.certificate
+    if not cert.theorem1_holds:
+        print(f"driftless: warning: {cert.premise_failure(list(pipe.library.names))}", file=sys.stderr)
 
 
 def cmd_fit(args) -> int:
@@ -104,6 +114,7 @@ def cmd_drift(args) -> int:
         from .viz.figure import FIGURE_SUFFIXES
         check_output_path(args.figure, FIGURE_SUFFIXES)
     pipe = _pipe(args, drift={"sequences": args.sequences, "length": args.length, "seed": args.seed})
+    _warn_theorem1(pipe)
     res = pipe.drift()
     d = res.to_dict()
     out = {"nwa": d["nwa"], "awaf": d["awaf"], "sequences": d["sequences"], "length": d["length"],
@@ -125,6 +136,7 @@ def cmd_plan(args) -> int:
     check_output_path(args.out, (".json",))
     env = load_environment(args.env)
     pipe = _pipe(args, planner={"seed": args.seed, "max_iter": args.max_iter, "goal_bias": args.goal_bias})
+    _warn_theorem1(pipe)
     plan = pipe.plan(env, args.actions)
     save_plan(args.out, plan, env, pipe.library.config())
     out = {"found": plan.found, "strides": plan.strides, "iterations": plan.iterations, "nodes": plan.nodes,
@@ -195,6 +207,7 @@ def cmd_reproduce(args) -> int:
     if Path(args.out).exists() and not Path(args.out).is_dir():
         raise DriftlessError(f"{args.out}: exists and is not a folder")
     pipe = _pipe(args)
+    _warn_theorem1(pipe)
     path = pipe.reproduce(args.out, env, log=(lambda *a: None) if args.quiet else print)
     print(f"report: {path} (and {Path(path).with_suffix('.html')})")
     return 0

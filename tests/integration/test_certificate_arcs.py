@@ -91,3 +91,19 @@ def test_drift_study_deterministic_and_awaf_beats_nwa(pipe):
     assert json.dumps(a, sort_keys=True) == json.dumps(b, sort_keys=True)
     assert set(a) >= {"nwa", "awaf", "sequences", "length", "seed"}
     assert a["awaf"]["mean_m"] * 50 < a["nwa"]["mean_m"]
+
+
+def test_certify_cli_is_loud_when_theorem1_fails(pipe):
+    """The shipped library does not satisfy Theorem 1's premise: exit 3, one line naming the sets,
+    and the JSON keeps every key of the contract plus theorem1_holds."""
+    import subprocess
+    import sys
+    pipe.certificate  # computed once in the session cache
+    r = subprocess.run([sys.executable, "-m", "driftless.cli", "certify", "--json", "--quiet", "--cache",
+                        str(pipe.cache)], capture_output=True, text=True)
+    d = json.loads(r.stdout)
+    assert r.returncode == 3 and d["theorem1_holds"] is False
+    assert {"epsilon", "kappa", "mu", "omega", "dwell_bound", "N_d", "R", "R_required", "z_bar", "levels_c",
+            "mbar_in_domain"} <= set(d)
+    lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1 and "Theorem 1 does not hold" in lines[0] and "Traceback" not in r.stderr

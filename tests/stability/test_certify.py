@@ -78,8 +78,26 @@ def test_smaller_kappa_needs_longer_dwell_and_gives_tighter_box(cert):
 
 
 def test_far_apart_primitives_reported_outside_domain():
+    """Fixed points pulled apart: M-bar leaves D, the theorem does not hold, and the one-line reason
+    names the sets; every reported violation is real (a boundary point of M_q has V_p > c_p)."""
+    from driftless.stability.lyapunov import ellipse_boundary, lyapunov_value
     cert = certify(*primitives(0.08), FAST)
-    assert not cert.mbar_in_domain
+    assert not cert.mbar_in_domain and not cert.theorem1_holds
+    v = cert.mbar_violations()
+    assert v and all(r > 1 for _, _, r in v)
+    for p, q, r in v:
+        pc, qc = cert.primitives[p], cert.primitives[q]
+        worst = lyapunov_value(ellipse_boundary(qc.z_star, qc.S, cert.omega[q], 2000), pc.z_star, pc.S).max()
+        assert worst / pc.c == pytest.approx(r, rel=1e-3)
+    line = cert.premise_failure()
+    assert "\n" not in line and "M-bar is not inside" in line and f"M_{v[0][1] + 1}" in line
+    assert cert.summary()["theorem1_holds"] is False
+
+
+def test_close_primitives_have_no_violation_but_mu_is_not_yet_a_bound(cert):
+    """M-bar inside D; Theorem 1 is still not claimed while mu is a sampled estimate."""
+    assert cert.mbar_in_domain and cert.mbar_violations() == []
+    assert not cert.theorem1_holds and "mu is a sampled estimate" in cert.premise_failure()
 
 
 def test_json_round_trip(cert):

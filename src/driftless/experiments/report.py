@@ -143,7 +143,10 @@ def write_report(r: Reproduction, out_dir: str | Path) -> Path:
                ["dwell bound (13)", _f(cs["dwell_bound"]), "-"], ["N_d", cs["N_d"], ">= 1"],
                ["R (B_R)", _f(cs["R"]), 0.05], ["R required", _f(cs["R_required"]), "-"],
                ["certified levels c_p", ", ".join(f"{c:.3g}" for c in cs["levels_c"]), "-"],
-               ["M-bar inside the certified domain", cs["mbar_in_domain"], "-"]])
+               ["M-bar inside the certified domain", cs["mbar_in_domain"], "-"],
+               ["Theorem 1 holds", cs["theorem1_holds"], "-"]])
+    rep.p(cert.premise_failure(list(lib.names)) or "Theorem 1 holds: M-bar(kappa) lies in D and every number "
+          "of (13) is a bound, so switching with dwell N_d keeps the state in M-bar.")
 
     awaf = r.awaf_build.awaf
     rep.h("AWAF fits (18)")
@@ -155,8 +158,9 @@ def write_report(r: Reproduction, out_dir: str | Path) -> Path:
         rows.append([prim] + [f"{fns[f]['heldout_max']:.2e}" for f in ("rho1", "rho2", "dq1", "l", "s")])
     rep.table(["primitive", "rho_1 max", "rho_2 max", "dq1 max [rad]", "l max [m]", "s max [rad]"], rows)
     plot_fig3(cert, list(lib.names), fc.mesh_n).save(out / "fig3.png")
-    rep.img("fig3.png", "Fig. 3: mesh on B_R, fixed points, sub-level sets M_p(kappa) (solid) and certified "
-            "domains (dotted)")
+    rep.img("fig3.png", "Fig. 3: mesh on B_R, fixed points, sub-level sets M_p(kappa) (solid; M-bar is their "
+            "union, M-underbar their intersection) and the certified sets {V_p <= c_p} (dotted; D is their "
+            f"intersection). Theorem 1 {'holds' if cert.theorem1_holds else 'does not hold'} for this library.")
 
     d, dp = r.drift.to_dict(), r.drift_paper.to_dict()
     rep.h("Table I: final drift error of NWA and AWAF predictions")

@@ -283,17 +283,64 @@ class Certificate:
         config.validate()
         return _assemble(self.primitives, self.epsilon, config)
 
+    @property
+    def mu_is_bound(self) -> bool:
+        """Whether ``mu`` is a certified upper bound of mu(kappa) (today it is a sampled estimate,
+        so the dwell bound (13) computed from it is not a guarantee)."""
+        return False
+
+    def mbar_violations(self) -> list[tuple[int, int, float]]:
+        """Where M-bar(kappa) leaves D: (p, q, r) for each sub-level set M_q(kappa) that reaches
+        r = max over M_q of V_p / c_p > 1 past the certified level c_p.
+
+        Returns:
+            list of (p, q, ratio), worst first.
+        """
+        out = []
+        for p, pc in enumerate(self.primitives):
+            for q, qc in enumerate(self.primitives):
+                r = sets.max_on_ellipse(pc.z_star, pc.S, qc.z_star, qc.S, self.omega[q]) / pc.c
+                if r > 1.0 + 1e-12:
+                    out.append((p, q, float(r)))
+        return sorted(out, key=lambda t: -t[2])
+
+    @property
+    def theorem1_holds(self) -> bool:
+        """True only when M-bar(kappa) lies in D and every number of (13) is a bound."""
+        return bool(self.mbar_in_domain and self.mu_is_bound)
+
+    def premise_failure(self, names=None) -> str:
+        """One line saying why Theorem 1 does not hold ("" when it does).
+
+        Args:
+            names: the primitives' names (default R1, R2, ...).
+        Returns:
+            str.
+        """
+        if self.theorem1_holds:
+            return ""
+        names = names or [f"R{p + 1}" for p in range(len(self.primitives))]
+        why = []
+        v = self.mbar_violations()
+        if v:
+            why.append("M-bar is not inside the certified domain D: " + ", ".join(
+                f"M_{q + 1} ({names[q]}) reaches {r:.3g}x the level c_{p + 1} of {{V_{p + 1} <= c_{p + 1}}}"
+                for p, q, r in v[:3]) + (f" (and {len(v) - 3} more)" if len(v) > 3 else ""))
+        if not self.mu_is_bound:
+            why.append("mu is a sampled estimate, not a certified bound")
+        return f"Theorem 1 does not hold for this library: {'; '.join(why)}, so N_d = {self.N_d} guarantees nothing"
+
     def summary(self) -> dict:
         """The numbers of Theorem 1 a reader wants (``driftless certify``, the report).
 
         Returns:
             Dict with epsilon, kappa, mu, omega, dwell_bound, N_d, R, R_required, z_bar, levels_c
-            and mbar_in_domain (JSON-friendly).
+            mbar_in_domain and theorem1_holds (JSON-friendly).
         """
         return {"epsilon": self.epsilon, "kappa": self.kappa, "mu": self.mu, "omega": self.omega.tolist(),
                 "dwell_bound": self.dwell_bound, "N_d": self.N_d, "R": self.R, "R_required": self.R_required,
                 "z_bar": self.z_bar.tolist(), "levels_c": [p.c for p in self.primitives],
-                "mbar_in_domain": self.mbar_in_domain}
+                "mbar_in_domain": self.mbar_in_domain, "theorem1_holds": self.theorem1_holds}
 
     def to_dict(self) -> dict:
         """JSON-friendly form (the payload of the ``certificate`` artifact).
