@@ -19,6 +19,8 @@ from ..errors import GaitFailure
 from .impact import ImpactResult, impact
 from .robot import B_MATRIX, BipedModel
 
+MAX_EVALUATIONS = 400_000  # right-hand-side calls per phase (a normal phase needs a few thousand)
+
 # u = control(q, qd, M, h): the simulator hands the controller M(q) and h(q, qd) it computed anyway
 Control = Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray], np.ndarray]
 # (qdd, u, ground force) = dynamics(x): the closed loop, x = (q, qd)
@@ -69,8 +71,18 @@ def simulate_phase(model: BipedModel, q0, qd0, dynamics: Dynamics, t0: float = 0
             last[key] = dynamics(x)
         return last[key]
 
+    calls = [0]
+
     def f(t, x):
+        calls[0] += 1
+        if calls[0] > MAX_EVALUATIONS:
+            raise GaitFailure("integration", f"the integrator needed over {MAX_EVALUATIONS} evaluations in "
+                              f"one phase (a stiff or runaway closed loop: check the [execute] gains and "
+                              f"tolerances)", step=step_index, at=t)
         qdd, _, _ = terms(x)
+        if not np.all(np.isfinite(qdd)):
+            raise GaitFailure("integration", "the closed loop produced a non-finite acceleration",
+                              step=step_index, at=t)
         return np.concatenate([x[9:], qdd])
 
     def toe(t, x):

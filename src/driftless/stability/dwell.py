@@ -111,3 +111,169 @@ def dwell_time(bound: float) -> int:
         The smallest integer N_d >= bound with N_d >= 1 (a dwell time counts strides).
     """
     return max(1, int(math.ceil(bound)))
+
+
+_MU_REL_MARGIN = 1e-6    # m_safe = m (1 + 1e-6) + 1e-9 over the solver's optimum
+_MU_ABS_MARGIN = 1e-9
+_PSD_MARGIN = 1e-12      # verified min eigenvalue >= 1e-12 x (sum of the norms of the terms)
+_N_REPAIR = 200
+
+
+def mu_bound(kappa: float, z_stars, Ss, levels) -> float:
+    """A certified upper bound of mu(kappa) of Theorem 1, by the S-procedure (one SDP per pair).
+
+    Same quantity as ``mu``: the max over ordered pairs (i, j), i != j, of the sup of V_i / V_j
+    over D minus N(kappa), where D = intersection_p {V_p <= c_p} and N(kappa) = union_q
+    {V_q <= kappa}: the WHOLE union is removed, i.e. the set is
+    {z : V_p(z) <= c_p and V_p(z) >= kappa for every p} (its closure; the sup is the same). As
+    ``mu`` does, the result is at least 1 (Theorem 1 needs mu(kappa) > 1 for (13)); with P < 2 it is 1.
+
+    For each pair, with x = [z; 1] and every quadratic written x' Q x, it minimises m subject to
+
+        m A_j - A_i - sum_p lambda_p C_p - sum_q sigma_q K_q  >> 0,   m >= 1, lambda, sigma >= 0,
+
+    where A_p is V_p, C_p is c_p - V_p and K_q is V_q - kappa: the matrix being positive
+    semidefinite means m V_j - V_i >= sum lambda_p (c_p - V_p) + sum sigma_q (V_q - kappa) >= 0 on
+    the set for every z, so V_i / V_j <= m there (V_j >= kappa > 0). It is solved with cvxpy /
+    Clarabel in shifted and power-of-two scaled coordinates (ratios are invariant). The solver's
+    answer is then not trusted: its multipliers are clipped to >= 0, m is replaced by
+    m_safe = m (1 + 1e-6) + 1e-9, and the 3x3 matrix is checked with numpy.linalg.eigvalsh to have
+    min eigenvalue >= 1e-12 x (sum of the norms of its terms), which dominates the rounding of
+    forming it and of the eigenvalue solver. If the check fails, m_safe is increased by the least step that
+    makes it pass, either alone or together with sigma_j (by the same step, or by half of it:
+    (A_j + kappa E_33) / 2 is positive definite, so that always succeeds). The bound is therefore rigorous for the quadratics as represented in floating
+    point; the 1e-6 relative margin covers the ~1e-15 relative rounding of that representation.
+
+    The S-procedure with several constraints is sufficient, not necessary, so the bound may exceed
+    the true mu(kappa) (see tests/stability/test_mu_bound.py for the measured gap).
+
+    Args:
+        kappa: level of N(kappa) = union_p {V_p <= kappa}, (rad/s)^2, > 0.
+        z_stars: fixed points z*_p, P arrays (2,), rad/s.
+        Ss: Lyapunov matrices S_p, P arrays (2, 2), symmetric positive definite.
+        levels: certified levels c_p, (P,), (rad/s)^2; D is the intersection of {V_p <= c_p}.
+
+    Returns:
+        An upper bound of mu(kappa) (dimensionless, >= 1) to use in the dwell-time bound (13);
+        math.inf if for some pair the S-procedure gives no bound (the SDP is infeasible, or the
+        solver fails, or its certificate cannot be repaired) -- then (13) gives no finite N_d.
+    """
+    P = len(z_stars)
+    if P < 2:
+        return 1.0
+    kappa = float(kappa)
+    zs = np.array([np.asarray(z, dtype=float).reshape(2) for z in z_stars])
+    Sm = np.array([0.5 * (np.asarray(S, dtype=float) + np.asarray(S, dtype=float).T) for S in Ss])
+    c = np.asarray(levels, dtype=float).reshape(P)
+    # shifted, scaled coordinates y = (z - z_bar) / s and values W = V / v (s, v powers of two)
+    z_bar = np.mean(zs, axis=0)
+    half = np.array([np.sqrt(np.abs(ci) * np.diag(np.linalg.inv(S))) for S, ci in zip(Sm, c)])
+    length = max(float(np.max(half)), float(np.max(np.abs(zs - z_bar))), 1e-300)
+    s = 2.0 ** round(math.log2(length))
+    v = 2.0 ** round(math.log2(max(float(np.max(np.abs(c))), kappa, 1e-300)))
+    ys = (zs - z_bar) / s
+    Sy = Sm * (s * s / v)
+    A = np.array([_homogeneous(S, y) for S, y in zip(Sy, ys)])
+    E = np.zeros((3, 3))
+    E[2, 2] = 1.0
+    C = np.array([(ci / v) * E - Ap for ci, Ap in zip(c, A)])
+    K = np.array([Ap - (kappa / v) * E for Ap in A])
+    best = 1.0
+    for i in range(P):
+        for j in range(P):
+            if i != j:
+                best = max(best, _pair_bound(i, j, A, C, K, kappa / v))
+                if math.isinf(best):
+                    return math.inf
+    return best
+
+
+def _homogeneous(S, y) -> np.ndarray:
+    """3x3 Q with (z - y)' S (z - y) = [z; 1]' Q [z; 1]."""
+    Sy = S @ y
+    return np.block([[S, -Sy[:, None]], [-Sy[None, :], np.array([[float(y @ Sy)]])]])
+
+
+def _pair_bound(i, j, A, C, K, kappa) -> float:
+    """Verified least m (>= 1) with V_i <= m V_j on the set, for one ordered pair; inf if none."""
+    import cvxpy as cp
+
+    P = A.shape[0]
+    m = cp.Variable()
+    lam = cp.Variable(P, nonneg=True)
+    sig = cp.Variable(P, nonneg=True)
+    X = cp.Variable((3, 3), PSD=True)
+    expr = m * A[j] - A[i] - sum(lam[p] * C[p] for p in range(P)) - sum(sig[q] * K[q] for q in range(P))
+    prob = cp.Problem(cp.Minimize(m), [X == expr, m >= 1.0])
+    try:
+        prob.solve(solver=cp.CLARABEL)
+    except cp.error.SolverError:
+        return math.inf
+    if prob.status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE) or m.value is None:
+        return math.inf
+    lam_v = np.maximum(np.asarray(lam.value, dtype=float), 0.0)
+    sig_v = np.maximum(np.asarray(sig.value, dtype=float), 0.0)
+    m_safe = max(1.0, float(m.value)) * (1.0 + _MU_REL_MARGIN) + _MU_ABS_MARGIN
+    if not np.all(np.isfinite(lam_v)) or not np.all(np.isfinite(sig_v)) or not math.isfinite(m_safe):
+        return math.inf
+    # candidate multipliers: the solver's (clipped to >= 0), and the same with the interior-point
+    # noise (entries below 1e-6 of the largest) set to 0; any lambda, sigma >= 0 give a valid
+    # certificate, so the check below alone decides
+    scale = max(1.0, float(np.max(lam_v)), float(np.max(sig_v)))
+    cands = [(lam_v, sig_v), (np.where(lam_v < 1e-6 * scale, 0.0, lam_v),
+                              np.where(sig_v < 1e-6 * scale, 0.0, sig_v))]
+    best = math.inf
+    for lam_c, sig_c in cands:
+        if _certified(m_safe, lam_c, sig_c, i, j, A, C, K):
+            return m_safe
+        # repair: the least step t (doubling, then bisection) along one of three directions, each
+        # keeping lambda, sigma >= 0: m + t (adds t A_j, PSD); m + t with sigma_j + t (adds
+        # t kappa E33, fixing the null direction [z*_j; 1] of A_j); m + t with sigma_j + t/2 (adds
+        # (t/2)(A_j + kappa E33), positive definite, so it always succeeds for t large enough).
+        for share in (0.0, 1.0, 0.5):
+            best = min(best, m_safe + _least_step(m_safe, lam_c, sig_c, share, i, j, A, C, K))
+    return best
+
+
+def _least_step(m, lam, sig, share, i, j, A, C, K) -> float:
+    """Least t (to ~1e-3 relative) making the certificate at m + t, sigma_j + share t pass; inf if none."""
+    def ok(t):
+        s = sig.copy()
+        s[j] += share * t
+        return _certified(m + t, lam, s, i, j, A, C, K)
+
+    hi = 1e-15 * m
+    for _ in range(_N_REPAIR):
+        if ok(hi):
+            break
+        hi *= 2.0
+    else:
+        return math.inf
+    lo = 0.5 * hi
+    if hi <= 1e-15 * m:
+        return hi
+    for _ in range(12):
+        mid = 0.5 * (lo + hi)
+        if ok(mid):
+            hi = mid
+        else:
+            lo = mid
+    return hi
+
+
+def _terms(m, lam, sig, i, j, A, C, K):
+    return [m * A[j], -A[i]] + [-lam[p] * C[p] for p in range(len(lam))] \
+        + [-sig[q] * K[q] for q in range(len(sig))]
+
+
+def _margin(m, lam, sig, i, j, A, C, K) -> float:
+    """How far the certificate matrix is below the required min eigenvalue (<= 0: it passes)."""
+    terms = _terms(m, lam, sig, i, j, A, C, K)
+    M = np.sum(terms, axis=0)
+    M = 0.5 * (M + M.T)
+    tol = _PSD_MARGIN * sum(float(np.linalg.norm(t)) for t in terms)
+    return tol - float(np.linalg.eigvalsh(M)[0])
+
+
+def _certified(m, lam, sig, i, j, A, C, K) -> bool:
+    return _margin(m, lam, sig, i, j, A, C, K) <= 0.0

@@ -6,7 +6,7 @@ from driftless.viz.fig5 import plot_plan
 from driftless.viz.figure import FigureResult as PlanFigure
 from driftless.planning.rrt import PlannerConfig, plan
 
-from .conftest import ENV_DIR, Unicycle
+from tests.planning.conftest import ENV_DIR, Unicycle
 
 
 def test_fig5_png(tmp_path):
