@@ -348,6 +348,22 @@ def test_edited_cached_certificate(own_cache, tmp_path):
         "expected a one-line notice about the edited cache file" + r.describe()
 
 
+# --- 7b. a robot the optimiser cannot walk: one line, and the failure is remembered ----------------
+
+def test_failed_gait_optimisation_is_one_line_and_remembered(cache, warm, tmp_path):
+    robot = tmp_path / "long.toml"
+    robot.write_text("femur_length = 0.8\ntibia_length = 0.8\n")  # legs twice as long
+    short = tmp_path / "short.toml"
+    short.write_text("[gaits]\nrounds = [1]\ndomain_margin = [0.03]\nrecentre_every = 1\n")
+    args = ["certify", "--robot", robot, "--config", short, "--quiet", "--cache", tmp_path / "artifacts"]
+    first = run_cli(args, cache)
+    check_hostile(first, tmp_path, max_lines=1)
+    assert "gait optimisation" in first.stderr
+    again = run_cli(args, cache)
+    check_hostile(again, tmp_path, max_lines=1)
+    assert "remembered from an earlier run" in again.stderr and again.wall_s < first.wall_s + 5
+
+
 # --- 8. corrupt compiled cache (last: its own copy of the cache) ----------------------------------
 
 def test_zz_corrupt_compiled_cache(own_cache, warm, tmp_path):

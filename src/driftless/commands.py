@@ -66,15 +66,21 @@ def cmd_gaits(args) -> int:
     return 0
 
 
-def cmd_certify(args) -> int:
+def _stage(args, stage: str):
+    """The pipeline and one cached stage's result ("certificate" or "awaf"), written to --out too."""
     from .artifacts import check_output_path, save_artifact
     from .pipeline import stage_key
     if args.out:
         check_output_path(args.out, (".json",))
     pipe = _pipe(args)
-    cert = pipe.certificate
+    result = pipe.certificate if stage == "certificate" else pipe.awaf
     if args.out:
-        save_artifact(args.out, "certificate", cert.to_dict(), stage_key("certificate", pipe.cfg, pipe.library.config()))
+        save_artifact(args.out, stage, result.to_dict(), stage_key(stage, pipe.cfg, pipe.library.config()))
+    return pipe, result
+
+
+def cmd_certify(args) -> int:
+    pipe, cert = _stage(args, "certificate")
     s = cert.summary()
     _emit(s, args.json, "\n".join(f"{k:>18}: {v}" for k, v in s.items()))
     if not cert.theorem1_holds:
@@ -91,14 +97,7 @@ def _warn_theorem1(pipe):
 
 
 def cmd_fit(args) -> int:
-    from .artifacts import check_output_path, save_artifact
-    from .pipeline import stage_key
-    if args.out:
-        check_output_path(args.out, (".json",))
-    pipe = _pipe(args)
-    awaf = pipe.awaf
-    if args.out:
-        save_artifact(args.out, "awaf", awaf.to_dict(), stage_key("awaf", pipe.cfg, pipe.library.config()))
+    _, awaf = _stage(args, "awaf")
     errs = awaf.fit_errors()
     lines = [f"B_R: centre {tuple(round(c, 6) for c in awaf.box.center)}, R = {awaf.box.radius}"]
     for prim, fns in errs.items():

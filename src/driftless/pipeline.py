@@ -25,7 +25,7 @@ from .artifacts import content_hash, load_artifact, save_artifact
 from .config import DriftConfig, RunConfig
 from .errors import ConfigError, DriftlessError
 
-STAGE_VERSION = 3  # bump when a stage's computation changes, so cached artifacts are recomputed
+STAGE_VERSION = 4  # bump when a stage's computation changes, so cached artifacts are recomputed
 
 # The sections each cached stage depends on (beyond the gait library it is computed from).
 STAGE_SECTIONS = {"gait_library": ("robot", "gaits"), "certificate": ("reduced", "certificate"),
@@ -126,7 +126,7 @@ class Pipeline:
                 self.timings[stage] = time.perf_counter() - t0
                 return out
             except (ConfigError, KeyError, TypeError, ValueError) as exc:
-                why = str(exc).splitlines()[0][-160:]
+                why = str(exc).splitlines()[0].removeprefix(f"{path}: ")
                 self.notice(f"driftless: cached {stage} {path.name} is unreadable ({why}); recomputing it")
         out = compute()
         lib = None if stage == "gait_library" else self.library.config()
@@ -189,7 +189,7 @@ class Pipeline:
                 return GaitLibrary.load(path)
             except ConfigError as exc:
                 self.notice(f"driftless: cached gait library {path.name} is unreadable "
-                            f"({str(exc)[-160:]}); recomputing it")
+                            f"({str(exc).removeprefix(f'{path}: ')}); recomputing it")
         try:
             lib = self.optimize_library()
         except DriftlessError as exc:

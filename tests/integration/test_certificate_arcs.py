@@ -107,3 +107,10 @@ def test_certify_cli_is_loud_when_theorem1_fails(pipe):
             "mbar_in_domain"} <= set(d)
     lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
     assert len(lines) == 1 and "Theorem 1 does not hold" in lines[0] and "Traceback" not in r.stderr
+
+
+def test_mu_is_a_certified_bound_on_the_robot(pipe):
+    """mu(kappa) used in (13) is the S-procedure bound; dense sampling never exceeds it."""
+    cert = pipe.certificate
+    assert cert.mu_is_bound and cert.mu >= cert.mu_sampled and cert.mu <= 1.01 * cert.mu_sampled
+    assert cert.N_d >= dwell_bound(cert.mu, cert.omega, cert.epsilon)

@@ -94,10 +94,15 @@ def test_far_apart_primitives_reported_outside_domain():
     assert cert.summary()["theorem1_holds"] is False
 
 
-def test_close_primitives_have_no_violation_but_mu_is_not_yet_a_bound(cert):
-    """M-bar inside D; Theorem 1 is still not claimed while mu is a sampled estimate."""
+def test_close_primitives_satisfy_theorem1_with_a_certified_mu(cert):
+    """M-bar inside D and mu a certified bound (never below the sampled estimate): the theorem
+    holds, and N_d satisfies (13) with the reported numbers."""
+    import math
     assert cert.mbar_in_domain and cert.mbar_violations() == []
-    assert not cert.theorem1_holds and "mu is a sampled estimate" in cert.premise_failure()
+    assert cert.mu >= cert.mu_sampled >= 1.0 and cert.mu_is_bound
+    assert cert.theorem1_holds and cert.premise_failure() == ""
+    rhs = math.log(cert.mu * max(cert.omega) / min(cert.omega)) / math.log(1 / cert.epsilon)
+    assert cert.N_d >= rhs and cert.N_d == max(1, math.ceil(rhs))
 
 
 def test_json_round_trip(cert):

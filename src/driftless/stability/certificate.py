@@ -11,6 +11,7 @@ the certified sub-level sets, where every V_p satisfies (11)-(12)) and the box B
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 from typing import Callable, Sequence
 
@@ -98,7 +99,9 @@ class Certificate:
         epsilon: the decrease rate of (12), common to all primitives, in (0, 1).
         kappa: level of N(kappa), (rad/s)^2.
         omega: omega_p(kappa) for every p, (P,), (rad/s)^2.
-        mu: mu(kappa) of Theorem 1 (a numerical estimate, see dwell.py).
+        mu: mu(kappa) of Theorem 1: a certified upper bound by the S-procedure (``dwell.mu_bound``;
+            inf when the S-procedure gives none), used in (13).
+        mu_sampled: the dense-sampling estimate of mu(kappa) (``dwell.mu``), a check: never above mu.
         dwell_bound: right-hand side of (13), strides.
         N_d: the dwell time, the smallest integer >= dwell_bound and >= 1, strides.
         z_bar: centroid of the fixed points, (2,), rad/s.
@@ -116,6 +119,7 @@ class Certificate:
     kappa: float
     omega: np.ndarray
     mu: float
+    mu_sampled: float
     dwell_bound: float
     N_d: int
     z_bar: np.ndarray
@@ -285,9 +289,8 @@ class Certificate:
 
     @property
     def mu_is_bound(self) -> bool:
-        """Whether ``mu`` is a certified upper bound of mu(kappa) (today it is a sampled estimate,
-        so the dwell bound (13) computed from it is not a guarantee)."""
-        return False
+        """Whether ``mu`` is a certified (finite) upper bound of mu(kappa), so (13) is a bound."""
+        return bool(np.isfinite(self.mu) and self.mu >= self.mu_sampled)
 
     def mbar_violations(self) -> list[tuple[int, int, float]]:
         """Where M-bar(kappa) leaves D: (p, q, r) for each sub-level set M_q(kappa) that reaches
@@ -327,7 +330,7 @@ class Certificate:
                 f"M_{q + 1} ({names[q]}) reaches {r:.3g}x the level c_{p + 1} of {{V_{p + 1} <= c_{p + 1}}}"
                 for p, q, r in v[:3]) + (f" (and {len(v) - 3} more)" if len(v) > 3 else ""))
         if not self.mu_is_bound:
-            why.append("mu is a sampled estimate, not a certified bound")
+            why.append("the S-procedure gave no finite bound of mu(kappa)")
         return f"Theorem 1 does not hold for this library: {'; '.join(why)}, so N_d = {self.N_d} guarantees nothing"
 
     def summary(self) -> dict:
@@ -337,7 +340,7 @@ class Certificate:
             Dict with epsilon, kappa, mu, omega, dwell_bound, N_d, R, R_required, z_bar, levels_c
             mbar_in_domain and theorem1_holds (JSON-friendly).
         """
-        return {"epsilon": self.epsilon, "kappa": self.kappa, "mu": self.mu, "omega": self.omega.tolist(),
+        return {"epsilon": self.epsilon, "kappa": self.kappa, "mu": self.mu, "mu_sampled": self.mu_sampled, "omega": self.omega.tolist(),
                 "dwell_bound": self.dwell_bound, "N_d": self.N_d, "R": self.R, "R_required": self.R_required,
                 "z_bar": self.z_bar.tolist(), "levels_c": [p.c for p in self.primitives],
                 "mbar_in_domain": self.mbar_in_domain, "theorem1_holds": self.theorem1_holds}
@@ -387,14 +390,19 @@ def _assemble(primitives: Sequence[PrimitiveCertificate], epsilon: float,
     levels = np.array([p.c for p in primitives])
     kappa = config.kappa
     om = sets.omega(kappa, z_stars, Ss)
-    mu = dwell.mu(kappa, z_stars, Ss, levels, config.n_set_samples,
-                  np.random.default_rng([config.seed, 1]))
-    bound = dwell.dwell_bound(mu, om, epsilon)
+    mu_sampled = dwell.mu(kappa, z_stars, Ss, levels, config.n_set_samples,
+                          np.random.default_rng([config.seed, 1]))
+    mu = dwell.mu_bound(kappa, z_stars, Ss, levels)
+    if mu < mu_sampled:
+        raise DriftlessError(f"the certified bound of mu(kappa) ({mu:.6g}) is below the sampled estimate "
+                             f"({mu_sampled:.6g}): the S-procedure's certificate is wrong")
+    bound = dwell.dwell_bound(mu, om, epsilon) if np.isfinite(mu) else math.inf
     z_bar = np.mean(z_stars, axis=0)
     R_required = sets.required_radius(z_stars, Ss, om, z_bar)
     munder = sets.in_intersection(np.array(z_stars), z_stars, Ss, om)
     return Certificate(primitives=tuple(primitives), epsilon=float(epsilon), kappa=float(kappa),
-                       omega=om, mu=float(mu), dwell_bound=bound, N_d=dwell.dwell_time(bound),
+                       omega=om, mu=float(mu), mu_sampled=float(mu_sampled), dwell_bound=float(bound),
+                       N_d=dwell.dwell_time(bound) if np.isfinite(bound) else 0,
                        z_bar=z_bar, R_required=R_required, R=max(config.R, R_required),
                        mbar_in_domain=sets.union_contained(z_stars, Ss, om, levels),
                        munder_fixed_points=tuple(int(i) for i in np.flatnonzero(munder)),

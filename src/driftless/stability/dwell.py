@@ -7,7 +7,8 @@ dense points on the boundaries of every N_q(kappa) and every {V_p = c_p}, kept i
 closure of D minus N(kappa); the best candidates of each pair are refined by SLSQP under the
 constraints kappa <= V_p <= c_p. The supremum of a ratio of two positive quadratics over this
 compact 2-D set is attained and the refinement makes the estimate accurate to solver tolerance,
-but it is an estimate from below of the true supremum.
+but it is an estimate from below of the true supremum. ``mu_bound`` gives a certified upper bound
+of the same quantity by the S-procedure (one small SDP per pair, its certificate re-checked).
 """
 
 from __future__ import annotations
@@ -126,23 +127,28 @@ def mu_bound(kappa: float, z_stars, Ss, levels) -> float:
     over D minus N(kappa), where D = intersection_p {V_p <= c_p} and N(kappa) = union_q
     {V_q <= kappa}: the WHOLE union is removed, i.e. the set is
     {z : V_p(z) <= c_p and V_p(z) >= kappa for every p} (its closure; the sup is the same). As
-    ``mu`` does, the result is at least 1 (Theorem 1 needs mu(kappa) > 1 for (13)); with P < 2 it is 1.
+    ``mu`` does, the result is at least 1 (Theorem 1 takes mu(kappa) > 1 in (13)); with P < 2 it
+    is 1.
 
     For each pair, with x = [z; 1] and every quadratic written x' Q x, it minimises m subject to
 
         m A_j - A_i - sum_p lambda_p C_p - sum_q sigma_q K_q  >> 0,   m >= 1, lambda, sigma >= 0,
 
     where A_p is V_p, C_p is c_p - V_p and K_q is V_q - kappa: the matrix being positive
-    semidefinite means m V_j - V_i >= sum lambda_p (c_p - V_p) + sum sigma_q (V_q - kappa) >= 0 on
-    the set for every z, so V_i / V_j <= m there (V_j >= kappa > 0). It is solved with cvxpy /
-    Clarabel in shifted and power-of-two scaled coordinates (ratios are invariant). The solver's
-    answer is then not trusted: its multipliers are clipped to >= 0, m is replaced by
-    m_safe = m (1 + 1e-6) + 1e-9, and the 3x3 matrix is checked with numpy.linalg.eigvalsh to have
-    min eigenvalue >= 1e-12 x (sum of the norms of its terms), which dominates the rounding of
-    forming it and of the eigenvalue solver. If the check fails, m_safe is increased by the least step that
-    makes it pass, either alone or together with sigma_j (by the same step, or by half of it:
-    (A_j + kappa E_33) / 2 is positive definite, so that always succeeds). The bound is therefore rigorous for the quadratics as represented in floating
-    point; the 1e-6 relative margin covers the ~1e-15 relative rounding of that representation.
+    semidefinite means m V_j - V_i >= sum lambda_p (c_p - V_p) + sum sigma_q (V_q - kappa) for
+    every z, hence >= 0 on the set, so V_i / V_j <= m there (V_j >= kappa > 0). It is solved with
+    cvxpy / Clarabel in coordinates shifted to the centroid of the z*_p and scaled by powers of two
+    (the ratios are invariant). The solver's answer is then not trusted: its multipliers are
+    clipped to >= 0, m is replaced by m_safe = m (1 + 1e-6) + 1e-9, and the 3x3 matrix is checked
+    with numpy.linalg.eigvalsh to have min eigenvalue >= 1e-12 x (sum of the norms of its terms),
+    a margin far above the rounding of summing it and of the eigenvalue solver. If the check
+    fails, m_safe is increased by the least step (found by doubling and bisection) that makes it
+    pass, alone or together with sigma_j (by the same step, or by half of it, which adds a
+    multiple of the positive definite A_j + kappa E_33 and so always succeeds); the check is also
+    tried with the solver's negligible multipliers (< 1e-6 of the largest) set to 0. Only values
+    that passed the check are returned, so the bound holds for the quadratics as represented by
+    the floating-point 3x3 matrices; the rounding of forming them from z*_p, S_p (relative
+    ~1e-16 per entry) is not tracked and is far below the 1e-6 margin.
 
     The S-procedure with several constraints is sufficient, not necessary, so the bound may exceed
     the true mu(kappa) (see tests/stability/test_mu_bound.py for the measured gap).
@@ -182,7 +188,7 @@ def mu_bound(kappa: float, z_stars, Ss, levels) -> float:
     for i in range(P):
         for j in range(P):
             if i != j:
-                best = max(best, _pair_bound(i, j, A, C, K, kappa / v))
+                best = max(best, _pair_bound(i, j, A, C, K))
                 if math.isinf(best):
                     return math.inf
     return best
@@ -194,7 +200,7 @@ def _homogeneous(S, y) -> np.ndarray:
     return np.block([[S, -Sy[:, None]], [-Sy[None, :], np.array([[float(y @ Sy)]])]])
 
 
-def _pair_bound(i, j, A, C, K, kappa) -> float:
+def _pair_bound(i, j, A, C, K) -> float:
     """Verified least m (>= 1) with V_i <= m V_j on the set, for one ordered pair; inf if none."""
     import cvxpy as cp
 
@@ -203,7 +209,8 @@ def _pair_bound(i, j, A, C, K, kappa) -> float:
     lam = cp.Variable(P, nonneg=True)
     sig = cp.Variable(P, nonneg=True)
     X = cp.Variable((3, 3), PSD=True)
-    expr = m * A[j] - A[i] - sum(lam[p] * C[p] for p in range(P)) - sum(sig[q] * K[q] for q in range(P))
+    expr = (m * A[j] - A[i] - sum(lam[p] * C[p] for p in range(P))
+            - sum(sig[q] * K[q] for q in range(P)))
     prob = cp.Problem(cp.Minimize(m), [X == expr, m >= 1.0])
     try:
         prob.solve(solver=cp.CLARABEL)
@@ -229,28 +236,39 @@ def _pair_bound(i, j, A, C, K, kappa) -> float:
         # repair: the least step t (doubling, then bisection) along one of three directions, each
         # keeping lambda, sigma >= 0: m + t (adds t A_j, PSD); m + t with sigma_j + t (adds
         # t kappa E33, fixing the null direction [z*_j; 1] of A_j); m + t with sigma_j + t/2 (adds
-        # (t/2)(A_j + kappa E33), positive definite, so it always succeeds for t large enough).
-        for share in (0.0, 1.0, 0.5):
-            best = min(best, m_safe + _least_step(m_safe, lam_c, sig_c, share, i, j, A, C, K))
+        # (t/2)(A_j + kappa E33), positive definite, so it always succeeds for t large enough; it
+        # goes first, and the other two only search below the step it found).
+        for share in (0.5, 1.0, 0.0):
+            cap = best - m_safe
+            t = _least_step(m_safe, lam_c, sig_c, share, i, j, A, C, K, cap)
+            best = min(best, m_safe + t)
     return best
 
 
-def _least_step(m, lam, sig, share, i, j, A, C, K) -> float:
-    """Least t (to ~1e-3 relative) making the certificate at m + t, sigma_j + share t pass; inf if none."""
+def _least_step(m, lam, sig, share, i, j, A, C, K, cap=math.inf) -> float:
+    """Least t (to ~1e-3 relative) making the certificate at m + t, sigma_j + share t pass; inf if
+    there is none up to cap (or in 200 doublings)."""
     def ok(t):
         s = sig.copy()
         s[j] += share * t
         return _certified(m + t, lam, s, i, j, A, C, K)
 
-    hi = 1e-15 * m
+    # the step adds t D, D = A_j - share K_j, which raises the min eigenvalue by at most
+    # t lambda_max(D): start from that lower bound of the step needed
+    deficit = _margin(m, lam, sig, i, j, A, C, K)
+    top = float(np.linalg.eigvalsh(A[j] - share * K[j])[-1])
+    first = max(deficit / top if top > 0.0 else 0.0, 1e-15 * m)
+    hi = first
     for _ in range(_N_REPAIR):
+        if hi > cap:
+            return math.inf
         if ok(hi):
             break
         hi *= 2.0
     else:
         return math.inf
     lo = 0.5 * hi
-    if hi <= 1e-15 * m:
+    if hi <= first:
         return hi
     for _ in range(12):
         mid = 0.5 * (lo + hi)
@@ -262,6 +280,7 @@ def _least_step(m, lam, sig, share, i, j, A, C, K) -> float:
 
 
 def _terms(m, lam, sig, i, j, A, C, K):
+    """The terms of the certificate matrix m A_j - A_i - sum lambda_p C_p - sum sigma_q K_q."""
     return [m * A[j], -A[i]] + [-lam[p] * C[p] for p in range(len(lam))] \
         + [-sig[q] * K[q] for q in range(len(sig))]
 
@@ -276,4 +295,5 @@ def _margin(m, lam, sig, i, j, A, C, K) -> float:
 
 
 def _certified(m, lam, sig, i, j, A, C, K) -> bool:
+    """Whether the certificate matrix passes the eigenvalue check (min eig >= its margin)."""
     return _margin(m, lam, sig, i, j, A, C, K) <= 0.0
