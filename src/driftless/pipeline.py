@@ -158,7 +158,7 @@ class Pipeline:
         """The gait library: ``--library``'s file, the shipped one (default robot and gait
         settings), or one optimised for this configuration and cached (a failed optimisation is
         cached too, and reported again without rerunning it)."""
-        from .gaits import GaitLibrary, GaitOptConfig, load_library
+        from .gaits import GaitOptConfig, load_library
         from .model.params import RobotParams
         t0 = time.perf_counter()
         if self.library_path:
@@ -166,14 +166,15 @@ class Pipeline:
         elif self.cfg.robot == RobotParams() and self.cfg.gaits == GaitOptConfig():
             lib = load_library()
         else:
-            lib = self._optimized_library(GaitLibrary)
+            lib = self._optimized_library()
         if lib.robot != self.cfg.robot:
             raise ConfigError("the gait library was made for other robot parameters than --robot gives",
                               "library")
         self.timings.setdefault("gaits", time.perf_counter() - t0)
         return lib
 
-    def _optimized_library(self, GaitLibrary):
+    def _optimized_library(self):
+        from .gaits import GaitLibrary
         path = self.cache_path("gait_library")
         failed = path.with_name(path.stem + ".failed.json")
         if failed.exists():

@@ -100,8 +100,6 @@ class Plan:
             raise ConfigError(f"{where}: closest must be a finite number >= 0, got {closest!r}", "closest", closest)
         if not isinstance(data["action"], str) or not isinstance(data["env"], str):
             raise ConfigError(f"{where}: action and env must be strings", "action")
-        if not isinstance(data["env"], str):
-            raise ConfigError(f"{where}: env must be a string, got {data['env']!r}", "env", data["env"])
         if not isinstance(data["config"], dict):
             raise ConfigError(f"{where}: config must be a table, got {data['config']!r}", "config", data["config"])
         try:
