@@ -187,9 +187,7 @@ def cmd_execute(args) -> int:
 
 
 def cmd_animate(args) -> int:
-    from .artifacts import check_output_path
     from .viz.animate import animate
-    check_output_path(args.out, (".gif", ".mp4"))
     pipe = _pipe(args)
     plan, env = _load_plan(args, pipe)
     lib = pipe.library

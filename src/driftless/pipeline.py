@@ -114,11 +114,14 @@ class Pipeline:
         Returns:
             Path (it may not exist yet).
         """
-        lib = None if stage == "gait_library" else self.library.config()
-        return self.cache / f"{stage}-{content_hash(stage_key(stage, self.cfg, lib))}.json"
+        return self.cache / f"{stage}-{content_hash(self._stage_key(stage))}.json"
+
+    def _stage_key(self, stage: str) -> dict:
+        return stage_key(stage, self.cfg, None if stage == "gait_library" else self.library.config())
 
     def _cached(self, stage: str, compute, dump, load):
-        path = self.cache_path(stage)
+        key = self._stage_key(stage)
+        path = self.cache / f"{stage}-{content_hash(key)}.json"
         t0 = time.perf_counter()
         if path.exists():
             try:
@@ -129,8 +132,7 @@ class Pipeline:
                 why = str(exc).splitlines()[0].removeprefix(f"{path}: ")
                 self.notice(f"driftless: cached {stage} {path.name} is unreadable ({why}); recomputing it")
         out = compute()
-        lib = None if stage == "gait_library" else self.library.config()
-        save_artifact(path, stage, dump(out), stage_key(stage, self.cfg, lib), make_parents=True)
+        save_artifact(path, stage, dump(out), key, make_parents=True)
         self.timings[stage] = time.perf_counter() - t0
         return out
 
@@ -194,7 +196,7 @@ class Pipeline:
         try:
             lib = self.optimize_library()
         except DriftlessError as exc:
-            save_artifact(failed, "gait_failure", {"message": str(exc)}, stage_key("gait_library", self.cfg),
+            save_artifact(failed, "gait_failure", {"message": str(exc)}, self._stage_key("gait_library"),
                           make_parents=True)
             raise
         lib.save(path, make_parents=True)

@@ -72,13 +72,7 @@ def test_bound_is_above_the_sampled_estimate_and_not_loose(seed, anisotropic):
     assert bound <= 1.5 * est  # (d) measured: <= 1.006 x the estimate on these instances
 
 
-# the fixture of test_dwell_sets.py
-Z_STARS = [np.array([2.20, 0.78]), np.array([2.215, 0.79]), np.array([2.19, 0.785])]
-SS = [lyapunov_matrix(J) for J in (np.array([[0.17, 0.3], [0.0, 0.05]]),
-                                   np.array([[0.1, 0.0], [0.2, 0.15]]),
-                                   np.array([[-0.1, 0.05], [0.05, 0.16]]))]
-LEVELS_D = np.array([0.008, 0.009, 0.0085])
-KAPPA = 0.0002
+from tests.stability.test_dwell_sets import KAPPA, LEVELS_D, SS, Z_STARS  # noqa: E402  (the same fixture)
 
 
 def test_bound_on_the_dwell_sets_fixture():
