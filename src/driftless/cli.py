@@ -43,6 +43,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out")
     p.add_argument("--seed", type=int, help="seed of the start-point perturbation ([gaits] init_jitter; "
                    "the optimiser itself is deterministic)")
+    p.add_argument("--uncertified-ok", action="store_true", help="write the library even when Theorem 1 "
+                   "does not hold for it (default: refuse, exit code 3)")
     p.add_argument("--json", action="store_true")
     _common(p)
 

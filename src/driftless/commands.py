@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import sys
 from pathlib import Path
@@ -59,10 +60,21 @@ def cmd_gaits(args) -> int:
         raise DriftlessError("gaits: give --out FILE to optimise a library, or 'gaits show [FILE]'")
     from .artifacts import check_output_path
     check_output_path(args.out, (".json",))
+    from .pipeline import Pipeline
     pipe = _pipe(args, gaits={"seed": args.seed})
     lib = pipe.optimize_library()
+    cert = Pipeline(pipe.cfg, lib, pipe.cache, pipe.progress, pipe.notice).certificate  # at the optimum
+    s = cert.summary()
+    line = (f"certificate: N_d = {s['N_d']}, mu = {s['mu']:.4g}, epsilon = {s['epsilon']:.3f}, levels c_p = "
+            f"{[round(c, 5) for c in s['levels_c']]}, Theorem 1 holds: {s['theorem1_holds']}")
+    if not cert.theorem1_holds and not args.uncertified_ok:
+        _emit([r.to_dict() for r in lib.reports], args.json, _gait_table(lib) + "\n" + line)
+        print(f"driftless gaits: {cert.premise_failure(list(lib.names))}; not written (give --uncertified-ok to "
+              "write it anyway)", file=sys.stderr)
+        return 3
+    lib = dataclasses.replace(lib, provenance=lib.provenance | {"certificate": s})
     lib.save(args.out)
-    _emit([r.to_dict() for r in lib.reports], args.json, _gait_table(lib) + f"\nwrote {args.out}")
+    _emit([r.to_dict() for r in lib.reports], args.json, _gait_table(lib) + f"\n{line}\nwrote {args.out}")
     return 0
 
 

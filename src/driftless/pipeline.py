@@ -90,13 +90,13 @@ class Pipeline:
 
     Args:
         cfg: the run configuration.
-        library: a gait library file to use instead of the shipped or optimised one.
+        library: a gait library (file, or a GaitLibrary) to use instead of the shipped or optimised one.
         cache: the artifact cache folder (default ``$DRIFTLESS_CACHE/artifacts``).
         progress: show progress bars.
         notice: where one-line notices go (default: stderr).
     """
 
-    def __init__(self, cfg: RunConfig, library: str | Path | None = None, cache: str | Path | None = None,
+    def __init__(self, cfg: RunConfig, library=None, cache: str | Path | None = None,
                  progress: bool = True, notice=_stderr):
         self.cfg = cfg
         self.library_path = library
@@ -160,10 +160,12 @@ class Pipeline:
         """The gait library: ``--library``'s file, the shipped one (default robot and gait
         settings), or one optimised for this configuration and cached (a failed optimisation is
         cached too, and reported again without rerunning it)."""
-        from .gaits import GaitOptConfig, load_library
+        from .gaits import GaitLibrary, GaitOptConfig, load_library
         from .model.params import RobotParams
         t0 = time.perf_counter()
-        if self.library_path:
+        if isinstance(self.library_path, GaitLibrary):
+            lib = self.library_path
+        elif self.library_path:
             lib = load_library(self.library_path)
         elif self.cfg.robot == RobotParams() and self.cfg.gaits == GaitOptConfig():
             lib = load_library()

@@ -99,9 +99,9 @@ def test_other_primitive_sets_from_config(model, tmp_path):
     assert len(prob.beta_index) == 2
     betas = np.array([0.05, 0.17])
     assert [prob.beta_of(p, betas) for p in range(5)] == [0.0, 0.05, -0.05, 0.17, -0.17]
-    v = np.concatenate([template.alpha[:, 1:].ravel(), betas])
+    v = np.concatenate([template.alpha[:, 1:].ravel(), betas, [0.0]])  # hs_aux = 0
     ev = prob.evaluate(v)
-    assert len(ev.cons) == len(prob.cons_names) == 14 * 5 + 2
+    assert len(ev.cons) == len(prob.cons_names) == 14 * 5 + 3
     assert ev.turn_deg[1] == pytest.approx(-ev.turn_deg[2], abs=1e-8) and ev.turn_deg[3] > ev.turn_deg[1] > 0
 
 
@@ -112,6 +112,38 @@ def test_bad_gait_config_is_rejected(tmp_path):
     f.write_text('[gaits]\nnames = ["A", "B"]\nturn_deg = [0.0]\n')
     with pytest.raises(ConfigError, match="turn_deg"):
         RunConfig.load(f)
-    f.write_text('[gaits]\nrounds = [3]\n')
+    f.write_text('[gaits]\nrounds = [3, 4]\n')
     with pytest.raises(ConfigError, match="rounds"):
         RunConfig.load(f)
+
+
+def test_gaits_refuses_a_library_for_which_theorem1_fails(tmp_path):
+    """The previous optimum kept (no second turning coefficient, no spread bound) and kappa = 0.003:
+    the sets M_p(kappa) grow past the certified domain, so `gaits` reports the
+    certificate, writes nothing and exits 3 (and writes with --uncertified-ok)."""
+    cfg = tmp_path / "run.toml"
+    cfg.write_text("[gaits]\nrounds = [1]\nturn_aux = false\nmax_fixed_point_spread = 1.0\n[certificate]\nkappa = 0.003\n")
+    out = tmp_path / "lib.json"
+    args = [sys.executable, "-m", "driftless.cli", "gaits", "--out", str(out), "--config", str(cfg), "--quiet",
+            "--cache", str(tmp_path / "cache")]
+    r = subprocess.run(args, capture_output=True, text=True)
+    assert r.returncode == 3 and not out.exists() and "Traceback" not in r.stderr
+    assert "Theorem 1 holds: False" in r.stdout and "M-bar is not inside" in r.stderr
+    r = subprocess.run(args + ["--uncertified-ok"], capture_output=True, text=True)
+    assert r.returncode == 0 and out.exists()
+
+
+def test_turning_direction_has_two_coefficients(lib):
+    """h_s acts on q7 with beta and on q5 with beta * hs_aux; hs_aux survives the JSON round trip and
+    a bad one is refused."""
+    from driftless.control.gait import GaitParams
+    from driftless.errors import ConfigError
+    g = lib.gait(1)
+    v = g.hs_vector()
+    assert v[g.hs_index] == g.beta and v[g.hs_aux_index] == pytest.approx(g.beta * g.hs_aux)
+    assert np.count_nonzero(v) == 2 and lib.base.hs_aux != 0.0
+    assert np.allclose(lib.gait(0).hs_vector(), 0.0)  # R1 walks straight
+    back = GaitParams.from_dict(json.loads(json.dumps(g.to_dict())))
+    assert back.hs_aux == g.hs_aux and np.array_equal(back.hs_vector(), v)
+    with pytest.raises(ConfigError, match="hs_aux"):
+        GaitParams(g.alpha, g.theta_minus, hs_aux=0.1, hs_aux_index=g.hs_index)

@@ -93,20 +93,48 @@ def test_drift_study_deterministic_and_awaf_beats_nwa(pipe):
     assert a["awaf"]["mean_m"] * 50 < a["nwa"]["mean_m"]
 
 
-def test_certify_cli_is_loud_when_theorem1_fails(pipe):
-    """The shipped library does not satisfy Theorem 1's premise: exit 3, one line naming the sets,
-    and the JSON keeps every key of the contract plus theorem1_holds."""
+def test_theorem1_holds_for_the_shipped_library(pipe):
+    """The issue's targets: M-bar inside D (checked on the ellipses' boundaries), mu a certified
+    bound, N_d <= 2 at kappa = 0.0002, and the fixed points close together."""
+    from driftless.stability.lyapunov import lyapunov_value
+    cert = pipe.certificate
+    assert cert.kappa == 0.0002 and cert.theorem1_holds and cert.mbar_in_domain and cert.N_d <= 2
+    for q in range(len(cert.primitives)):
+        M = cert.boundary(q, "M", 720)
+        for p, pc in enumerate(cert.primitives):
+            assert lyapunov_value(M, pc.z_star, pc.S).max() <= pc.c  # every M_q inside every {V_p <= c_p}
+    zs = np.array(cert.z_stars)
+    assert max(np.linalg.norm(a - b) for a in zs for b in zs) <= 0.015
+    assert abs(pipe.library.reports[1].dq1_deg) >= 44.0
+
+
+def test_certify_cli_is_loud_when_theorem1_fails(pipe, tmp_path):
+    """A library made to fail (the shipped base with its second turning coefficient pushed the other
+    way, hs_aux = +0.1, so the turning fixed points pull 0.055 apart): exit 3, one line naming the sets, and the JSON keeps every
+    key of the contract plus theorem1_holds; the shipped library exits 0."""
+    import dataclasses
     import subprocess
     import sys
+
+    from driftless.gaits import build_library
+    lib = pipe.library
+    base = dataclasses.replace(lib.base, hs_aux=0.1)
+    bad = build_library(pipe.model, base, lib.names, lib.betas, lib.fixed_points[0], lib.steps_per_step)
+    bad.save(tmp_path / "apart.json")
+
+    def certify(*extra):
+        return subprocess.run([sys.executable, "-m", "driftless.cli", "certify", "--json", "--quiet", "--cache",
+                               str(pipe.cache), *extra], capture_output=True, text=True)
     pipe.certificate  # computed once in the session cache
-    r = subprocess.run([sys.executable, "-m", "driftless.cli", "certify", "--json", "--quiet", "--cache",
-                        str(pipe.cache)], capture_output=True, text=True)
+    ok = certify()
+    assert ok.returncode == 0 and json.loads(ok.stdout)["theorem1_holds"] is True and not ok.stderr.strip()
+    r = certify("--library", str(tmp_path / "apart.json"))
     d = json.loads(r.stdout)
-    assert r.returncode == 3 and d["theorem1_holds"] is False
+    assert r.returncode == 3 and d["theorem1_holds"] is False and d["mbar_in_domain"] is False
     assert {"epsilon", "kappa", "mu", "omega", "dwell_bound", "N_d", "R", "R_required", "z_bar", "levels_c",
             "mbar_in_domain"} <= set(d)
     lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
-    assert len(lines) == 1 and "Theorem 1 does not hold" in lines[0] and "Traceback" not in r.stderr
+    assert len(lines) == 1 and "Theorem 1 does not hold" in lines[0] and "M-bar is not inside" in lines[0]
 
 
 def test_mu_is_a_certified_bound_on_the_robot(pipe):
@@ -114,3 +142,24 @@ def test_mu_is_a_certified_bound_on_the_robot(pipe):
     cert = pipe.certificate
     assert cert.mu_is_bound and cert.mu >= cert.mu_sampled and cert.mu <= 1.01 * cert.mu_sampled
     assert cert.N_d >= dwell_bound(cert.mu, cert.omega, cert.epsilon)
+
+
+def test_switching_with_dwell_stays_in_the_trapping_set(pipe):
+    """Theorem 1 on the true maps: seeded random switching with dwell N_d, started in M-underbar,
+    stays in M-bar and never falls."""
+    from driftless.experiments.drift import draw_sequences
+    cert = pipe.certificate
+    rng = np.random.default_rng(3)
+    zs = np.array(cert.z_stars)
+    cand = zs.mean(axis=0) + rng.uniform(-0.05, 0.05, size=(4000, 2))
+    starts = cand[cert.in_Munder(cand)][:24]
+    assert len(starts) == 24
+    seqs = draw_sequences(len(starts), 60, len(zs), seed=5, dwell=cert.N_d)
+    z = starts.copy()
+    for k in range(seqs.shape[1]):
+        for p in np.unique(seqs[:, k]):
+            idx = np.flatnonzero(seqs[:, k] == p)
+            arc = pipe.waf.batch(int(p), z[idx])
+            assert arc.ok.all(), f"fall at stride {k + 1}"
+            z[idx] = arc.z_next
+        assert cert.in_Mbar(z).all(), f"left M-bar at stride {k + 1}"

@@ -26,6 +26,8 @@ class GaitParams:
     hs_index: int = 4  # output (0-based in q3..q9) that h_s acts on: 4 = q7, swing hip roll
     corr_frac: float = 0.5  # h_c vanishes (with its slope) at this fraction of the step
     name: str = "gait"
+    hs_aux: float = 0.0  # h_s also acts on output hs_aux_index with beta * hs_aux: the turning
+    hs_aux_index: int = 2  # direction is e_{hs_index} + hs_aux e_{hs_aux_index} (2 = q5, stance hip pitch)
 
     def __post_init__(self):
         a = np.asarray(self.alpha, float)
@@ -38,8 +40,12 @@ class GaitParams:
         if not 0.05 <= self.corr_frac <= 0.95:
             raise ConfigError(f"corr_frac: must lie in [0.05, 0.95], got {self.corr_frac!r}",
                               "corr_frac", self.corr_frac)
-        if not 0 <= self.hs_index < 7:
-            raise ConfigError(f"hs_index: must be 0..6, got {self.hs_index!r}", "hs_index", self.hs_index)
+        for name in ("hs_index", "hs_aux_index"):
+            if not 0 <= getattr(self, name) < 7:
+                raise ConfigError(f"{name}: must be 0..6, got {getattr(self, name)!r}", name, getattr(self, name))
+        if self.hs_aux_index == self.hs_index or not np.isfinite(self.hs_aux):
+            raise ConfigError(f"hs_aux: needs a finite ratio on another output than hs_index, got "
+                              f"{self.hs_aux!r} on {self.hs_aux_index}", "hs_aux", self.hs_aux)
 
     @property
     def degree(self) -> int:
@@ -49,20 +55,24 @@ class GaitParams:
         return replace(self, beta=float(beta), name=name or self.name)
 
     def hs_vector(self) -> np.ndarray:
+        """The h_s amplitudes on q3..q9 (rad): beta (e_{hs_index} + hs_aux e_{hs_aux_index})."""
         v = np.zeros(7)
         v[self.hs_index] = self.beta
+        v[self.hs_aux_index] += self.beta * self.hs_aux
         return v
 
     def to_dict(self) -> dict:
         return {"name": self.name, "alpha": self.alpha.tolist(), "theta_minus": self.theta_minus,
-                "beta": self.beta, "hs_index": self.hs_index, "corr_frac": self.corr_frac}
+                "beta": self.beta, "hs_index": self.hs_index, "corr_frac": self.corr_frac, "hs_aux": self.hs_aux,
+                "hs_aux_index": self.hs_aux_index}
 
     @classmethod
     def from_dict(cls, d: dict) -> "GaitParams":
         try:
             return cls(alpha=np.array(d["alpha"], float), theta_minus=float(d["theta_minus"]),
                        beta=float(d.get("beta", 0.0)), hs_index=int(d.get("hs_index", 4)),
-                       corr_frac=float(d.get("corr_frac", 0.5)), name=str(d.get("name", "gait")))
+                       corr_frac=float(d.get("corr_frac", 0.5)), name=str(d.get("name", "gait")),
+                       hs_aux=float(d.get("hs_aux", 0.0)), hs_aux_index=int(d.get("hs_aux_index", 2)))
         except KeyError as exc:
             raise ConfigError(f"gait parameters: missing key {exc.args[0]!r}", exc.args[0]) from None
 

@@ -16,6 +16,7 @@ feasibility prototype found to work; SLSQP over the whole space jumps into falli
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from dataclasses import dataclass
 from importlib import resources
@@ -45,6 +46,10 @@ class GaitOptConfig(Section):
     min_knee_rad, min_toe_distance_m, max_cop_m: knee bend (rad), toe separation (m), lateral CoP
         offset |u3|/F_z (m).
     min_thetadot: least theta' along the whole step (rad/s), a margin against falling back.
+    turn_aux: also optimise the ratio hs_aux of h_s on a second output (``GaitParams``), a freedom
+        that brings the fixed points of the turning primitives together.
+    max_fixed_point_spread: the largest distance between two primitives' fixed points (rad/s):
+        Theorem 1 needs M-bar (whose sets M_p reach at least that far) inside the certified domain.
     domain_margin, rounds: the continuation: the stride must stay feasible at z* + (+-d, +-d) for
         d = domain_margin[i] (rad/s), with rounds[i] trust-region rounds at stage i.
     cop_weight, turn_weight: cost weights; box, recentre_every: trust-region half-width and the
@@ -64,12 +69,14 @@ class GaitOptConfig(Section):
     min_toe_distance_m: float = bounded(0.08, 0.0, 1.0)
     max_cop_m: float = bounded(0.15, 0.0, 1.0, lo_open=True)
     min_thetadot: float = bounded(0.3, 0.0, 10.0)
-    domain_margin: tuple[float, ...] = bounded((0.03, 0.05, 0.06), 0.0, 0.5)
+    turn_aux: bool = True  # optimise the second turning coefficient hs_aux (on output hs_aux_index)
+    max_fixed_point_spread: float = bounded(0.015, 0.0, 1.0, lo_open=True)  # rad/s, all pairs of z*_p
+    domain_margin: tuple[float, ...] = bounded((0.06,), 0.0, 0.5)
     cop_weight: float = bounded(1.0, 0.0, 1e6)
     turn_weight: float = bounded(10.0, 0.0, 1e6)
     box: float = bounded(0.08, 0.0, 10.0, lo_open=True)
     recentre_every: int = bounded(10, 1, 1000)
-    rounds: tuple[int, ...] = bounded((14, 20, 20), 1, 1000)
+    rounds: tuple[int, ...] = bounded((6,), 1, 1000)
     steps_per_step: int = bounded(40, 4, 2000)
     seed: int = bounded(0, 0, SEED_MAX)
     init_jitter: float = bounded(0.0, 0.0, 1.0)
@@ -139,12 +146,15 @@ class GaitProblem:
         per = ["spectral_radius", "normal_force", "friction", "impact_friction", "clearance", "stance_knee",
                "swing_knee", "toe_distance", "liftoff", "min_thetadot", "cop", "margin_thetadot",
                "margin_normal_force", "margin_friction"]
-        self.cons_names = [f"{n}:{c}" for n in cfg.names for c in per] + ["step_length_max", "step_length_min"]
+        self.cons_names = [f"{n}:{c}" for n in cfg.names for c in per] + ["step_length_max", "step_length_min",
+                                                                           "fixed_point_spread"]
         self.n_cons = len(self.cons_names)
 
     def split(self, v):
-        n = 7 * self.M
-        return v[:n], v[n:]
+        """(alpha tail, betas, hs_aux) of a decision vector."""
+        n, nb = 7 * self.M, len(self.beta_index)
+        aux = float(v[n + nb]) if self.cfg.turn_aux else self.template.hs_aux
+        return v[:n], v[n:n + nb], aux
 
     def beta_of(self, p, betas):
         t = self.cfg.turn_deg[p]
@@ -157,8 +167,8 @@ class GaitProblem:
         cfg = self.cfg
         bad = _Evaluation(1e6, -np.ones(self.n_cons), [], [], False)
         try:
-            tail, betas = self.split(v)
-            base = make_base(self.model, self.template, tail)
+            tail, betas, aux = self.split(v)
+            base = dataclasses.replace(make_base(self.model, self.template, tail), hs_aux=aux)
             surf = build_surface(self.model, base)
         except (GaitFailure, np.linalg.LinAlgError) as exc:
             self.last_failure = str(exc)
@@ -198,8 +208,9 @@ class GaitProblem:
                 turns.append(turn)
                 if p == 0:
                     half = r.l / 2
+            spread = max(np.linalg.norm(a - b) for a in zs for b in zs)
             cons += [cfg.step_length_tol_m - (half - cfg.step_length_m),
-                     cfg.step_length_tol_m + (half - cfg.step_length_m)]
+                     cfg.step_length_tol_m + (half - cfg.step_length_m), (cfg.max_fixed_point_spread - spread) * 10]
         except (GaitFailure, np.linalg.LinAlgError) as exc:
             self.last_failure = str(exc)
             self._cache[key] = bad
@@ -243,7 +254,8 @@ def _trust_region(prob: GaitProblem, v, nb: int, n_rounds: int, cfg: GaitOptConf
     box = cfg.box
     for _ in range(n_rounds):
         lo, hi = v - box, v + box
-        lo[-nb:] = np.maximum(lo[-nb:], 0.0)
+        nt = len(v) - nb - int(cfg.turn_aux)
+        lo[nt:nt + nb] = np.maximum(lo[nt:nt + nb], 0.0)  # betas >= 0 (the sign is the primitive's)
         res = minimize(lambda x: prob.evaluate(x).cost, v, method="SLSQP", bounds=list(zip(lo, hi)),
                        constraints=[{"type": "ineq", "fun": lambda x: prob.evaluate(x).cons}],
                        options={"maxiter": cfg.recentre_every, "ftol": 1e-9, "eps": 1e-6})
@@ -288,7 +300,7 @@ def optimize_parameters(model: BipedModel, template: GaitParams, cfg: GaitOptCon
     """
     cfg.validate()
     nb = len({abs(t) for t in cfg.turn_deg if t != 0})
-    v = np.concatenate([template.alpha[:, 1:].ravel(), np.full(nb, beta0)])
+    v = np.concatenate([template.alpha[:, 1:].ravel(), np.full(nb, beta0), [template.hs_aux] * int(cfg.turn_aux)])
     if cfg.init_jitter > 0:
         rng = np.random.default_rng(cfg.seed)
         v[: 7 * template.degree] += cfg.init_jitter * rng.standard_normal(7 * template.degree)
@@ -310,8 +322,8 @@ def optimize_parameters(model: BipedModel, template: GaitParams, cfg: GaitOptCon
         z = np.array(ev.z[0]) if ev.z else z
     if bar is not None:
         bar.close()
-    tail, betas = prob.split(v)
-    base = make_base(model, template, tail)
+    tail, betas, aux = prob.split(v)
+    base = dataclasses.replace(make_base(model, template, tail), hs_aux=aux)
     return base, [prob.beta_of(p, betas) for p in range(len(cfg.names))], ev.z, history
 
 
