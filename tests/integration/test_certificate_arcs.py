@@ -163,3 +163,13 @@ def test_switching_with_dwell_stays_in_the_trapping_set(pipe):
             assert arc.ok.all(), f"fall at stride {k + 1}"
             z[idx] = arc.z_next
         assert cert.in_Mbar(z).all(), f"left M-bar at stride {k + 1}"
+
+
+def test_the_fit_disk_does_not_cap_the_certified_levels(pipe):
+    """The certified levels end at the edge of the map's domain or where (12) fails, never at the
+    sampling disk: every c_p lies below the largest sub-level set inside the fit disk."""
+    cert = pipe.certificate
+    r = cert.config.fit_radius
+    for pc in cert.primitives:
+        disk_cap = float(np.min(np.linalg.eigvalsh(pc.S))) * r ** 2
+        assert pc.c <= pc.c_cap < disk_cap

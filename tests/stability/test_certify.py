@@ -38,7 +38,7 @@ def cert():
 def test_certificate_numbers_consistent_with_theorem_1(cert):
     lin = max(p.linear_ratio for p in cert.primitives)
     assert lin < cert.epsilon < 1
-    assert cert.epsilon == pytest.approx(lin + 0.25 * (1 - lin))
+    assert cert.epsilon == pytest.approx(lin + cert.config.epsilon_margin * (1 - lin))
     for p, rho in zip(cert.primitives, primitives(0.01)[0]):
         assert np.max(np.abs(J.T @ p.S @ J - p.S + np.eye(2))) < 1e-10
         assert 0 < p.c <= p.c_sos <= p.c_cap

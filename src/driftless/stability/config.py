@@ -39,7 +39,7 @@ class CertificateConfig(Section):
 
     kappa: float = bounded(0.0002, 0.0, 1.0, lo_open=True)
     epsilon: float | None = bounded(None, 0.0, 1.0, lo_open=True, hi_open=True)
-    epsilon_margin: float = bounded(0.25, 0.0, 1.0, lo_open=True, hi_open=True)
+    epsilon_margin: float = bounded(0.1, 0.0, 1.0, lo_open=True, hi_open=True)
     poly_degree: int = bounded(3, 1, 6)
     fit_radius: float = bounded(0.1, 0.0, 1.0, lo_open=True)
     n_fit_samples: int = bounded(2000, 50, 1_000_000)

@@ -6,6 +6,8 @@ monomial basis m(x). The solvers are open source: Clarabel, with SCS as a fallba
 
 from __future__ import annotations
 
+import warnings
+
 import cvxpy as cp
 
 from .polynomial import Exponent
@@ -70,7 +72,9 @@ def is_feasible(problem: cp.Problem) -> bool:
     """
     for solver in (cp.CLARABEL, cp.SCS):
         try:
-            problem.solve(solver=solver)
+            with warnings.catch_warnings():  # an inaccurate solve is judged by its status below
+                warnings.simplefilter("ignore", UserWarning)
+                problem.solve(solver=solver)
         except cp.error.SolverError:
             continue
         if problem.status == cp.OPTIMAL:
