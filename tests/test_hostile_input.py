@@ -354,14 +354,18 @@ def test_failed_gait_optimisation_is_one_line_and_remembered(cache, warm, tmp_pa
     robot = tmp_path / "long.toml"
     robot.write_text("femur_length = 0.8\ntibia_length = 0.8\n")  # legs twice as long
     short = tmp_path / "short.toml"
-    short.write_text("[gaits]\nrounds = [1]\ndomain_margin = [0.03]\nrecentre_every = 1\n")
-    args = ["certify", "--robot", robot, "--config", short, "--quiet", "--cache", tmp_path / "artifacts"]
+    short.write_text("[gaits]\nrounds = [1]\nrobot_step = 1.0\n")
+    common = ["--robot", robot, "--config", short, "--quiet", "--cache", tmp_path / "artifacts"]
+    args = ["gaits", "--out", tmp_path / "lib.json", *common]
     first = run_cli(args, cache)
     check_hostile(first, tmp_path, max_lines=1)
-    assert "gait optimisation" in first.stderr
+    assert "gait optimisation" in first.stderr and not (tmp_path / "lib.json").exists()
     again = run_cli(args, cache)
     check_hostile(again, tmp_path, max_lines=1)
     assert "remembered from an earlier run" in again.stderr and again.wall_s < first.wall_s + 5
+    other = run_cli(["certify", *common], cache)  # never optimises silently
+    check_hostile(other, tmp_path, max_lines=1)
+    assert "no gait library for this robot: run driftless gaits --robot" in other.stderr
 
 
 # --- 8. corrupt compiled cache (last: its own copy of the cache) ----------------------------------

@@ -16,8 +16,12 @@ def _pipe(args, **changes):
     command-line overrides of config sections (``RunConfig.replace``; None leaves a value as it is)."""
     from .config import RunConfig
     from .pipeline import Pipeline
-    cfg = RunConfig.load(args.config, args.robot).replace(**changes)
-    return Pipeline(cfg, args.library, args.cache, not args.quiet)
+    robot = args.robot
+    cfg = RunConfig.load(args.config, robot)
+    if args.library and robot is None:  # the library's own robot
+        from .gaits import load_library
+        cfg = dataclasses.replace(cfg, robot=load_library(args.library).robot)
+    return Pipeline(cfg.replace(**changes), args.library, args.cache, not args.quiet, robot_file=robot)
 
 
 def _emit(obj, as_json: bool, text: str):
@@ -46,7 +50,12 @@ def _gait_table(lib) -> str:
         row = " ".join(f"{f.format(d[c]):>18}" for c, f in cols)
         row += f" {'(%.6f, %.6f)' % tuple(d['z_star']):>24} {max(d['peak_torque_nm']):>20.1f}"
         lines.append(row)
-    lines.append(f"beta = {[round(b, 6) for b in lib.betas]}, theta+ .. theta- shared by all primitives")
+    lines.append(f"beta = {[round(b, 6) for b in lib.betas]}, hs_aux = {lib.base.hs_aux:.6g}, theta+ .. theta- "
+                 "shared by all primitives")
+    targets = lib.provenance.get("targets")
+    if targets:
+        lines.append("targets used: " + ", ".join(f"{k} = {[round(x, 4) for x in v] if isinstance(v, list) else round(v, 4)}"
+                                                 for k, v in targets.items()))
     return "\n".join(lines)
 
 
@@ -74,6 +83,7 @@ def cmd_gaits(args) -> int:
         return 3
     lib = dataclasses.replace(lib, provenance=lib.provenance | {"certificate": s})
     lib.save(args.out)
+    pipe.store_library(lib)
     _emit([r.to_dict() for r in lib.reports], args.json, _gait_table(lib) + f"\n{line}\nwrote {args.out}")
     return 0
 

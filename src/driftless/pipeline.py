@@ -94,15 +94,17 @@ class Pipeline:
         cache: the artifact cache folder (default ``$DRIFTLESS_CACHE/artifacts``).
         progress: show progress bars.
         notice: where one-line notices go (default: stderr).
+        robot_file: the --robot file, named in messages.
     """
 
     def __init__(self, cfg: RunConfig, library=None, cache: str | Path | None = None,
-                 progress: bool = True, notice=_stderr):
+                 progress: bool = True, notice=_stderr, robot_file: str | None = None):
         self.cfg = cfg
         self.library_path = library
         self.cache = Path(cache) if cache else artifact_dir()
         self.progress = progress
         self.notice = notice
+        self.robot_file = robot_file
         self.timings: dict[str, float] = {}
 
     # --- the cache ----------------------------------------------------------------------------
@@ -143,23 +145,58 @@ class Pipeline:
         from .model.robot import BipedModel
         return BipedModel(self.cfg.robot)
 
+    def _failure_record(self) -> Path:
+        path = self.cache_path("gait_library")
+        return path.with_name(path.stem + ".failed.json")
+
     def optimize_library(self):
-        """Optimise a gait library for ``cfg.robot`` with ``cfg.gaits`` (not cached).
+        """Optimise a gait library for ``cfg.robot`` with ``cfg.gaits``. A failure is recorded in
+        the cache under these inputs and reported again, without rerunning, until the record is
+        deleted.
 
         Returns:
             GaitLibrary.
+        Raises:
+            DriftlessError: the optimisation failed now or earlier with these inputs.
         """
         from .gaits import optimize_library
+        failed = self._failure_record()
+        if failed.exists():
+            try:
+                msg = load_artifact(failed, "gait_failure", verify=True)["payload"]["message"]
+            except (ConfigError, KeyError, TypeError):
+                msg = None  # unreadable record: try again
+            if msg is not None:
+                raise DriftlessError(f"{msg} (remembered from an earlier run with these inputs; delete "
+                                     f"{failed} to try again)")
         t0 = time.perf_counter()
-        lib = optimize_library(self.model, self.cfg.gaits, self.progress)
+        try:
+            lib = optimize_library(self.model, self.cfg.gaits, self.progress)
+        except DriftlessError as exc:
+            save_artifact(failed, "gait_failure", {"message": str(exc)}, self._stage_key("gait_library"),
+                          make_parents=True)
+            raise
         self.timings["gaits"] = time.perf_counter() - t0
         return lib
 
+    def store_library(self, lib) -> Path:
+        """Keep ``lib`` in the cache as the library of this robot and these gait settings (the
+        cache holds one library per robot).
+
+        Args:
+            lib: a GaitLibrary made for ``cfg.robot``.
+        Returns:
+            The cache file.
+        """
+        if lib.robot != self.cfg.robot:
+            raise ConfigError("store_library: the library was made for another robot", "library")
+        return lib.save(self.cache_path("gait_library"), make_parents=True)
+
     @cached_property
     def library(self):
-        """The gait library: ``--library``'s file, the shipped one (default robot and gait
-        settings), or one optimised for this configuration and cached (a failed optimisation is
-        cached too, and reported again without rerunning it)."""
+        """The gait library: ``--library``'s file, the shipped one (built-in robot and gait
+        settings), or the one ``driftless gaits`` stored in the cache for this robot and these
+        settings; never optimised silently."""
         from .gaits import GaitLibrary, GaitOptConfig, load_library
         from .model.params import RobotParams
         t0 = time.perf_counter()
@@ -170,39 +207,29 @@ class Pipeline:
         elif self.cfg.robot == RobotParams() and self.cfg.gaits == GaitOptConfig():
             lib = load_library()
         else:
-            lib = self._optimized_library()
+            lib = self._stored_library()
         if lib.robot != self.cfg.robot:
-            raise ConfigError("the gait library was made for other robot parameters than --robot gives",
-                              "library")
+            raise ConfigError(f"the gait library was made for another robot (robot {lib.robot_hash}) than this "
+                              f"run's (robot {content_hash(self.cfg.robot.to_dict())}); give the --robot it was "
+                              "made for, or make one with driftless gaits --robot R --out FILE", "library")
         self.timings.setdefault("gaits", time.perf_counter() - t0)
         return lib
 
-    def _optimized_library(self):
+    def _stored_library(self):
         from .gaits import GaitLibrary
         path = self.cache_path("gait_library")
-        failed = path.with_name(path.stem + ".failed.json")
-        if failed.exists():
-            try:
-                msg = load_artifact(failed, "gait_failure", verify=True)["payload"]["message"]
-                raise DriftlessError(f"{msg} (remembered from an earlier run with these inputs; delete "
-                                     f"{failed} to try again)")
-            except (ConfigError, KeyError, TypeError):
-                pass  # unreadable record: try again
         if path.exists():
             try:
                 load_artifact(path, "gait_library", verify=True)
                 return GaitLibrary.load(path)
             except ConfigError as exc:
                 self.notice(f"driftless: cached gait library {path.name} is unreadable "
-                            f"({str(exc).removeprefix(f'{path}: ')}); recomputing it")
-        try:
-            lib = self.optimize_library()
-        except DriftlessError as exc:
-            save_artifact(failed, "gait_failure", {"message": str(exc)}, self._stage_key("gait_library"),
-                          make_parents=True)
-            raise
-        lib.save(path, make_parents=True)
-        return lib
+                            f"({str(exc).removeprefix(f'{path}: ')})")
+        robot = self.robot_file or "R"
+        why = ""
+        if self._failure_record().exists():
+            why = " (the last driftless gaits run for it failed; see its message)"
+        raise DriftlessError(f"no gait library for this robot: run driftless gaits --robot {robot} --out FILE{why}")
 
     @cached_property
     def stride_maps(self):
@@ -366,7 +393,7 @@ class Pipeline:
             Pipeline (same cache, library file and progress setting).
         """
         cfg = self.cfg.replace(**changes)
-        other = Pipeline(cfg, self.library_path, self.cache, self.progress, self.notice)
+        other = Pipeline(cfg, self.library_path, self.cache, self.progress, self.notice, self.robot_file)
         changed = {f.name for f in dataclasses.fields(cfg) if getattr(cfg, f.name) != getattr(self.cfg, f.name)}
         for name, deps in _DEPENDS.items():
             if name in self.__dict__ and not changed.intersection(deps):

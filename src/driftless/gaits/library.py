@@ -33,6 +33,12 @@ class GaitLibrary:
     steps_per_step: int = 40
     provenance: dict = field(default_factory=dict)  # optimiser settings and result summary
 
+    @property
+    def robot_hash(self) -> str:
+        """Content hash of the robot parameters the library was made for."""
+        from ..artifacts import content_hash
+        return content_hash(self.robot.to_dict())
+
     def gait(self, p: int) -> GaitParams:
         return self.base.with_beta(self.betas[p], self.names[p])
 
@@ -50,7 +56,7 @@ class GaitLibrary:
         return [StrideMap(model, g, n) for g in self.gaits]
 
     def config(self) -> dict:
-        return {"robot": self.robot.to_dict(), "base": self.base.to_dict(), "names": list(self.names),
+        return {"robot": self.robot.to_dict(), "robot_hash": self.robot_hash, "base": self.base.to_dict(), "names": list(self.names),
                 "betas": list(self.betas), "steps_per_step": self.steps_per_step}
 
     def save(self, path: str | Path, make_parents: bool = False) -> Path:

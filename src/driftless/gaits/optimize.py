@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 from dataclasses import dataclass
 from importlib import resources
 
@@ -29,6 +30,7 @@ from ..control.stride_map import StrideMap
 from ..control.surface import build_surface
 from ..errors import ConfigError, DriftlessError, GaitFailure
 from ..model.impact import impact
+from ..model.params import RobotParams
 from ..model.robot import BipedModel
 from ..schema import SEED_MAX, Section, bounded, dataclass_dict
 from .library import GaitLibrary, build_library
@@ -56,6 +58,12 @@ class GaitOptConfig(Section):
         SLSQP iterations between re-centrings.
     steps_per_step: RK4 steps in theta per step of the reduced map.
     seed, init_jitter: seed and std of a perturbation of the start point.
+    scale_to_robot: the lengths (step length and tolerance, CoP offset: leg length; toe distance:
+        hip width) and rates (theta', domain margin, fixed-point spread: sqrt(g / leg length), the
+        Froude scaling) above are the built-in robot's and are scaled to the robot optimised for
+        (``for_robot``), so the defaults give today's targets for today's robot.
+    robot_step: for another robot, the optimisation continues from the shipped library in stages
+        of at most this relative change of any robot parameter, each warm-started from the last.
     """
 
     names: tuple[str, ...] = ("R1", "R2", "R3")
@@ -80,6 +88,39 @@ class GaitOptConfig(Section):
     steps_per_step: int = bounded(40, 4, 2000)
     seed: int = bounded(0, 0, SEED_MAX)
     init_jitter: float = bounded(0.0, 0.0, 1.0)
+    scale_to_robot: bool = True  # lengths and rates above are for the built-in robot: scale them
+    robot_step: float = bounded(0.05, 0.005, 1.0)  # largest relative parameter change per stage
+
+    def for_robot(self, robot) -> "GaitOptConfig":
+        """The targets for ``robot``: scaled from the built-in robot (``scale_to_robot``).
+
+        Args:
+            robot: RobotParams.
+        Returns:
+            GaitOptConfig with absolute targets for that robot.
+        """
+        if not self.scale_to_robot:
+            return self
+        ref = RobotParams()
+        k_len = robot.leg_length / ref.leg_length
+        k_rate = math.sqrt((robot.gravity / robot.leg_length) / (ref.gravity / ref.leg_length))
+        k_w = robot.hip_width / ref.hip_width
+        return dataclasses.replace(
+            self, step_length_m=self.step_length_m * k_len, step_length_tol_m=self.step_length_tol_m * k_len,
+            max_cop_m=self.max_cop_m * k_len, min_toe_distance_m=self.min_toe_distance_m * k_w,
+            min_thetadot=self.min_thetadot * k_rate, domain_margin=tuple(d * k_rate for d in self.domain_margin),
+            max_fixed_point_spread=self.max_fixed_point_spread * k_rate, scale_to_robot=False)
+
+    def targets(self) -> dict:
+        """The targets and limits that depend on the robot's size (for reports).
+
+        Returns:
+            dict of field name to value.
+        """
+        names = ("step_length_m", "step_length_tol_m", "max_cop_m", "min_toe_distance_m", "min_thetadot",
+                 "domain_margin", "max_fixed_point_spread", "min_normal_force_frac", "turn_deg")
+        return {n: (list(getattr(self, n)) if isinstance(getattr(self, n), tuple) else getattr(self, n))
+                for n in names}
 
     def check(self, prefix: str = ""):
         """One target per primitive, unique names, one round count per continuation stage.
@@ -282,7 +323,8 @@ def _trust_region(prob: GaitProblem, v, nb: int, n_rounds: int, cfg: GaitOptConf
 
 
 def optimize_parameters(model: BipedModel, template: GaitParams, cfg: GaitOptConfig, z0,
-                        beta0: float = 0.1, progress: bool = True, require_feasible: bool = True):
+                        beta0: float = 0.1, progress: bool = True, require_feasible: bool = True,
+                        label: str = "gait optimisation"):
     """Run the boxed, re-centred SLSQP for each domain-margin stage.
 
     Args:
@@ -293,6 +335,7 @@ def optimize_parameters(model: BipedModel, template: GaitParams, cfg: GaitOptCon
         beta0: start turning amplitude.
         progress: show a progress bar.
         require_feasible: raise if a stage ends infeasible.
+        label: the progress bar's text.
     Returns:
         (base gait, beta per primitive, fixed points, history).
     Raises:
@@ -308,7 +351,7 @@ def optimize_parameters(model: BipedModel, template: GaitParams, cfg: GaitOptCon
     bar = None
     if progress:
         from tqdm import tqdm
-        bar = tqdm(total=sum(cfg.rounds), desc="gait optimisation", unit="round")
+        bar = tqdm(total=sum(cfg.rounds), desc=label, unit="round")
     z = np.asarray(z0, float)
     for margin, n_rounds in zip(cfg.domain_margin, cfg.rounds):
         prob = GaitProblem(model, template, cfg, z, margin)
@@ -337,18 +380,86 @@ def initial_guess() -> tuple[GaitParams, np.ndarray, float]:
     return GaitParams.from_dict(d), np.array(d["z0"]), float(d["beta"])
 
 
+def interpolate_robot(a, b, t: float):
+    """The robot a fraction ``t`` of the way from ``a`` to ``b`` (every parameter linearly; the
+    envelope and the inertias' triangle inequalities are convex, so every stage is valid).
+
+    Args:
+        a, b: RobotParams.
+        t: in [0, 1].
+    Returns:
+        RobotParams.
+    """
+    da, db = a.to_dict(), b.to_dict()
+    mix = {k: ([(1 - t) * x + t * y for x, y in zip(da[k], db[k])] if isinstance(da[k], list)
+               else (1 - t) * da[k] + t * db[k]) for k in da}
+    return RobotParams.from_dict(mix)
+
+
+def robot_stages(a, b, step: float) -> int:
+    """How many continuation stages go from robot ``a`` to ``b`` with at most ``step`` relative
+    change of any parameter per stage.
+
+    Args:
+        a, b: RobotParams.
+        step: the largest relative change per stage.
+    Returns:
+        int >= 1.
+    """
+    da, db = a.to_dict(), b.to_dict()
+    rel = 0.0
+    for k in da:
+        xs = da[k] if isinstance(da[k], list) else [da[k]]
+        ys = db[k] if isinstance(db[k], list) else [db[k]]
+        for x, y in zip(xs, ys):
+            rel = max(rel, abs(y - x) / max(abs(x), 1e-9))
+    return max(1, math.ceil(rel / step - 1e-9))
+
+
 def optimize_library(model: BipedModel, cfg: GaitOptConfig, progress: bool = True) -> GaitLibrary:
-    """Optimise the shared base gait and the beta_p from the shipped start, then evaluate every
-    primitive.
+    """Optimise the shared base gait, the beta_p and hs_aux, then evaluate every primitive.
+
+    The built-in robot starts from ``initial_guess``. Another robot starts from the shipped library
+    and continues in robot parameters: stages from the built-in robot to ``model``'s, each
+    warm-started from the last and each feasible (the progress bar names the stage). The targets
+    are scaled to each stage's robot (``GaitOptConfig.for_robot``).
 
     Args:
         model: the robot.
         cfg: the settings.
         progress: show a progress bar.
     Returns:
-        GaitLibrary with provenance (settings and history).
+        GaitLibrary with provenance (settings, targets, stages and history).
+    Raises:
+        DriftlessError: a stage found no feasible library (naming the stage and the binding constraint).
     """
-    template, z0, beta0 = initial_guess()
-    base, betas, zs, history = optimize_parameters(model, template, cfg, z0, beta0, progress)
-    prov = {"optimiser": "SLSQP in a re-centred box", "config": dataclass_dict(cfg), "history": history}
+    from ..model.robot import BipedModel as Model
+    from .library import load_library
+    ref = RobotParams()
+    if model.params == ref:
+        template, z0, beta0 = initial_guess()
+        plan = [(model, template, z0, beta0)]
+        n = 1
+    else:
+        lib = load_library()
+        n = robot_stages(ref, model.params, cfg.robot_step)
+        turning = [b for b in lib.betas if b != 0]
+        plan = [(None, lib.base, lib.fixed_points[0], abs(turning[0]) if turning else 0.1)]
+    history, stages = [], []
+    for k in range(1, n + 1):
+        m_k = model if k == n else Model(interpolate_robot(ref, model.params, k / n))
+        _, template, z0, beta0 = plan[-1]
+        tcfg = cfg.for_robot(m_k.params)
+        label = f"gait optimisation, robot stage {k}/{n}" if n > 1 else "gait optimisation"
+        try:
+            base, betas, zs, hist = optimize_parameters(m_k, template, tcfg, z0, beta0, progress, label=label)
+        except DriftlessError as exc:
+            where = f"robot stage {k}/{n} ({100 * k / n:.0f} % of the way to this robot): " if n > 1 else ""
+            raise DriftlessError(f"{where}{exc}") from None
+        history += hist
+        stages.append({"stage": k, "of": n, "robot": m_k.params.to_dict()})
+        turning = [b for b in betas if b != 0]
+        plan.append((m_k, base, np.array(zs[0]), abs(turning[0]) if turning else beta0))
+    prov = {"optimiser": "SLSQP in a re-centred box", "config": dataclass_dict(cfg), "targets": tcfg.targets(),
+            "robot_stages": stages, "history": history}
     return build_library(model, base, cfg.names, betas, zs[0], cfg.steps_per_step, prov)

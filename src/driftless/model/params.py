@@ -100,11 +100,16 @@ class RobotParams(Section):
 
 
 def load_robot(path: str | Path | None) -> RobotParams:
-    """RobotParams from a TOML file, or the defaults.
+    """RobotParams from a TOML file or a URDF of this structure (``.urdf``), or the defaults.
 
     Args:
-        path: a TOML file, or None for the defaults.
+        path: a TOML or URDF file, or None for the defaults.
     Returns:
         RobotParams.
     """
-    return RobotParams() if path is None else RobotParams.from_toml(path)
+    if path is None:
+        return RobotParams()
+    if Path(path).suffix.lower() == ".urdf":
+        from .urdf import params_from_urdf
+        return params_from_urdf(path)
+    return RobotParams.from_toml(path)

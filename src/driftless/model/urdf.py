@@ -8,10 +8,16 @@ translation root joint, in the extended coordinates used by the impact map
 
 from __future__ import annotations
 
+import math
+import xml.etree.ElementTree as ET
+from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
-from .params import RobotParams
+import numpy as np
+
+from ..errors import ConfigError
 from .chain import build_chain
+from .params import RobotParams
 
 
 def _v(t) -> str:
@@ -59,3 +65,122 @@ def urdf_string(params: RobotParams, side: int = 1, name: str = "driftless_biped
         ]
     out.append("</robot>")
     return "\n".join(out) + "\n"
+
+
+def _floats(text: str | None, n: int, what: str) -> tuple[float, ...]:
+    try:
+        v = tuple(float(x) for x in (text or "").split())
+    except ValueError:
+        v = ()
+    if len(v) != n or not all(math.isfinite(x) for x in v):
+        raise ConfigError(f"{what}: expected {n} finite numbers, got {text!r}", what)
+    return v
+
+
+def params_from_urdf(path: str | Path, gravity: float = RobotParams().gravity) -> RobotParams:
+    """Robot parameters from a URDF of this structure (as ``driftless urdf`` writes it).
+
+    The joints q1..q9 must have the names, types, axes and parent/child links of ``chain.py``;
+    lengths come from the joint origins, hip width from the swing hip's offset, masses, CoM
+    fractions and principal inertias from the links, and stance and swing legs must agree. A URDF
+    holds no gravity: ``gravity`` is used.
+
+    Args:
+        path: the URDF file.
+        gravity: m/s^2.
+    Returns:
+        RobotParams (validated against the physical envelope).
+    Raises:
+        ConfigError: an unreadable file, or one line saying how the URDF differs from this structure.
+    """
+    p = Path(path)
+    if not p.is_file():
+        raise ConfigError(f"{p}: no such file", str(p))
+    try:
+        root = ET.fromstring(p.read_bytes())
+    except ET.ParseError as exc:
+        raise ConfigError(f"{p}: not valid XML ({exc})", str(p)) from None
+    if root.tag != "robot":
+        raise ConfigError(f"{p}: not a URDF (root element <{root.tag}>, expected <robot>)", str(p))
+    joints = {j.get("name"): j for j in root.findall("joint")}
+    links = {link.get("name"): link for link in root.findall("link")}
+    ref = build_chain(RobotParams())
+    try:
+        return _params(p, joints, links, ref, gravity)
+    except ConfigError as exc:
+        raise ConfigError(f"{p}: not a URDF of this biped's structure: {exc}", str(p)) from None
+
+
+def _params(p, joints, links, ref, gravity) -> RobotParams:
+    missing = [j.name for j in ref.joints if j.name not in joints]
+    if missing:
+        raise ConfigError(f"missing joint(s) {missing} (expected {[j.name for j in ref.joints]})")
+    parent = "stance_toe"
+    origins, bodies = {}, {}
+    for j in ref.joints:
+        e = joints[j.name]
+        if e.get("type") != "revolute":
+            raise ConfigError(f"joint {j.name} is {e.get('type')!r}, expected 'revolute'")
+        got = (e.find("parent").get("link") if e.find("parent") is not None else None,
+               e.find("child").get("link") if e.find("child") is not None else None)
+        if got != (parent, j.child):
+            raise ConfigError(f"joint {j.name} connects {got[0]} -> {got[1]}, expected {parent} -> {j.child}")
+        axis = _floats(e.find("axis").get("xyz") if e.find("axis") is not None else None, 3, f"{j.name} axis")
+        if not np.allclose(axis, j.axis, atol=1e-9):
+            raise ConfigError(f"joint {j.name} has axis {list(axis)}, expected {list(j.axis)}")
+        o = e.find("origin")
+        origins[j.name] = _floats(o.get("xyz") if o is not None else "0 0 0", 3, f"{j.name} origin")
+        if o is not None and not np.allclose(_floats(o.get("rpy") or "0 0 0", 3, f"{j.name} rpy"), 0.0):
+            raise ConfigError(f"joint {j.name} has a rotated origin (rpy), expected none")
+        if j.body is not None:
+            bodies[j.child] = _inertial(links.get(j.child), j.child)
+        parent = j.child
+    n = [j.name for j in ref.joints]
+    lt, lf = origins[n[3]][2], origins[n[4]][2]
+    w = -origins[n[6]][1]
+    side = 1.0 if w >= 0 else -1.0
+    w = abs(w)
+    (mt, ct_t, it), (mf, cf_f, if_) = bodies["stance_tibia"], bodies["stance_femur"]
+    (mto, cto, ito) = bodies["torso"]
+    for leg, (m, c, i), (m2, c2, i2) in (("tibia", bodies["stance_tibia"], bodies["swing_tibia"]),
+                                         ("femur", bodies["stance_femur"], bodies["swing_femur"])):
+        if not (np.isclose(m, m2) and np.allclose(i, i2)):
+            raise ConfigError(f"the stance and swing {leg}s differ in mass or inertia")
+    vals = dict(femur_length=lf, femur_mass=mf, femur_inertia=if_, femur_com_fraction=1.0 - cf_f[2] / lf,
+                tibia_length=lt, tibia_mass=mt, tibia_inertia=it, tibia_com_fraction=1.0 - ct_t[2] / lt,
+                torso_mass=mto, torso_com_height=cto[2], torso_inertia=ito, hip_width=w, gravity=gravity)
+    vals = {k: (tuple(round(x, 12) for x in v) if isinstance(v, tuple) else round(float(v), 12))
+            for k, v in vals.items()}
+    params = RobotParams.from_dict(vals)
+    expect = build_chain(params, int(side))
+    for j, e in zip(expect.joints, ref.joints):
+        if not np.allclose(origins[j.name], j.origin, atol=1e-9):
+            raise ConfigError(f"joint {j.name} sits at {list(origins[j.name])}, but this structure puts it at "
+                              f"{list(j.origin)}")
+        if j.body is not None:
+            m, c, i = bodies[j.child]
+            if not np.allclose(c, j.body.com, atol=1e-9):
+                raise ConfigError(f"link {j.child} has its CoM at {list(c)}, but this structure puts it at "
+                                  f"{list(j.body.com)}")
+    return params
+
+
+def _inertial(link, name):
+    if link is None or link.find("inertial") is None:
+        raise ConfigError(f"link {name} has no <inertial>")
+    inert = link.find("inertial")
+    m = _floats(inert.find("mass").get("value") if inert.find("mass") is not None else None, 1, f"{name} mass")[0]
+    o = inert.find("origin")
+    com = _floats(o.get("xyz") if o is not None else "0 0 0", 3, f"{name} CoM")
+    if o is not None and not np.allclose(_floats(o.get("rpy") or "0 0 0", 3, f"{name} CoM rpy"), 0.0):
+        raise ConfigError(f"link {name}'s inertia frame is rotated (rpy), expected principal axes on the link axes")
+    ie = inert.find("inertia")
+    if ie is None:
+        raise ConfigError(f"link {name} has no <inertia>")
+    try:
+        I = {k: float(ie.get(k, "0")) for k in ("ixx", "iyy", "izz", "ixy", "ixz", "iyz")}
+    except ValueError:
+        raise ConfigError(f"link {name}: inertia values must be numbers") from None
+    if any(abs(I[k]) > 1e-12 for k in ("ixy", "ixz", "iyz")):
+        raise ConfigError(f"link {name} has products of inertia, expected principal axes on the link axes")
+    return m, com, (I["ixx"], I["iyy"], I["izz"])
