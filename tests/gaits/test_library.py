@@ -147,3 +147,58 @@ def test_turning_direction_has_two_coefficients(lib):
     assert back.hs_aux == g.hs_aux and np.array_equal(back.hs_vector(), v)
     with pytest.raises(ConfigError, match="hs_aux"):
         GaitParams(g.alpha, g.theta_minus, hs_aux=0.1, hs_aux_index=g.hs_index)
+
+
+def test_targets_scale_with_the_robot_and_are_todays_for_todays_robot():
+    from driftless.gaits import GaitOptConfig
+    from driftless.model.params import RobotParams
+    cfg = GaitOptConfig()
+    same = cfg.for_robot(RobotParams())
+    assert same.targets() == cfg.targets()  # the defaults give today's targets for today's robot
+    tall = RobotParams(femur_length=0.44, tibia_length=0.44, hip_width=0.25)
+    t = cfg.for_robot(tall).targets()
+    assert t["step_length_m"] == pytest.approx(0.34 * 1.1) and t["max_cop_m"] == pytest.approx(0.15 * 1.1)
+    assert t["min_toe_distance_m"] == pytest.approx(0.08 * 1.25)
+    assert t["min_thetadot"] == pytest.approx(0.3 / np.sqrt(1.1))  # Froude: rates scale as sqrt(g / l)
+    assert t["domain_margin"] == pytest.approx([0.06 / np.sqrt(1.1)])
+    assert GaitOptConfig(scale_to_robot=False).for_robot(tall).step_length_m == 0.34
+
+
+def test_robot_continuation_stages_are_valid_robots():
+    from driftless.gaits.optimize import interpolate_robot, robot_stages
+    from driftless.model.params import RobotParams
+    a, b = RobotParams(), RobotParams(femur_length=0.436, tibia_length=0.436, torso_mass=15.0)
+    assert robot_stages(a, b, 0.05) == 5 and robot_stages(a, b, 0.25) == 1 and robot_stages(a, a, 0.05) == 1
+    assert interpolate_robot(a, b, 0.0) == a and interpolate_robot(a, b, 1.0) == b
+    mid = interpolate_robot(a, b, 0.5)
+    assert mid.torso_mass == pytest.approx(13.5) and mid.femur_length == pytest.approx(0.418)
+
+
+def test_a_library_goes_with_its_robot(tmp_path):
+    """Another robot without a stored library gets the one line of the issue; a library used with
+    another robot is refused; --library alone takes the library's own robot."""
+    robot = tmp_path / "big.toml"
+    robot.write_text("torso_mass = 13.0\n")
+    base = [sys.executable, "-m", "driftless.cli", "certify", "--quiet", "--cache", str(tmp_path / "c")]
+    r = subprocess.run(base + ["--robot", str(robot)], capture_output=True, text=True)
+    assert r.returncode == 2 and "no gait library for this robot: run driftless gaits --robot" in r.stderr
+    from driftless.gaits import shipped_library_path
+    r = subprocess.run(base + ["--robot", str(robot), "--library", str(shipped_library_path())],
+                       capture_output=True, text=True)
+    assert r.returncode == 2 and "made for another robot" in r.stderr and len(r.stderr.strip().splitlines()) == 1
+    r = subprocess.run([sys.executable, "-m", "driftless.cli", "gaits", "show", "--json"], capture_output=True,
+                       text=True)
+    assert r.returncode == 0
+
+
+def test_seeded_continuation_on_a_short_schedule_reproduces_itself():
+    """Another robot: continuation from the shipped library (one stage, one round), twice, bit for bit."""
+    from driftless.gaits import GaitOptConfig, optimize_library
+    from driftless.model.params import RobotParams
+    from driftless.model.robot import BipedModel
+    model = BipedModel(RobotParams(torso_mass=12.3))
+    cfg = GaitOptConfig(rounds=(1,), recentre_every=2, seed=4, init_jitter=1e-4)
+    a, b = (optimize_library(model, cfg, progress=False) for _ in range(2))
+    assert np.array_equal(a.base.alpha, b.base.alpha) and a.betas == b.betas and a.base.hs_aux == b.base.hs_aux
+    assert a.robot == model.params and a.provenance["robot_stages"][-1]["robot"] == model.params.to_dict()
+    assert a.provenance["targets"]["step_length_m"] == pytest.approx(0.34)

@@ -55,7 +55,8 @@ class GaitOptConfig(Section):
     domain_margin, rounds: the continuation: the stride must stay feasible at z* + (+-d, +-d) for
         d = domain_margin[i] (rad/s), with rounds[i] trust-region rounds at stage i.
     cop_weight, turn_weight: cost weights; box, recentre_every: trust-region half-width and the
-        SLSQP iterations between re-centrings.
+        SLSQP iterations between re-centrings; extra_rounds: rounds added, once, to a stage that
+        ends infeasible, before giving up.
     steps_per_step: RK4 steps in theta per step of the reduced map.
     seed, init_jitter: seed and std of a perturbation of the start point.
     scale_to_robot: the lengths (step length and tolerance, CoP offset: leg length; toe distance:
@@ -85,11 +86,12 @@ class GaitOptConfig(Section):
     box: float = bounded(0.08, 0.0, 10.0, lo_open=True)
     recentre_every: int = bounded(10, 1, 1000)
     rounds: tuple[int, ...] = bounded((6,), 1, 1000)
+    extra_rounds: int = bounded(6, 0, 1000)  # rounds added, once, to a stage that ends infeasible
     steps_per_step: int = bounded(40, 4, 2000)
     seed: int = bounded(0, 0, SEED_MAX)
     init_jitter: float = bounded(0.0, 0.0, 1.0)
     scale_to_robot: bool = True  # lengths and rates above are for the built-in robot: scale them
-    robot_step: float = bounded(0.05, 0.005, 1.0)  # largest relative parameter change per stage
+    robot_step: float = bounded(0.1, 0.005, 1.0)  # largest relative parameter change per stage
 
     def for_robot(self, robot) -> "GaitOptConfig":
         """The targets for ``robot``: scaled from the built-in robot (``scale_to_robot``).
@@ -357,6 +359,11 @@ def optimize_parameters(model: BipedModel, template: GaitParams, cfg: GaitOptCon
         prob = GaitProblem(model, template, cfg, z, margin)
         v = _trust_region(prob, v, nb, n_rounds, cfg, history, bar)
         ev = prob.evaluate(v)
+        if not ev.ok and cfg.extra_rounds:
+            if bar is not None:
+                bar.total += cfg.extra_rounds
+            v = _trust_region(prob, v, nb, cfg.extra_rounds, cfg, history, bar)
+            ev = prob.evaluate(v)
         if require_feasible and not ev.ok:
             worst = int(np.argmin(ev.cons))
             raise DriftlessError(f"gait optimisation found no feasible library at domain margin {margin} "
