@@ -69,3 +69,33 @@ def test_build_awaf_centres_the_box_on_the_fixed_points():
     assert smaller.box.radius == 0.04
     with pytest.raises(ConfigError, match="does not contain every fixed point"):
         build_awaf(exact, exact.fixed_points, FitConfig(mesh_n=8, basis="monomial", degrees=(3, 6, 3, 5)), R=0.02, progress=False)
+
+
+class _TinyTrappingSet:
+    """A certificate stand-in whose M-bar is a disk of radius 0.004 around the centroid: far fewer
+    mesh nodes lie within one spacing of it than a degree-12 fit has coefficients."""
+
+    def __init__(self, zs):
+        self.z_stars = [np.asarray(z, float) for z in zs]
+        self.primitives = self.z_stars
+        self.centre = np.mean(zs, axis=0)
+        self.kappa, self.R = 0.0002, 0.05
+
+    def in_Mbar(self, Z):
+        return np.linalg.norm(np.asarray(Z) - self.centre, axis=1) <= 0.004
+
+    def boundary(self, p, which="M", n=90):
+        t = np.linspace(0, 2 * np.pi, n, endpoint=False)
+        return self.centre + 0.004 * np.column_stack([np.cos(t), np.sin(t)])
+
+
+def test_fit_near_a_small_trapping_set_widens_until_it_has_enough_nodes():
+    from driftless.arcs.fit import NODES_PER_COEFFICIENT
+    from driftless.arcs.polyfit import n_terms
+    exact = AnalyticArcs(fixed_points=((2.20, 0.78), (2.201, 0.781), (2.199, 0.779)))
+    cfg = FitConfig()
+    build = build_awaf(exact, exact.fixed_points, cfg, progress=False, certificate=_TinyTrappingSet(exact.fixed_points))
+    need = NODES_PER_COEFFICIENT * n_terms(max(cfg.degrees))
+    assert all(n >= need for n in build.nodes_in_fit.values()) and all(n < 400 for n in build.nodes_in_fit.values())
+    Z = _TinyTrappingSet(exact.fixed_points).boundary(0)
+    assert np.allclose(build.awaf.batch(1, Z).l, exact(1, Z).l, atol=1e-6)

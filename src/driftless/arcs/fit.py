@@ -18,7 +18,7 @@ from .actions import AWAF, FUNCTIONS, default_primitives
 from .box import Box
 from ..arc import ArcBatch, ArcMap
 from .mesh import Mesh, MeshValues, sample_mesh
-from .polyfit import BASES, MAX_DEGREE, fit_poly, n_terms
+from .polyfit import BASES, MAX_DEGREE, design_matrix, fit_poly, n_terms
 
 
 @dataclass(frozen=True)
@@ -59,6 +59,8 @@ class FitConfig(Section):
         if self.infeasible not in ("drop", "error"):
             raise bad("infeasible", "'drop' or 'error'")
 
+
+NODES_PER_COEFFICIENT = 1.5  # least mesh nodes per fitted coefficient when the fit is restricted to M-bar
 
 PAPER_FIT = FitConfig(basis="monomial", degrees=(3, 6, 3, 5))  # the paper's degrees, Section V-A
 
@@ -141,18 +143,21 @@ class AwafBuild:
             raise ConfigError(f"awaf artifact: malformed ({exc!r})") from None
 
 
-def near_trapping_set(certificate, Z: np.ndarray, spacing: float) -> np.ndarray:
-    """Points within one mesh spacing of M-bar(kappa): Theorem 1 confines the reduced state to
-    M-bar, so the fits need (and get) accuracy there (Section IV-C).
+def near_trapping_set(certificate, Z: np.ndarray, spacing: float, reach: int = 1) -> np.ndarray:
+    """Points within ``reach`` mesh spacings of M-bar(kappa) (in the grid's steps along each axis):
+    Theorem 1 confines the reduced state to M-bar, so the fits need (and get) accuracy there
+    (Section IV-C).
 
     Args:
         certificate: a ``Certificate`` (its ``in_Mbar``).
         Z: (n, 2) states (rad/s).
         spacing: the mesh spacing (rad/s).
+        reach: how many spacings (>= 1).
     Returns:
         (n,) bool.
     """
-    offs = spacing * np.array([[a, b] for a in (-1, 0, 1) for b in (-1, 0, 1)])
+    steps = range(-reach, reach + 1)
+    offs = spacing * np.array([[a, b] for a in steps for b in steps])
     return np.any([certificate.in_Mbar(Z + o) for o in offs], axis=0)
 
 
@@ -176,6 +181,18 @@ def check_trapping_set_feasible(waf: ArcMap, certificate, primitives: tuple[str,
             z = Z[np.flatnonzero(~ok)[0]]
             raise DriftlessError(f"{name}: the robot falls at z = ({z[0]:.5g}, {z[1]:.5g}) inside the "
                                  f"trapping set M-bar(kappa = {certificate.kappa:g}); choose a smaller kappa")
+
+
+def _enough_nodes(mesh: Mesh, keep: np.ndarray, ok: np.ndarray, config: FitConfig) -> bool:
+    """The kept nodes determine the highest-degree fit: NODES_PER_COEFFICIENT x its coefficients
+    and a design matrix of full rank (or every node where the robot stands is kept already)."""
+    if np.sum(keep) == np.sum(ok):
+        return True
+    d = max(config.degrees)
+    if np.sum(keep) < NODES_PER_COEFFICIENT * n_terms(d):
+        return False
+    u1, u2, _ = mesh.box.scale(mesh.nodes[keep])
+    return int(np.linalg.matrix_rank(design_matrix(config.basis, d, u1, u2))) == n_terms(d)
 
 
 def build_awaf(waf: ArcMap, fixed_points, config: FitConfig = FitConfig(), R: float | None = None,
@@ -220,8 +237,15 @@ def build_awaf(waf: ArcMap, fixed_points, config: FitConfig = FitConfig(), R: fl
         raise DriftlessError(f"the robot falls at mesh nodes of B_R (per primitive: {falls}); shrink "
                              "R or set [fit] infeasible = \"drop\"")
     if certificate is not None:
+        # the nodes within k mesh spacings of M-bar, k = 1, 2, ... until every primitive's nodes
+        # determine the highest-degree fit (a small M-bar on a coarse mesh would otherwise leave the
+        # least-squares problem short of nodes, or rank deficient)
         h = 2 * box.radius / (mesh.n - 1)
-        keep_n, keep_c = near_trapping_set(certificate, mesh.nodes, h), near_trapping_set(certificate, mesh.check, h)
+        for k in range(1, mesh.n):
+            keep_n = near_trapping_set(certificate, mesh.nodes, h, k)
+            if all(_enough_nodes(mesh, v.ok & keep_n, v.ok, config) for v in values.nodes):
+                break
+        keep_c = near_trapping_set(certificate, mesh.check, h, k)
         values = dataclasses.replace(values, nodes=tuple(v.mask(keep_n) for v in values.nodes),
                                      check=tuple(v.mask(keep_c) for v in values.check))
     awaf = fit_awaf(values, config)

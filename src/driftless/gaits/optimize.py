@@ -33,7 +33,7 @@ from ..model.impact import impact
 from ..model.params import RobotParams
 from ..model.robot import BipedModel
 from ..schema import SEED_MAX, Section, bounded, dataclass_dict
-from .library import GaitLibrary, build_library
+from .library import GaitLibrary, build_library, load_library
 
 
 @dataclass(frozen=True)
@@ -423,6 +423,12 @@ def robot_stages(a, b, step: float) -> int:
     return max(1, math.ceil(rel / step - 1e-9))
 
 
+def _turning_beta(betas, default: float) -> float:
+    """The turning amplitude of a library's turning primitives (``default`` when it has none)."""
+    turning = [abs(b) for b in betas if b != 0]
+    return turning[0] if turning else default
+
+
 def optimize_library(model: BipedModel, cfg: GaitOptConfig, progress: bool = True) -> GaitLibrary:
     """Optimise the shared base gait, the beta_p and hs_aux, then evaluate every primitive.
 
@@ -440,22 +446,17 @@ def optimize_library(model: BipedModel, cfg: GaitOptConfig, progress: bool = Tru
     Raises:
         DriftlessError: a stage found no feasible library (naming the stage and the binding constraint).
     """
-    from ..model.robot import BipedModel as Model
-    from .library import load_library
     ref = RobotParams()
     if model.params == ref:
         template, z0, beta0 = initial_guess()
-        plan = [(model, template, z0, beta0)]
         n = 1
     else:
         lib = load_library()
+        template, z0, beta0 = lib.base, lib.fixed_points[0], _turning_beta(lib.betas, 0.1)
         n = robot_stages(ref, model.params, cfg.robot_step)
-        turning = [b for b in lib.betas if b != 0]
-        plan = [(None, lib.base, lib.fixed_points[0], abs(turning[0]) if turning else 0.1)]
     history, stages = [], []
     for k in range(1, n + 1):
-        m_k = model if k == n else Model(interpolate_robot(ref, model.params, k / n))
-        _, template, z0, beta0 = plan[-1]
+        m_k = model if k == n else BipedModel(interpolate_robot(ref, model.params, k / n))
         tcfg = cfg.for_robot(m_k.params)
         label = f"gait optimisation, robot stage {k}/{n}" if n > 1 else "gait optimisation"
         try:
@@ -465,8 +466,7 @@ def optimize_library(model: BipedModel, cfg: GaitOptConfig, progress: bool = Tru
             raise DriftlessError(f"{where}{exc}") from None
         history += hist
         stages.append({"stage": k, "of": n, "robot": m_k.params.to_dict()})
-        turning = [b for b in betas if b != 0]
-        plan.append((m_k, base, np.array(zs[0]), abs(turning[0]) if turning else beta0))
+        template, z0, beta0 = base, np.array(zs[0]), _turning_beta(betas, beta0)
     prov = {"optimiser": "SLSQP in a re-centred box", "config": dataclass_dict(cfg), "targets": tcfg.targets(),
             "robot_stages": stages, "history": history}
     return build_library(model, base, cfg.names, betas, zs[0], cfg.steps_per_step, prov)
