@@ -80,9 +80,6 @@ def simulate_phase(model: BipedModel, q0, qd0, dynamics: Dynamics, t0: float = 0
                               f"one phase (a stiff or runaway closed loop: check the [execute] gains and "
                               f"tolerances)", step=step_index, at=t)
         qdd, _, _ = terms(x)
-        if not np.all(np.isfinite(qdd)):
-            raise GaitFailure("integration", "the closed loop produced a non-finite acceleration",
-                              step=step_index, at=t)
         return np.concatenate([x[9:], qdd])
 
     def toe(t, x):
