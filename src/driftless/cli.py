@@ -26,6 +26,13 @@ def _common(p: argparse.ArgumentParser):
     p.add_argument("--quiet", action="store_true", help="no progress bars")
 
 
+def _engine_options(p: argparse.ArgumentParser):
+    p.add_argument("--workers", type=int, default=None, help="run the sweep's tasks on a local Dask cluster "
+                   "of N worker processes (default 1: in this process); results do not depend on N")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS", help="run the sweep's tasks on a running "
+                   "Dask cluster, e.g. tcp://host:8786 (docs/distributed.md)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="driftless", description="Almost-driftless navigation of 3D "
                                  "limit-cycle walking bipeds (Veer, Motahar, Poulakakis): gaits, "
@@ -46,6 +53,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--uncertified-ok", action="store_true", help="write the library even when Theorem 1 "
                    "does not hold for it (default: refuse, exit code 3)")
     p.add_argument("--json", action="store_true")
+    _engine_options(p)
     _common(p)
 
     p = sub.add_parser("certify", help="switched-system certificate (Theorem 1)")
@@ -56,6 +64,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("fit", help="AWAF polynomial fits on the mesh of B_R")
     p.add_argument("--out")
     p.add_argument("--json", action="store_true")
+    _engine_options(p)
     _common(p)
 
     p = sub.add_parser("drift", help="Table I: drift of NWA and AWAF predictions")
@@ -64,6 +73,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int)
     p.add_argument("--json", action="store_true")
     p.add_argument("--figure", help="write Fig. 4 (drift vs stride, first sequence) to this PNG")
+    _engine_options(p)
     _common(p)
 
     p = sub.add_parser("plan", help="RRT over walking-arc actions")
@@ -89,6 +99,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("reproduce", help="run every stage and write the report")
     p.add_argument("--out", required=True)
     p.add_argument("--env", default=None, help="environment for the planning figure (default fig5)")
+    _engine_options(p)
     _common(p)
 
     p = sub.add_parser("animate", help="3D animation of an executed plan (GIF, and MP4 with ffmpeg)")

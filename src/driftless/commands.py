@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import dataclasses
+import functools
 import json
 import sys
 from pathlib import Path
@@ -11,9 +12,22 @@ from pathlib import Path
 from .errors import DriftlessError
 
 
+def with_engine(cmd):
+    """Run ``cmd(args)`` with the sweep engine of --workers / --scheduler open as ``args.engine``
+    (closed, and a local cluster stopped, when the command ends)."""
+    @functools.wraps(cmd)
+    def run(args) -> int:
+        from .sweep import Engine
+        with Engine.open(args.workers, args.scheduler) as engine:
+            args.engine = engine
+            return cmd(args)
+    return run
+
+
 def _pipe(args, **changes):
-    """The pipeline of the common options (--config, --robot, --library, --cache, --quiet), with
-    command-line overrides of config sections (``RunConfig.replace``; None leaves a value as it is)."""
+    """The pipeline of the common options (--config, --robot, --library, --cache, --quiet, and the
+    sweep engine of ``with_engine``), with command-line overrides of config sections
+    (``RunConfig.replace``; None leaves a value as it is)."""
     from .config import RunConfig
     from .pipeline import Pipeline
     robot = args.robot
@@ -21,7 +35,8 @@ def _pipe(args, **changes):
     if args.library and robot is None:  # the library's own robot
         from .gaits import load_library
         cfg = dataclasses.replace(cfg, robot=load_library(args.library).robot)
-    return Pipeline(cfg.replace(**changes), args.library, args.cache, not args.quiet, robot_file=robot)
+    return Pipeline(cfg.replace(**changes), args.library, args.cache, not args.quiet, robot_file=robot,
+                    engine=getattr(args, "engine", None))
 
 
 def _emit(obj, as_json: bool, text: str):
@@ -59,6 +74,7 @@ def _gait_table(lib) -> str:
     return "\n".join(lines)
 
 
+@with_engine
 def cmd_gaits(args) -> int:
     from .gaits import load_library
     if args.action == "show":
@@ -72,7 +88,7 @@ def cmd_gaits(args) -> int:
     from .pipeline import Pipeline
     pipe = _pipe(args, gaits={"seed": args.seed})
     lib = pipe.optimize_library()
-    cert = Pipeline(pipe.cfg, lib, pipe.cache, pipe.progress, pipe.notice).certificate  # at the optimum
+    cert = Pipeline(pipe.cfg, lib, pipe.cache, pipe.progress, pipe.notice, engine=pipe.engine).certificate
     s = cert.summary()
     line = (f"certificate: N_d = {s['N_d']}, mu = {s['mu']:.4g}, epsilon = {s['epsilon']:.3f}, levels c_p = "
             f"{[round(c, 5) for c in s['levels_c']]}, Theorem 1 holds: {s['theorem1_holds']}")
@@ -118,6 +134,7 @@ def _warn_theorem1(pipe):
         print(f"driftless: warning: {cert.premise_failure(list(pipe.library.names))}", file=sys.stderr)
 
 
+@with_engine
 def cmd_fit(args) -> int:
     _, awaf = _stage(args, "awaf")
     errs = awaf.fit_errors()
@@ -129,6 +146,7 @@ def cmd_fit(args) -> int:
     return 0
 
 
+@with_engine
 def cmd_drift(args) -> int:
     if args.figure:
         from .artifacts import check_output_path
@@ -220,6 +238,7 @@ def cmd_animate(args) -> int:
     return 0
 
 
+@with_engine
 def cmd_reproduce(args) -> int:
     from .planning import load_environment
     env = load_environment(args.env or _default_env())  # a bad file fails now, not after the stages

@@ -95,11 +95,15 @@ class Pipeline:
         progress: show progress bars.
         notice: where one-line notices go (default: stderr).
         robot_file: the --robot file, named in messages.
+        engine: where sweeps run (``sweep.Engine``; default: in this process). It never changes a
+            result, so it is not part of any cache key.
     """
 
     def __init__(self, cfg: RunConfig, library=None, cache: str | Path | None = None,
-                 progress: bool = True, notice=_stderr, robot_file: str | None = None):
+                 progress: bool = True, notice=_stderr, robot_file: str | None = None, engine=None):
+        from .sweep import Engine
         self.cfg = cfg
+        self.engine = engine or Engine()
         self.library_path = library
         self.cache = Path(cache) if cache else artifact_dir()
         self.progress = progress
@@ -245,8 +249,9 @@ class Pipeline:
     def waf(self):
         """WAF (17): the exact map of the stride maps as an action model."""
         from .arcs import WAF
-        maps = self.stride_maps
-        return WAF(lambda p, Z: maps[p].batch(Z), tuple(self.library.names))
+        from .control.stride_map import StrideMaps
+        maps = StrideMaps(self.cfg.robot, self.library.gaits, self.cfg.reduced.steps_per_step, maps=self.stride_maps)
+        return WAF(maps, tuple(self.library.names))
 
     @cached_property
     def certificate(self):
@@ -266,7 +271,7 @@ class Pipeline:
 
         def compute():
             return build_awaf(self.waf.batch, self.fixed_points, self.cfg.fit, primitives=tuple(self.library.names),
-                              progress=self.progress, certificate=self.certificate)
+                              progress=self.progress, certificate=self.certificate, engine=self.engine)
         return self._cached("awaf", compute, lambda b: b.to_dict(), AwafBuild.from_dict)
 
     @cached_property
@@ -311,7 +316,7 @@ class Pipeline:
         awaf, nwa = self.awaf, self.nwa
         t0 = time.perf_counter()
         res = drift_study(self.waf.batch, nwa, awaf, self.fixed_points[0], d.sequences, d.length, d.seed,
-                          self.dwell, len(self.library.names))
+                          self.dwell, len(self.library.names), engine=self.engine, progress=self.progress)
         self.timings["drift"] = time.perf_counter() - t0
         return res
 
@@ -393,7 +398,8 @@ class Pipeline:
             Pipeline (same cache, library file and progress setting).
         """
         cfg = self.cfg.replace(**changes)
-        other = Pipeline(cfg, self.library_path, self.cache, self.progress, self.notice, self.robot_file)
+        other = Pipeline(cfg, self.library_path, self.cache, self.progress, self.notice, self.robot_file,
+                         self.engine)
         changed = {f.name for f in dataclasses.fields(cfg) if getattr(cfg, f.name) != getattr(self.cfg, f.name)}
         for name, deps in _DEPENDS.items():
             if name in self.__dict__ and not changed.intersection(deps):

@@ -53,22 +53,7 @@ def test_evaluate_mesh_calls_each_primitive_on_all_nodes():
 def test_progress_bar_per_primitive(capsys):
     evaluate_mesh(AnalyticArcs(), 2, Mesh(BOX, 4).nodes, progress=True)
     err = capsys.readouterr().err
-    assert "mesh R1" in err and "mesh R2" in err
-
-
-def test_workers_give_the_serial_result():
-    nodes = Mesh(BOX, 6).nodes
-    serial = evaluate_mesh(AnalyticArcs(), 3, nodes, progress=False)
-    parallel = evaluate_mesh(AnalyticArcs(), 3, nodes, progress=False, workers=2)
-    for a, b in zip(serial, parallel):
-        assert np.array_equal(a.z_next, b.z_next) and np.array_equal(a.s, b.s)
-
-
-def test_unpicklable_map_falls_back_to_serial():
-    inner = AnalyticArcs()
-    with pytest.warns(UserWarning, match="serially"):
-        out = evaluate_mesh(lambda p, Z: inner(p, Z), 1, Mesh(BOX, 3).nodes, progress=False, workers=2)
-    assert out[0].z_next.shape == (9, 2)
+    assert "mesh R1/R2" in err
 
 
 def test_wrong_output_length_is_an_error():

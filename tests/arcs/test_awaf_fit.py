@@ -13,7 +13,7 @@ from driftless.errors import ConfigError, DriftlessError
 def test_defaults_and_the_papers_mode():
     c = FitConfig()
     c.validate()
-    assert (c.mesh_n ** 2, c.R, c.basis, c.degrees, c.workers) == (400, 0.05, "chebyshev", (8, 12, 10, 12), 1)
+    assert (c.mesh_n ** 2, c.R, c.basis, c.degrees) == (400, 0.05, "chebyshev", (8, 12, 10, 12))
     assert FitConfig.from_dict(c.to_dict()) == c
     assert (PAPER_FIT.basis, PAPER_FIT.degrees) == ("monomial", (3, 6, 3, 5))
 
@@ -21,7 +21,7 @@ def test_defaults_and_the_papers_mode():
 @pytest.mark.parametrize("field, value", [
     ("mesh_n", 1), ("mesh_n", 20.0), ("mesh_n", True), ("R", 0.0), ("R", -0.05), ("R", float("inf")),
     ("R", "0.05"), ("basis", "legendre"), ("degrees", (3, 6, 3)), ("degrees", (3, 6, 3, -1)),
-    ("degrees", (3, 6.0, 3, 5)), ("degrees", (3, 13, 3, 5)), ("workers", 0), ("workers", 1.5),
+    ("degrees", (3, 6.0, 3, 5)), ("degrees", (3, 13, 3, 5)),
 ])
 def test_bad_values_name_the_field(field, value):
     with pytest.raises(ConfigError, match=field) as info:

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from driftless.arc import ArcBatch
-from driftless.experiments.drift import draw_sequences, drift_study
+from driftless.experiments.drift import DRIFT_CHUNK, draw_sequences, drift_study
 from driftless.errors import ConfigError, DriftlessError
 
 
@@ -100,8 +100,8 @@ def test_awaf_leaving_its_box_is_reported(exact, nwa, awaf):
 
 
 def test_full_size_study_with_a_slow_exact_map_is_fast(exact, nwa, awaf):
-    """50 x 100 with a 0.3 ms/state exact map (1.5 s of map time): one batch call per primitive
-    and stride, so the overhead on top stays small."""
+    """50 x 100 with a 0.3 ms/state exact map (1.5 s of map time): one batch call per primitive,
+    stride and chunk of DRIFT_CHUNK sequences, so the overhead on top stays small."""
     calls = []
 
     def slow(p, Z):
@@ -111,4 +111,4 @@ def test_full_size_study_with_a_slow_exact_map_is_fast(exact, nwa, awaf):
     t = time.perf_counter()
     r = drift_study(slow, nwa, awaf, exact.fixed_points[0])
     assert time.perf_counter() - t < 15.0 and r.sequences.shape == (50, 100)
-    assert sum(calls) == 5000 and len(calls) <= 300
+    assert sum(calls) == 5000 and len(calls) <= 3 * 100 * -(-50 // DRIFT_CHUNK)

@@ -30,7 +30,6 @@ class FitConfig(Section):
         certificate's R (the box must hold M-bar).
     basis: "chebyshev" or "monomial" ("monomial" with degrees (3, 6, 3, 5) is the paper's mode).
     degrees: total degrees of the fits of (rho_p, dq1_p, l_p, s_p).
-    workers: > 1 evaluates the mesh in processes when the stride maps can be pickled.
     infeasible: mesh nodes where the robot falls: "drop" them from the fit, or "error".
     """
 
@@ -38,7 +37,6 @@ class FitConfig(Section):
     R: float = bounded(0.05, 0.0, 1.0, lo_open=True)
     basis: str = "chebyshev"
     degrees: tuple[int, int, int, int] = bounded((8, 12, 10, 12), 0, MAX_DEGREE)
-    workers: int = bounded(1, 1, 256)
     infeasible: str = "drop"
 
     def check(self, prefix: str = ""):
@@ -197,7 +195,7 @@ def _enough_nodes(mesh: Mesh, keep: np.ndarray, ok: np.ndarray, config: FitConfi
 
 def build_awaf(waf: ArcMap, fixed_points, config: FitConfig = FitConfig(), R: float | None = None,
                primitives: tuple[str, ...] | None = None, progress: bool = True,
-               certificate=None) -> AwafBuild:
+               certificate=None, engine=None) -> AwafBuild:
     """The whole Section IV-C recipe: z_bar = centroid of the fixed points, the box B_R(z_bar) (19),
     the mesh, the exact values (17) and the fits (18).
 
@@ -212,6 +210,7 @@ def build_awaf(waf: ArcMap, fixed_points, config: FitConfig = FitConfig(), R: fl
         primitives: the primitives' names (default R1, R2, ...).
         progress: progress bars while the mesh is evaluated.
         certificate: a ``Certificate`` of Theorem 1, or None.
+        engine: where the mesh's tasks run (``sweep.Engine``; default: this process).
     Returns:
         AwafBuild.
     Raises:
@@ -231,7 +230,7 @@ def build_awaf(waf: ArcMap, fixed_points, config: FitConfig = FitConfig(), R: fl
     if certificate is not None:
         check_trapping_set_feasible(waf, certificate, primitives)
     mesh = Mesh(box, config.mesh_n)
-    values = sample_mesh(waf, mesh, primitives, progress, config.workers)
+    values = sample_mesh(waf, mesh, primitives, progress, engine)
     falls = {n: int(np.sum(~v.ok)) for n, v in zip(primitives, values.nodes)}
     if config.infeasible == "error" and any(falls.values()):
         raise DriftlessError(f"the robot falls at mesh nodes of B_R (per primitive: {falls}); shrink "

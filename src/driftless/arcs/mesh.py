@@ -9,12 +9,10 @@ from __future__ import annotations
 
 import pickle
 import warnings
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
-from tqdm.auto import tqdm
 
 from ..arc import FIELDS, ArcBatch, ArcMap
 from ..errors import ConfigError, DriftlessError
@@ -48,6 +46,9 @@ class Mesh:
         return np.array(self.box.center) + self.box.radius * np.column_stack([u1.ravel(), u2.ravel()])
 
 
+MESH_CHUNK = 16  # nodes per task: fixed by the mesh, never by the engine, so results never depend on it
+
+
 def _picklable(obj) -> bool:
     try:
         pickle.dumps(obj)
@@ -56,42 +57,43 @@ def _picklable(obj) -> bool:
     return True
 
 
-def evaluate_mesh(waf: ArcMap, n_primitives, nodes, progress: bool = True,
-                  workers: int = 1) -> tuple[ArcBatch, ...]:
-    """Exact actions A_p(z) (17) at ``nodes`` ((n, 2)) for p = 0..n_primitives-1; ``n_primitives``
-    may also be the primitives' names (used in the progress bars).
+def _mesh_task(waf: ArcMap, p: int, nodes: np.ndarray) -> ArcBatch:
+    """One chunk of the mesh: (17) at ``nodes`` for primitive p (a Dask task)."""
+    return ArcBatch.checked(waf(p, nodes), len(nodes), p)
 
-    Nodes go to ``exact`` in chunks (a tqdm bar per primitive); with ``workers > 1`` the chunks are
-    spread over processes, provided ``exact`` can be pickled (otherwise a warning and serial).
+
+def evaluate_mesh(waf: ArcMap, n_primitives, nodes, progress: bool = True, engine=None) -> tuple[ArcBatch, ...]:
+    """Exact actions A_p(z) (17) at ``nodes`` ((n, 2)) for p = 0..n_primitives-1; ``n_primitives``
+    may also be the primitives' names.
+
+    The nodes go out in chunks of MESH_CHUNK, one task per chunk and primitive, to ``engine``
+    (``sweep.Engine``; default: this process). A distributed engine needs a picklable ``waf``
+    (``control.stride_map.StrideMaps`` is one); an unpicklable one is evaluated here, with a warning.
+
+    Args:
+        waf: the exact map, ``(p, Z) -> ArcBatch``.
+        n_primitives: the number of primitives, or their names.
+        nodes: (n, 2) states (rad/s).
+        progress: show a progress bar.
+        engine: where the tasks run.
+    Returns:
+        One ArcBatch per primitive.
     """
+    from ..sweep import Engine
+    engine = engine or Engine()
     nodes = np.asarray(nodes, dtype=float).reshape(-1, 2)
     if len(nodes) == 0:
         raise DriftlessError("evaluate_mesh: no nodes")
-    chunks = np.array_split(nodes, min(len(nodes), max(20, 4 * workers)))
-    if workers > 1 and not _picklable(waf):
-        warnings.warn("exact map cannot be pickled; evaluating the mesh serially", stacklevel=2)
-        workers = 1
+    if engine.distributed and not _picklable(waf):
+        warnings.warn("exact map cannot be pickled; evaluating the mesh in this process", stacklevel=2)
+        engine = Engine()
     names = tuple(n_primitives) if not isinstance(n_primitives, int) else \
         tuple(f"R{p + 1}" for p in range(n_primitives))
-    pool = ProcessPoolExecutor(workers) if workers > 1 else None
-    try:
-        out = []
-        for p, name in enumerate(names):
-            bar = tqdm(total=len(nodes), desc=f"mesh {name}", unit="node", disable=not progress)
-            if pool is None:
-                results = (waf(p, c) for c in chunks)
-            else:
-                results = pool.map(waf, [p] * len(chunks), chunks)
-            parts = []
-            for c, arc in zip(chunks, results):
-                parts.append(ArcBatch.checked(arc, len(c), p))
-                bar.update(len(c))
-            bar.close()
-            out.append(ArcBatch.concat(parts))
-        return tuple(out)
-    finally:
-        if pool is not None:
-            pool.shutdown()
+    chunks = [nodes[i:i + MESH_CHUNK] for i in range(0, len(nodes), MESH_CHUNK)]
+    tasks = [(p, c) for p in range(len(names)) for c in chunks]
+    parts = engine.map(_mesh_task, tasks, shared=(waf,), desc=f"mesh {'/'.join(names)}", progress=progress,
+                       sizes=[len(c) for _, c in tasks], unit="node")
+    return tuple(ArcBatch.concat(parts[p * len(chunks):(p + 1) * len(chunks)]) for p in range(len(names)))
 
 
 @dataclass(frozen=True, eq=False)
@@ -135,10 +137,20 @@ class MeshValues:
 
 
 def sample_mesh(waf: ArcMap, mesh: Mesh, primitives: tuple[str, ...], progress: bool = True,
-                workers: int = 1) -> MeshValues:
-    """Evaluate (17) at the nodes and check points of ``mesh`` for every primitive (one pass each)."""
+                engine=None) -> MeshValues:
+    """Evaluate (17) at the nodes and check points of ``mesh`` for every primitive (one sweep).
+
+    Args:
+        waf: the exact map.
+        mesh: the mesh.
+        primitives: the primitives' names.
+        progress: show a progress bar.
+        engine: where the tasks run (``sweep.Engine``; default: this process).
+    Returns:
+        MeshValues.
+    """
     n = len(mesh.nodes)
-    both = evaluate_mesh(waf, tuple(primitives), np.vstack([mesh.nodes, mesh.check]), progress, workers)
+    both = evaluate_mesh(waf, tuple(primitives), np.vstack([mesh.nodes, mesh.check]), progress, engine)
     nodes = tuple(b.take(slice(None, n)) for b in both)
     check = tuple(b.take(slice(n, None)) for b in both)
     return MeshValues(mesh, tuple(primitives), nodes, check)

@@ -190,3 +190,46 @@ class StrideMap:
                 continue
             zn[i], dq1[i], l[i], s[i], ok[i] = r.z_next, r.dq1, r.l, r.s, True
         return ArcBatch(zn, dq1, l, s, ok)
+
+
+class StrideMaps:
+    """The exact walking-arc map (17) of a set of gaits as a picklable ArcMap, ``(p, Z) -> ArcBatch``.
+
+    It carries only plain parameters (robot, gaits, RK4 grid, limits), so it can be sent to Dask
+    workers; the compiled stride maps are built on first use in each process (``sweep.memo``,
+    the C library itself coming from the compiled-library cache) and never pickled.
+    """
+
+    def __init__(self, robot, gaits, steps_per_step: int = 40, limits: Limits | None = None,
+                 maps: list[StrideMap] | None = None):
+        """Args:
+            robot: the RobotParams.
+            gaits: the GaitParams of the primitives, in index order.
+            steps_per_step: RK4 steps per step.
+            limits: feasibility limits (default ``Limits()``).
+            maps: already built StrideMaps of exactly these inputs (this process's, not pickled).
+        """
+        self.robot, self.gaits = robot, tuple(gaits)
+        self.steps_per_step, self.limits = steps_per_step, limits or Limits()
+        self._maps = maps
+
+    def __getstate__(self):
+        return {k: v for k, v in self.__dict__.items() if k != "_maps"} | {"_maps": None}
+
+    @property
+    def maps(self) -> list[StrideMap]:
+        """The StrideMaps, built once per process."""
+        if self._maps is None:
+            from ..artifacts import content_hash
+            from ..sweep import memo
+            key = ("stride_maps", content_hash(self.robot.to_dict()), content_hash([g.to_dict() for g in self.gaits]),
+                   self.steps_per_step, self.limits)
+
+            def build():
+                model = BipedModel(self.robot)
+                return [StrideMap(model, g, self.steps_per_step, self.limits) for g in self.gaits]
+            self._maps = memo(key, build)
+        return self._maps
+
+    def __call__(self, p: int, Z) -> ArcBatch:
+        return self.maps[p].batch(Z)

@@ -35,28 +35,29 @@ def draw_sequences(n_sequences: int, length: int, n_primitives: int, seed: int, 
     return np.repeat(draws, dwell, axis=1)[:, :length]
 
 
-def _stride(step, sequences: np.ndarray, k: int, pose: np.ndarray, z: np.ndarray, what: str):
-    """Apply stride k of every sequence (one batch call per primitive); returns new pose and z."""
+def _stride(step, sequences: np.ndarray, k: int, pose: np.ndarray, z: np.ndarray, what: str, first: int = 0):
+    """Apply stride k of every sequence (one batch call per primitive; the rows are sequences
+    ``first``, ``first + 1``, ... of the study); returns new pose and z."""
     pose, z = pose.copy(), z.copy()
     for p in np.unique(sequences[:, k]):
         idx = np.flatnonzero(sequences[:, k] == p)
         arc = ArcBatch.checked(step(int(p), z[idx]), len(idx), int(p))
         if not arc.ok.all():
             i = idx[np.flatnonzero(~arc.ok)[0]]
-            raise DriftlessError(f"{what} fails (fall, or state outside its domain) in sequence {i} "
+            raise DriftlessError(f"{what} fails (fall, or state outside its domain) in sequence {first + i} "
                                  f"at stride {k + 1} (primitive index {p}, z = {np.round(z[i], 6).tolist()})")
         pose[idx] = advance(pose[idx], arc)
         z[idx] = arc.z_next
     return pose, z
 
 
-def _run_chain(step, sequences: np.ndarray, z0: np.ndarray, what: str) -> np.ndarray:
+def _run_chain(step, sequences: np.ndarray, z0: np.ndarray, what: str, first: int = 0) -> np.ndarray:
     """CoM positions (n_sequences, length + 1, 2) of a chain of actions from pose 0 and z0."""
     n, length = sequences.shape
     pose, z = np.zeros((n, 3)), np.tile(z0, (n, 1))
     xy = np.zeros((n, length + 1, 2))
     for k in range(length):
-        pose, z = _stride(step, sequences, k, pose, z, what)
+        pose, z = _stride(step, sequences, k, pose, z, what, first)
         xy[:, k + 1] = pose[:, :2]
     return xy
 
@@ -99,22 +100,58 @@ class DriftResult:
         return json.dumps(self.to_dict(), indent=1)
 
 
+DRIFT_CHUNK = 10  # sequences per task: fixed by the study, never by the engine
+
+
+def _drift_task(waf: ArcMap, nwa: ActionModel, awaf: ActionModel, z0: np.ndarray, sequences: np.ndarray,
+                first: int):
+    """One chunk of the study (a Dask task): the true CoM path and the NWA and AWAF errors of
+    ``sequences`` (rows ``first``, ``first + 1``, ... of the whole study, for messages)."""
+    true_xy = _run_chain(waf, sequences, z0, "the exact map (true chain)", first)
+
+    def errors(model: ActionModel) -> np.ndarray:
+        xy = _run_chain(model.batch, sequences, z0, f"the {model.name.upper()} prediction", first)
+        return np.linalg.norm(xy - true_xy, axis=2)
+    return true_xy, errors(nwa), errors(awaf)
+
+
 def drift_study(waf: ArcMap, nwa: ActionModel, awaf: ActionModel, z0, n_sequences: int = 50,
-                length: int = 100, seed: int = 0, dwell: int = 1, n_primitives: int = 3) -> DriftResult:
+                length: int = 100, seed: int = 0, dwell: int = 1, n_primitives: int = 3, engine=None,
+                progress: bool = False) -> DriftResult:
     """Table I: ``n_sequences`` random sequences of ``length`` strides; final and per-stride CoM
-    errors of the NWA and AWAF predictions against the exact (WAF) chain. DriftlessError if any
-    chain fails (the true one falls, or AWAF leaves its box B_R), naming the sequence and stride."""
+    errors of the NWA and AWAF predictions against the exact (WAF) chain.
+
+    The sequences are drawn here; chunks of DRIFT_CHUNK sequences are tasks for ``engine``, so the
+    result does not depend on where they run.
+
+    Args:
+        waf: the exact map (17), ``(p, Z) -> ArcBatch`` (picklable for a distributed engine).
+        nwa: NWA (16).
+        awaf: AWAF (18).
+        z0: the start state (rad/s).
+        n_sequences: sequences.
+        length: strides per sequence.
+        seed: seed of the draws.
+        dwell: strides each draw is held (N_d).
+        n_primitives: primitives to draw from.
+        engine: where the tasks run (``sweep.Engine``; default: this process).
+        progress: show a progress bar.
+    Returns:
+        DriftResult.
+    Raises:
+        DriftlessError: a chain fails (the true one falls, or AWAF leaves its box B_R), naming the
+            sequence and stride.
+    """
+    from ..sweep import Engine
     if all(isinstance(v, (int, np.integer)) for v in (n_sequences, length)):
         check_memory(f"the drift study of {n_sequences} sequences x {length} strides",
                      float(n_sequences) * (length + 1) * DRIFT_BYTES_PER_STRIDE,
                      "lower --sequences or --length")
     sequences = draw_sequences(n_sequences, length, n_primitives, seed, dwell)
     z0 = np.asarray(z0, dtype=float).reshape(2)
-    true_xy = _run_chain(waf, sequences, z0, "the exact map (true chain)")
-
-    def errors(model: ActionModel) -> np.ndarray:
-        xy = _run_chain(model.batch, sequences, z0, f"the {model.name.upper()} prediction")
-        return np.linalg.norm(xy - true_xy, axis=2)
-
-    return DriftResult(sequences=sequences, true_xy=true_xy, nwa_errors=errors(nwa), awaf_errors=errors(awaf),
+    tasks = [(sequences[i:i + DRIFT_CHUNK], i) for i in range(0, n_sequences, DRIFT_CHUNK)]
+    parts = (engine or Engine()).map(_drift_task, tasks, shared=(waf, nwa, awaf, z0), desc="drift study",
+                                     progress=progress, sizes=[len(t[0]) for t in tasks], unit="sequence")
+    true_xy, nwa_err, awaf_err = (np.concatenate([part[k] for part in parts]) for k in range(3))
+    return DriftResult(sequences=sequences, true_xy=true_xy, nwa_errors=nwa_err, awaf_errors=awaf_err,
                        seed=seed, dwell=dwell, z0=tuple(z0.tolist()))
