@@ -173,3 +173,17 @@ def test_cli_bad_engine_options_exit_2(argv):
     r = subprocess.run([sys.executable, "-m", "driftless.cli", "drift", "--quiet", *argv], capture_output=True,
                        text=True, timeout=60)
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1, r.stderr
+
+
+def test_gait_optimisation_on_two_workers_is_bit_identical(cluster):
+    """The finite-difference columns of the SLSQP gradients go to the workers; the path is the same."""
+    from driftless.gaits import GaitOptConfig, initial_guess
+    from driftless.gaits.optimize import optimize_parameters
+    from driftless.model.robot import BipedModel
+    model = BipedModel()
+    template, z0, beta0 = initial_guess()
+    cfg = GaitOptConfig(rounds=(1,), domain_margin=(0.03,), recentre_every=2, seed=3, init_jitter=1e-3)
+    a = optimize_parameters(model, template, cfg, z0, beta0, progress=False, require_feasible=False)
+    b = optimize_parameters(model, template, cfg, z0, beta0, progress=False, require_feasible=False, engine=cluster)
+    assert np.array_equal(a[0].alpha, b[0].alpha) and a[1] == b[1] and a[2] == b[2] and a[3] == b[3]
+    assert not np.array_equal(a[0].alpha[:, 1:], template.alpha[:, 1:])  # it did move

@@ -9,6 +9,18 @@ planner among obstacles (planning).
 
 __version__ = "0.1.0"
 
+import os as _os
+
+# BLAS runs single-threaded: every matrix here is small, and the thread count changes rounding (an
+# SLSQP step, a least-squares fit), so results would depend on the core count and on whether a
+# Dask cluster (whose workers, and whose parent, run BLAS on one thread) is running.
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    _os.environ[_var] = "1"
+import numpy as _np  # noqa: E402,F401  (loaded now so that the limit below reaches its BLAS)
+from threadpoolctl import threadpool_limits as _threadpool_limits  # noqa: E402
+
+_threadpool_limits(limits=1, user_api="blas")
+
 from .errors import DriftlessError, ConfigError  # noqa: E402
 
 __all__ = ["__version__", "DriftlessError", "ConfigError"]

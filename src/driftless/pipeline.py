@@ -175,7 +175,7 @@ class Pipeline:
                                      f"{failed} to try again)")
         t0 = time.perf_counter()
         try:
-            lib = optimize_library(self.model, self.cfg.gaits, self.progress)
+            lib = optimize_library(self.model, self.cfg.gaits, self.progress, self.engine)
         except DriftlessError as exc:
             save_artifact(failed, "gait_failure", {"message": str(exc)}, self._stage_key("gait_library"),
                           make_parents=True)

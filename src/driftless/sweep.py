@@ -109,8 +109,12 @@ class Engine:
         from distributed import Client, LocalCluster
         cluster = None
         if scheduler is None:
-            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                   dashboard_address=None, silence_logs=logging.ERROR)
+            try:
+                cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                       dashboard_address=None, silence_logs=logging.ERROR)
+            except Exception as exc:  # the cluster's start can fail in many ways (spawn, ports, memory)
+                raise DriftlessError(f"could not start a local Dask cluster of {workers} workers "
+                                     f"({type(exc).__name__}: {str(exc)[:200]})") from None
             client = Client(cluster)
         else:
             try:

@@ -28,6 +28,7 @@ from scipy.optimize import minimize
 from ..control.gait import GaitParams, configuration
 from ..control.stride_map import StrideMap
 from ..control.surface import build_surface
+from ..artifacts import content_hash
 from ..errors import ConfigError, DriftlessError, GaitFailure
 from ..model.impact import impact
 from ..model.params import RobotParams
@@ -204,9 +205,56 @@ class GaitProblem:
         return 0.0 if t == 0 else float(np.sign(t) * betas[self.beta_index[abs(t)]])
 
     def evaluate(self, v) -> _Evaluation:
+        """Cost and constraints at ``v``, each primitive's Newton started at the fixed points of
+        the current centre (``recentre``): a pure function of v within a round, whatever was
+        evaluated before, so gradient points can be computed anywhere (cached per v; the best
+        point so far is tracked).
+
+        Args:
+            v: the decision vector.
+        Returns:
+            _Evaluation.
+        """
         key = v.tobytes()
-        if key in self._cache:
-            return self._cache[key]
+        if key not in self._cache:
+            if len(self._cache) > 50000:
+                self._cache.clear()
+            self._cache[key] = self.evaluate_from(v, self.z)
+            self.note(v, self._cache[key])
+        return self._cache[key]
+
+    def recentre(self, v) -> _Evaluation:
+        """Make ``v`` the centre: later evaluations start Newton at its fixed points.
+
+        Args:
+            v: the decision vector.
+        Returns:
+            The evaluation at v.
+        """
+        ev = self.evaluate(v)
+        if ev.z:
+            self.z = [np.array(z) for z in ev.z]
+            self._cache = {v.tobytes(): ev}
+        return ev
+
+    def note(self, v, ev: _Evaluation):
+        """Record an evaluation for the best-point tracking (falls are not recorded)."""
+        if not ev.z and not ev.ok and ev.cost >= 1e6:
+            return
+        merit = (0, ev.cost) if ev.ok else (1, float(np.sum(np.maximum(0.0, -ev.cons))))
+        if self.best is None or merit < self.best[0]:
+            self.best = (merit, np.array(v, copy=True))
+
+    def evaluate_from(self, v, starts) -> _Evaluation:
+        """Cost and constraints at ``v`` with each primitive's Newton started at ``starts[p]``
+        (then at z0), with no side effect: a pure function of (v, starts), as a worker computes it.
+
+        Args:
+            v: the decision vector.
+            starts: a start point per primitive (rad/s).
+        Returns:
+            _Evaluation (cost 1e6 and constraints -1 where the robot falls).
+        """
         cfg = self.cfg
         bad = _Evaluation(1e6, -np.ones(self.n_cons), [], [], False)
         try:
@@ -215,7 +263,6 @@ class GaitProblem:
             surf = build_surface(self.model, base)
         except (GaitFailure, np.linalg.LinAlgError) as exc:
             self.last_failure = str(exc)
-            self._cache[key] = bad
             return bad
         mg = self.model.total_mass * self.model.params.gravity
         cost, cons, zs, turns = 0.0, [], [], []
@@ -223,7 +270,7 @@ class GaitProblem:
             for p, name in enumerate(cfg.names):
                 g = base.with_beta(self.beta_of(p, betas), name)
                 sm = StrideMap(self.model, g, cfg.steps_per_step, surface=surf)
-                z = self._fixed_point(sm, p)
+                z = self._fixed_point(sm, starts[p])
                 r = sm.evaluate(z, check=False)
                 rho = np.max(np.abs(np.linalg.eigvals(sm.jacobian(z))))
                 L, R = r.metrics["left"], r.metrics["right"]
@@ -256,25 +303,14 @@ class GaitProblem:
                      cfg.step_length_tol_m + (half - cfg.step_length_m), (cfg.max_fixed_point_spread - spread) * 10]
         except (GaitFailure, np.linalg.LinAlgError) as exc:
             self.last_failure = str(exc)
-            self._cache[key] = bad
             return bad
         cons = np.nan_to_num(np.array(cons), nan=-1.0, posinf=-1.0, neginf=-1.0)
-        ev = _Evaluation(float(cost), cons, [z.tolist() for z in zs], turns, bool(np.all(cons >= 0)))
-        self.z = [np.array(z) for z in ev.z]
-        self._cache[key] = ev
-        merit = (0, ev.cost) if ev.ok else (1, float(np.sum(np.maximum(0.0, -ev.cons))))
-        if self.best is None or merit < self.best[0]:
-            self.best = (merit, np.array(v, copy=True))
-        if len(self._cache) > 50000:
-            self._cache.clear()
-        return ev
+        return _Evaluation(float(cost), cons, [z.tolist() for z in zs], turns, bool(np.all(cons >= 0)))
 
-
-    def _fixed_point(self, sm, p):
-        """Newton from the last fixed point found, else from the start point (so that a point's
-        evaluation does not depend on which points were evaluated before it, as far as possible)."""
+    def _fixed_point(self, sm, start):
+        """Newton from ``start``, else from the start point z0."""
         try:
-            return sm.fixed_point(self.z[p], tol=1e-11)
+            return sm.fixed_point(start, tol=1e-11)
         except (GaitFailure, np.linalg.LinAlgError):
             return sm.fixed_point(self.z0, tol=1e-11)
 
@@ -293,15 +329,69 @@ class GaitProblem:
         return [th - 0.05, fz / mg - 0.05, self.cfg.max_friction + 0.1 - fr]
 
 
-def _trust_region(prob: GaitProblem, v, nb: int, n_rounds: int, cfg: GaitOptConfig, history: list, bar):
+FD_STEP = 1e-6  # forward-difference step of the SLSQP gradients (backward at an upper bound)
+
+
+def _problem_task(spec: tuple, starts, v) -> _Evaluation:
+    """One point of a finite-difference gradient (a Dask task): the evaluation at ``v`` of the
+    problem ``spec`` = (robot, template, cfg, z0, margin), Newton started at ``starts``."""
+    import hashlib
+    import pickle
+
+    from ..sweep import memo
+    robot, template, cfg, z0, margin = spec
+    model = memo(("model", content_hash(robot.to_dict())), lambda: BipedModel(robot))
+    key = ("gait_problem", hashlib.sha256(pickle.dumps(spec)).hexdigest())
+    prob = memo(key, lambda: GaitProblem(model, template, cfg, z0, margin))
+    return prob.evaluate_from(v, starts)
+
+
+class _Gradients:
+    """Forward-difference gradients of the cost and the constraints at once, the n points of the
+    columns spread over ``engine``; each is ``GaitProblem.evaluate`` of that point (Newton started
+    at the centre's fixed points), so a column is the same bits whichever process computes it."""
+
+    def __init__(self, prob: GaitProblem, hi: np.ndarray, engine):
+        from ..sweep import memo
+        self.prob, self.hi, self.engine = prob, hi, engine
+        self.spec = (prob.model.params, prob.template, prob.cfg, prob.z0, prob.margin)
+        memo(("model", content_hash(prob.model.params.to_dict())), lambda: prob.model)
+        self._key, self._J = None, None
+
+    def _at(self, x) -> np.ndarray:
+        x = np.asarray(x, float)
+        if x.tobytes() != self._key:
+            base = self.prob.evaluate(x)
+            steps = np.where(x + FD_STEP <= self.hi, FD_STEP, -FD_STEP)
+            points = [x + steps[i] * np.eye(len(x))[i] for i in range(len(x))]
+            evs = self.engine.map(_problem_task, [(pt,) for pt in points], shared=(self.spec, self.prob.z),
+                                  progress=False)
+            for pt, ev in zip(points, evs):
+                self.prob._cache.setdefault(pt.tobytes(), ev)
+                self.prob.note(pt, ev)
+            f0 = np.concatenate([[base.cost], base.cons])
+            F = np.array([np.concatenate([[ev.cost], ev.cons]) for ev in evs])
+            self._key, self._J = x.tobytes(), ((F - f0) / steps[:, None]).T
+        return self._J
+
+    def cost(self, x) -> np.ndarray:
+        return self._at(x)[0]
+
+    def cons(self, x) -> np.ndarray:
+        return self._at(x)[1:]
+
+
+def _trust_region(prob: GaitProblem, v, nb: int, n_rounds: int, cfg: GaitOptConfig, history: list, bar, engine):
     box = cfg.box
     for _ in range(n_rounds):
         lo, hi = v - box, v + box
         nt = len(v) - nb - int(cfg.turn_aux)
         lo[nt:nt + nb] = np.maximum(lo[nt:nt + nb], 0.0)  # betas >= 0 (the sign is the primitive's)
-        res = minimize(lambda x: prob.evaluate(x).cost, v, method="SLSQP", bounds=list(zip(lo, hi)),
-                       constraints=[{"type": "ineq", "fun": lambda x: prob.evaluate(x).cons}],
-                       options={"maxiter": cfg.recentre_every, "ftol": 1e-9, "eps": 1e-6})
+        prob.recentre(v)
+        grad = _Gradients(prob, hi, engine)
+        res = minimize(lambda x: prob.evaluate(x).cost, v, jac=grad.cost, method="SLSQP", bounds=list(zip(lo, hi)),
+                       constraints=[{"type": "ineq", "fun": lambda x: prob.evaluate(x).cons, "jac": grad.cons}],
+                       options={"maxiter": cfg.recentre_every, "ftol": 1e-9})
         prob.evaluate(res.x)
         # move to the best point SLSQP visited (feasible and cheapest, else least violating in
         # total) and grow the box; if it found nothing better, stay and shrink the box
@@ -326,7 +416,7 @@ def _trust_region(prob: GaitProblem, v, nb: int, n_rounds: int, cfg: GaitOptConf
 
 def optimize_parameters(model: BipedModel, template: GaitParams, cfg: GaitOptConfig, z0,
                         beta0: float = 0.1, progress: bool = True, require_feasible: bool = True,
-                        label: str = "gait optimisation"):
+                        label: str = "gait optimisation", engine=None):
     """Run the boxed, re-centred SLSQP for each domain-margin stage.
 
     Args:
@@ -338,12 +428,16 @@ def optimize_parameters(model: BipedModel, template: GaitParams, cfg: GaitOptCon
         progress: show a progress bar.
         require_feasible: raise if a stage ends infeasible.
         label: the progress bar's text.
+        engine: where the points of the finite-difference gradients are evaluated
+            (``sweep.Engine``; default: this process); the result does not depend on it.
     Returns:
         (base gait, beta per primitive, fixed points, history).
     Raises:
         DriftlessError: no feasible library at some stage (naming it and the worst constraint).
     """
+    from ..sweep import Engine
     cfg.validate()
+    engine = engine or Engine()
     nb = len({abs(t) for t in cfg.turn_deg if t != 0})
     v = np.concatenate([template.alpha[:, 1:].ravel(), np.full(nb, beta0), [template.hs_aux] * int(cfg.turn_aux)])
     if cfg.init_jitter > 0:
@@ -357,12 +451,12 @@ def optimize_parameters(model: BipedModel, template: GaitParams, cfg: GaitOptCon
     z = np.asarray(z0, float)
     for margin, n_rounds in zip(cfg.domain_margin, cfg.rounds):
         prob = GaitProblem(model, template, cfg, z, margin)
-        v = _trust_region(prob, v, nb, n_rounds, cfg, history, bar)
+        v = _trust_region(prob, v, nb, n_rounds, cfg, history, bar, engine)
         ev = prob.evaluate(v)
         if not ev.ok and cfg.extra_rounds:
             if bar is not None:
                 bar.total += cfg.extra_rounds
-            v = _trust_region(prob, v, nb, cfg.extra_rounds, cfg, history, bar)
+            v = _trust_region(prob, v, nb, cfg.extra_rounds, cfg, history, bar, engine)
             ev = prob.evaluate(v)
         if require_feasible and not ev.ok:
             worst = int(np.argmin(ev.cons))
@@ -429,7 +523,7 @@ def _turning_beta(betas, default: float) -> float:
     return turning[0] if turning else default
 
 
-def optimize_library(model: BipedModel, cfg: GaitOptConfig, progress: bool = True) -> GaitLibrary:
+def optimize_library(model: BipedModel, cfg: GaitOptConfig, progress: bool = True, engine=None) -> GaitLibrary:
     """Optimise the shared base gait, the beta_p and hs_aux, then evaluate every primitive.
 
     The built-in robot starts from ``initial_guess``. Another robot starts from the shipped library
@@ -441,6 +535,7 @@ def optimize_library(model: BipedModel, cfg: GaitOptConfig, progress: bool = Tru
         model: the robot.
         cfg: the settings.
         progress: show a progress bar.
+        engine: where the gradients' points are evaluated (``sweep.Engine``; default: here).
     Returns:
         GaitLibrary with provenance (settings, targets, stages and history).
     Raises:
@@ -460,7 +555,8 @@ def optimize_library(model: BipedModel, cfg: GaitOptConfig, progress: bool = Tru
         tcfg = cfg.for_robot(m_k.params)
         label = f"gait optimisation, robot stage {k}/{n}" if n > 1 else "gait optimisation"
         try:
-            base, betas, zs, hist = optimize_parameters(m_k, template, tcfg, z0, beta0, progress, label=label)
+            base, betas, zs, hist = optimize_parameters(m_k, template, tcfg, z0, beta0, progress, label=label,
+                                                        engine=engine)
         except DriftlessError as exc:
             where = f"robot stage {k}/{n} ({100 * k / n:.0f} % of the way to this robot): " if n > 1 else ""
             raise DriftlessError(f"{where}{exc}") from None
