@@ -51,21 +51,24 @@ def bench_strides():
     lib = pipe.library
     g, z = lib.gaits[1], np.array(lib.reports[1].z_star)
     out = {}
-    ref = StrideMap(pipe.model, g, 640).rho(z)
-    for n in (20, 40, 80):
-        sm = StrideMap(pipe.model, g, n)
-        out[f"reduced_stride_N{n}_us"] = 1e6 * timeit(lambda: sm.rho(z), 5, 200)
-        out[f"reduced_stride_N{n}_error"] = float(np.max(np.abs(sm.rho(z) - ref)))
-    sm = StrideMap(pipe.model, g, 40)
-    out["reduced_stride_checked_N40_us"] = 1e6 * timeit(lambda: sm.evaluate(z), 5, 200)
-    fo = FullOrderModel(pipe.model)
-    st = fo.initial_state(g, z)
-    out["full_order_stride_ms"] = 1e3 * timeit(lambda: fo.stride(g, st), 5, 1)
-    fo8 = FullOrderModel(pipe.model, rtol=1e-8, atol=1e-9)
-    fo10 = FullOrderModel(pipe.model, rtol=1e-10, atol=1e-11)
-    out["full_order_stride_rtol1e-10_ms"] = 1e3 * timeit(lambda: fo10.stride(g, st), 5, 1)
-    out["full_order_stride_rtol1e-8_ms"] = 1e3 * timeit(lambda: fo8.stride(g, st), 5, 1)
-    out["full_order_step_ms"] = out["full_order_stride_ms"] / 2
+    ref = StrideMap(pipe.model, g, 640).rho(z)  # the reference: 640 RK4 steps per step
+    for method, steps in (("rk4", (20, 40, 80)), ("rk8", (8, 12, 16))):
+        for n in steps:
+            sm = StrideMap(pipe.model, g, n, method=method)
+            tag = f"reduced_stride_{method}_N{n}"
+            out[f"{tag}_us"] = 1e6 * timeit(lambda: sm.rho(z), 7, 300)
+            out[f"{tag}_error"] = float(np.max(np.abs(sm.rho(z) - ref)))
+            out[f"{tag}_evaluations"] = sm.evaluations
+            out[f"{tag}_ns_per_evaluation"] = 1e3 * out[f"{tag}_us"] / sm.evaluations
+    sm = pipe.stride_maps[1]  # the default: [reduced] method and steps_per_step
+    out["reduced_stride_checked_default_us"] = 1e6 * timeit(lambda: sm.evaluate(z), 5, 300)
+    fo12 = FullOrderModel(pipe.model, rtol=1e-12, atol=1e-13)
+    st = fo12.initial_state(g, z)
+    z_ref = fo12.stride(g, st).z
+    for rtol in (1e-8, 1e-9, 1e-10):
+        fo = FullOrderModel(pipe.model, rtol=rtol, atol=rtol / 10)
+        out[f"full_order_stride_rtol{rtol:.0e}_ms"] = 1e3 * timeit(lambda: fo.stride(g, st), 5, 1)
+        out[f"full_order_stride_rtol{rtol:.0e}_error"] = float(np.max(np.abs(fo.stride(g, st).z - z_ref)))
     return out
 
 
@@ -106,7 +109,86 @@ def bench_plan():
     return out
 
 
-BENCHES = {"model": bench_model, "strides": bench_strides, "arcs": bench_arcs, "plan": bench_plan}
+def _localhost_cluster(n: int):
+    """A scheduler and ``n`` single-threaded ``dask worker`` processes on localhost (the CLI a lab
+    runs), as (address, processes)."""
+    import socket
+    import subprocess
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    addr = f"tcp://127.0.0.1:{port}"
+    dask = str(Path(sys.executable).with_name("dask"))
+    procs = [subprocess.Popen([dask, "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
+    time.sleep(3)
+    procs.append(subprocess.Popen([dask, "worker", addr, "--nworkers", str(n), "--nthreads", "1", "--no-dashboard"],
+                                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+    return addr, procs
+
+
+def bench_sweeps():
+    """Each sweep on 1 worker (in-process), a LocalCluster of 2, and 2 ``dask worker`` processes
+    on localhost, in one run; the clusters are warmed first (workers build their stride maps)."""
+    from driftless.arcs.box import Box
+    from driftless.arcs.mesh import Mesh, sample_mesh
+    from driftless.config import RunConfig
+    from driftless.gaits import optimize_library
+    from driftless.model.robot import BipedModel
+    from driftless.pipeline import Pipeline
+    from driftless.sweep import Engine
+    pipe = _pipe()
+    names = tuple(pipe.library.names)
+    box = Box(tuple(pipe.fixed_points.mean(axis=0)), 0.05)
+    out, results = {}, {}
+
+    def sweeps(engine, tag):
+        p = Pipeline(RunConfig.load(), progress=False, engine=engine)
+        p.waf  # noqa: B018
+        sample_mesh(p.waf.batch, Mesh(box, 4), names, False, engine)  # warm the workers
+        for n in (20, 40):
+            t0 = time.perf_counter()
+            results[(tag, f"mesh{n}")] = sample_mesh(p.waf.batch, Mesh(box, n), names, False, engine)
+            out[f"mesh_{n}x{n}_{tag}_s"] = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        results[(tag, "drift")] = p.drift(DriftConfig(200, 100, 0)).to_dict()
+        out[f"drift_200x100_{tag}_s"] = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        results[(tag, "gaits")] = optimize_library(BipedModel(), RunConfig.load().gaits, False, engine).config()
+        out[f"gaits_default_{tag}_s"] = time.perf_counter() - t0
+
+    sweeps(Engine(), "serial")
+    t0 = time.perf_counter()
+    with Engine.open(workers=2) as e:
+        out["local_cluster_2_start_s"] = time.perf_counter() - t0
+        sweeps(e, "local2")
+    addr, procs = _localhost_cluster(2)
+    try:
+        with Engine.open(scheduler=addr) as e:
+            e.client.wait_for_workers(2, timeout=60)
+            sweeps(e, "tcp2")
+    finally:
+        for pr in reversed(procs):
+            pr.terminate()
+            pr.wait()
+    for key in ("mesh_20x20", "mesh_40x40", "drift_200x100", "gaits_default"):
+        out[f"{key}_speedup_local2"] = out[f"{key}_serial_s"] / out[f"{key}_local2_s"]
+        out[f"{key}_speedup_tcp2"] = out[f"{key}_serial_s"] / out[f"{key}_tcp2_s"]
+
+    def same(a, b):
+        if isinstance(a, dict):
+            return a.keys() == b.keys() and all(same(a[k], b[k]) for k in a)
+        if hasattr(a, "nodes"):
+            return all(np.array_equal(x.z_next, y.z_next, equal_nan=True) and np.array_equal(x.ok, y.ok)
+                       for x, y in zip(a.nodes + a.check, b.nodes + b.check))
+        return a == b
+    out["identical_results"] = all(same(results[("serial", k)], results[(t, k)]) for t in ("local2", "tcp2")
+                                   for k in ("mesh20", "mesh40", "drift", "gaits"))
+    return out
+
+
+BENCHES = {"model": bench_model, "strides": bench_strides, "arcs": bench_arcs, "plan": bench_plan,
+           "sweeps": bench_sweeps}
 
 
 def main(names):
@@ -124,5 +206,5 @@ def main(names):
     path.write_text(json.dumps(old, indent=1) + "\n")
 
 
-if __name__ == "__main__":
+if __name__ == "__main__":  # the guard matters: Dask's workers start with spawn and import this file
     main(sys.argv[1:])

@@ -27,9 +27,23 @@ __all__ = ["RunConfig", "ReducedConfig", "DriftConfig", "ExecConfig", "RobotPara
 
 @dataclass(frozen=True)
 class ReducedConfig(Section):
-    """The reduced stride map (14)-(15): ``steps_per_step`` RK4 steps in theta per step."""
+    """The reduced stride map (14)-(15): ``steps_per_step`` fixed steps in theta per step of
+    ``method``: "rk8" (the 8th-order method of DOP853; the default, 12 steps: error 8e-10 in z
+    against 640 RK4 steps) or "rk4" (the gait optimiser's, 40 steps: error 3e-7)."""
 
-    steps_per_step: int = bounded(40, 4, 2000)
+    steps_per_step: int = bounded(12, 4, 2000)
+    method: str = "rk8"
+
+    def check(self, prefix: str = ""):
+        """The method is known.
+
+        Args:
+            prefix: prepended to field names in messages.
+        """
+        from .control.zero_dynamics import METHODS
+        if self.method not in METHODS:
+            raise ConfigError(f"{prefix}method: expected one of {tuple(METHODS)}, got {self.method!r}",
+                              prefix + "method", self.method)
 
 
 @dataclass(frozen=True)

@@ -238,7 +238,8 @@ class Pipeline:
     @cached_property
     def stride_maps(self):
         """The reduced stride maps rho_p (15), one StrideMap per primitive."""
-        return self.library.stride_maps(self.model, self.cfg.reduced.steps_per_step)
+        r = self.cfg.reduced
+        return self.library.stride_maps(self.model, r.steps_per_step, r.method)
 
     @cached_property
     def fixed_points(self) -> np.ndarray:
@@ -250,7 +251,8 @@ class Pipeline:
         """WAF (17): the exact map of the stride maps as an action model."""
         from .arcs import WAF
         from .control.stride_map import StrideMaps
-        maps = StrideMaps(self.cfg.robot, self.library.gaits, self.cfg.reduced.steps_per_step, maps=self.stride_maps)
+        r = self.cfg.reduced
+        maps = StrideMaps(self.cfg.robot, self.library.gaits, r.steps_per_step, maps=self.stride_maps, method=r.method)
         return WAF(maps, tuple(self.library.names))
 
     @cached_property

@@ -15,12 +15,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..arc import ArcBatch
-from ..errors import GaitFailure
+from ..errors import ConfigError, GaitFailure
 from ..model.robot import BipedModel
 from .codegen import FastCall, compile_functions
 from .gait import GaitParams
 from .surface import Surface, build_surface, stride_displacement, to_heading_frame
-from .zero_dynamics import DIAG_NAMES, stride_function
+from .zero_dynamics import DIAG_NAMES, METHODS, STAGES, stride_function
 
 
 @dataclass(frozen=True)
@@ -57,12 +57,12 @@ class StrideResult:
 _COMPILED: dict = {}
 
 
-def _compiled(model: BipedModel, degree: int, n1: int, n2: int):
-    """The compiled stride function for this robot, Bezier degree and RK4 grid (cached)."""
-    key = (model.params_hash, degree, n1, n2)
+def _compiled(model: BipedModel, degree: int, n1: int, n2: int, method: str = "rk4"):
+    """The compiled stride function for this robot, Bezier degree, method and grid (cached)."""
+    key = (model.params_hash, degree, n1, n2, method)
     if key not in _COMPILED:
-        f = stride_function(model.chain, degree, n1, n2)
-        name = f"zd_stride_{model.params_hash}_d{degree}_{n1}_{n2}"
+        f = stride_function(model.chain, degree, n1, n2, method)
+        name = f"zd_stride_{model.params_hash}_d{degree}_{n1}_{n2}" + ("" if method == "rk4" else f"_{method}")
         _COMPILED[key] = compile_functions(name, [f])["zd_stride"]
     return _COMPILED[key]
 
@@ -71,14 +71,18 @@ class StrideMap:
     """rho_p and the walking-arc function A_p of (17) for one gait primitive."""
 
     def __init__(self, model: BipedModel, gait: GaitParams, steps_per_step: int = 40,
-                 limits: Limits | None = None, surface: Surface | None = None):
+                 limits: Limits | None = None, surface: Surface | None = None, method: str = "rk4"):
+        if method not in METHODS:
+            raise ConfigError(f"method: expected one of {tuple(METHODS)}, got {method!r}", "method", method)
         self.model = model
         self.gait = gait
         self.limits = limits or Limits()
         self.surface: Surface = surface or build_surface(model, gait)
         n1 = max(2, int(round(steps_per_step * gait.corr_frac)))
         n2 = max(2, steps_per_step - n1)
-        self._f = FastCall(_compiled(model, gait.degree, n1, n2))
+        self.method, self.steps_per_step = method, steps_per_step
+        self.evaluations = 2 * STAGES[method] * (n1 + n2)  # right-hand-side evaluations per stride
+        self._f = FastCall(_compiled(model, gait.degree, n1, n2, method))
         s = self.surface
         th_c = s.theta_plus + gait.corr_frac * (s.theta_minus - s.theta_plus)
         self.G = np.concatenate([gait.alpha.ravel(order="F"), [s.theta_plus, s.theta_minus, th_c],
@@ -201,14 +205,16 @@ class StrideMaps:
     """
 
     def __init__(self, robot, gaits, steps_per_step: int = 40, limits: Limits | None = None,
-                 maps: list[StrideMap] | None = None):
+                 maps: list[StrideMap] | None = None, method: str = "rk4"):
         """Args:
             robot: the RobotParams.
             gaits: the GaitParams of the primitives, in index order.
-            steps_per_step: RK4 steps per step.
+            steps_per_step: fixed steps per step of ``method``.
             limits: feasibility limits (default ``Limits()``).
             maps: already built StrideMaps of exactly these inputs (this process's, not pickled).
+            method: the integrator ("rk4" or "rk8").
         """
+        self.method = method
         self.robot, self.gaits = robot, tuple(gaits)
         self.steps_per_step, self.limits = steps_per_step, limits or Limits()
         self._maps = maps
@@ -223,11 +229,11 @@ class StrideMaps:
             from ..artifacts import content_hash
             from ..sweep import memo
             key = ("stride_maps", content_hash(self.robot.to_dict()), content_hash([g.to_dict() for g in self.gaits]),
-                   self.steps_per_step, self.limits)
+                   self.steps_per_step, self.limits, self.method)
 
             def build():
                 model = BipedModel(self.robot)
-                return [StrideMap(model, g, self.steps_per_step, self.limits) for g in self.gaits]
+                return [StrideMap(model, g, self.steps_per_step, self.limits, method=self.method) for g in self.gaits]
             self._maps = memo(key, build)
         return self._maps
 

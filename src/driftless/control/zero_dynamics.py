@@ -5,11 +5,12 @@ See docs/architecture.md §3-§4.
 On Z~_p the configuration is q = Psi(q1, theta) and the two unactuated rows of (1) give a 2-DoF
 system in z = (q1', theta'). q1 is cyclic (yaw equivariance, (8)-(9)), so with theta as the
 independent variable a step is an ODE in (q1', theta', q1, t) over [theta+, theta-] with no event
-detection. It is integrated by fixed-step RK4 on two segments, [theta+, theta_c] where h_c acts and
-[theta_c, theta-], so no step straddles the kink of h_c. The whole stride (impact restricted to
+detection. It is integrated by a fixed-step Runge-Kutta method (RK4, or the 8th-order method of
+DOP853 for the same accuracy in far fewer evaluations) on two segments, [theta+, theta_c] where h_c
+acts and [theta_c, theta-], so no step straddles the kink of h_c. The whole stride (impact restricted to
 S cap Z, left step with +beta, impact, right step with -beta) is one CasADi function compiled to C.
 
-Diagnostics are taken at every RK node: min theta' (theta monotonic), min normal force, max
+Diagnostics are taken at every RK node (and, with RK8, at two inner stages of each step): min theta' (theta monotonic), min normal force, max
 friction ratio |F_xy|/F_z, min swing-toe height inside the step, max lateral CoP offset |u3|/F_z and
 peak |u_i|, the knee angles (no hyperextension) and the horizontal distance between the toes.
 """
@@ -101,14 +102,42 @@ def rk4_function(rhs: ca.Function, M: int) -> ca.Function:
     return ca.Function("zd_rk4", [x, th, h, on, excl, P], [xn, _node_diag(x, dg, excl)])
 
 
-def step_function(chain: Chain, M: int, n1: int, n2: int) -> ca.Function:
-    """One step of the zero dynamics from theta+ to theta- by RK4 (n1 + n2 steps, looped in C).
+def rk8_function(rhs: ca.Function, M: int) -> ca.Function:
+    """One step in theta of the explicit 8th-order Runge-Kutta method of Dormand and Prince (the
+    12 stages of DOP853, coefficients from SciPy), with the diagnostics folded over three samples:
+    the step's first node and the two stages nearest 1/3 and 2/3 of it (as dense as 3 RK4 steps)."""
+    from scipy.integrate._ivp import dop853_coefficients as dop
+    S = dop.N_STAGES
+    A, b, c = dop.A[:S, :S], dop.B, dop.C[:S]
+    sampled = {int(np.argmin(np.abs(c - f))) for f in (1 / 3, 2 / 3)}
+    x = ca.SX.sym("x", 4)
+    th, h, on, excl = ca.SX.sym("th"), ca.SX.sym("h"), ca.SX.sym("on"), ca.SX.sym("excl")
+    P = ca.SX.sym("P", n_path_params(M))
+    k, dg = rhs(th, x, on, P)
+    ks, diags = [k], [_node_diag(x, dg, excl)]
+    for i in range(1, S):
+        xi = x + h * sum(float(A[i, j]) * ks[j] for j in range(i) if A[i, j] != 0)
+        k, dg = rhs(th + float(c[i]) * h, xi, on, P)
+        ks.append(k)
+        if i in sampled:
+            diags.append(_node_diag(xi, dg, excl))
+    xn = x + h * sum(float(b[j]) * ks[j] for j in range(S) if b[j] != 0)
+    return ca.Function("zd_rk8", [x, th, h, on, excl, P], [xn, _fold(ca.horzcat(*diags))])
+
+
+METHODS = {"rk4": rk4_function, "rk8": rk8_function}  # fixed-step methods of the reduced map
+STAGES = {"rk4": 4, "rk8": 12}  # right-hand-side evaluations per step of each
+
+
+def step_function(chain: Chain, M: int, n1: int, n2: int, method: str = "rk4") -> ca.Function:
+    """One step of the zero dynamics from theta+ to theta- by ``method`` (n1 + n2 fixed steps,
+    looped in C).
 
     Inputs: x0 = (q1', theta', 0, 0) just after impact, P (path parameters).
     Outputs: x at theta- and the folded diagnostics (DIAG_NAMES but the last).
     """
     rhs = zd_rhs_function(chain, M)
-    rk = rk4_function(rhs, M)
+    rk = METHODS[method](rhs, M)
     x0 = ca.MX.sym("x0", 4)
     P = ca.MX.sym("P", n_path_params(M))
     na = 7 * (M + 1)
@@ -127,7 +156,7 @@ def step_function(chain: Chain, M: int, n1: int, n2: int) -> ca.Function:
     return ca.Function("zd_step", [x0, P], [x, _fold(ca.horzcat(*ds))])
 
 
-def stride_function(chain: Chain, M: int, n1: int, n2: int) -> ca.Function:
+def stride_function(chain: Chain, M: int, n1: int, n2: int, method: str = "rk4") -> ca.Function:
     """rho_p: pre-impact z -> next stride's pre-impact z, with per-step yaw change and duration.
 
     Gait inputs G = (alpha (7(M+1)), theta+, theta-, theta_c, qa+ (7), D (9x2), hs (7)); the
@@ -139,7 +168,7 @@ def stride_function(chain: Chain, M: int, n1: int, n2: int) -> ca.Function:
     """
     from .bezier import bezier
 
-    step = step_function(chain, M, n1, n2)
+    step = step_function(chain, M, n1, n2, method)
     na = 7 * (M + 1)
     ng = na + 3 + 7 + 18 + 7
     z = ca.MX.sym("z", 2)

@@ -50,10 +50,20 @@ class GaitLibrary:
     def fixed_points(self) -> np.ndarray:
         return np.array([r.z_star for r in self.reports])
 
-    def stride_maps(self, model: BipedModel | None = None, steps_per_step: int | None = None):
+    def stride_maps(self, model: BipedModel | None = None, steps_per_step: int | None = None,
+                    method: str = "rk4"):
+        """The primitives' StrideMaps.
+
+        Args:
+            model: the robot (default: the library's).
+            steps_per_step: fixed steps per step (default: the library's grid, with RK4).
+            method: the integrator ("rk4" or "rk8").
+        Returns:
+            list of StrideMap.
+        """
         model = model or BipedModel(self.robot)
         n = steps_per_step or self.steps_per_step
-        return [StrideMap(model, g, n) for g in self.gaits]
+        return [StrideMap(model, g, n, method=method) for g in self.gaits]
 
     def config(self) -> dict:
         return {"robot": self.robot.to_dict(), "robot_hash": self.robot_hash, "base": self.base.to_dict(), "names": list(self.names),
