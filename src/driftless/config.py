@@ -58,12 +58,13 @@ class DriftConfig(Section):
 @dataclass(frozen=True)
 class ExecConfig(Section):
     """Full-order execution: PD gains on the outputs (kp in 1/s^2, kd in 1/s), integrator
-    tolerances, the friction coefficient mu_s, and the CoM samples per phase for paths."""
+    tolerances (DOP853; the defaults give a stride within 6e-11 in z of an rtol 1e-12 run), the
+    friction coefficient mu_s, and the CoM samples per phase for paths."""
 
     kp: float = bounded(100.0, 0.0, 1e4)
     kd: float = bounded(20.0, 0.0, 1e3)
-    rtol: float = bounded(1e-9, 1e-13, 1e-3)
-    atol: float = bounded(1e-10, 1e-14, 1e-3)
+    rtol: float = bounded(5e-10, 1e-13, 1e-3)
+    atol: float = bounded(5e-11, 1e-14, 1e-3)
     friction: float = bounded(0.7, 0.0, 2.0, lo_open=True)
     samples_per_phase: int = bounded(8, 1, 1000)
 

@@ -120,3 +120,14 @@ def test_awaf_rejects_inconsistent_data(awaf):
     del missing["fits"][0]["s"]
     with pytest.raises(ConfigError, match="AWAF"):
         AWAF.from_dict(missing)
+
+
+def test_compiled_scalar_path_equals_the_numpy_path(awaf):
+    """The C Horner loop of the scalar path and its numpy fallback give the same actions."""
+    import dataclasses
+    plain = dataclasses.replace(awaf)  # a fresh instance, its cached evaluators not yet built
+    plain.__dict__["_compiled"] = None  # what a machine without a C compiler uses
+    assert awaf._compiled is not None
+    for z in states(20, seed=11):
+        for p in range(3):
+            assert np.allclose(awaf.action(p, z), plain.action(p, z), rtol=0, atol=1e-13)

@@ -21,6 +21,22 @@ from .polyfit import PolyFit, monomial_matrix
 FUNCTIONS = ("rho1", "rho2", "dq1", "l", "s")  # rho_p = (rho1, rho2): next (qdot1, thetadot)
 _SMALL = 8  # batches up to this size take the scalar path (numpy's per-call cost dominates there)
 
+# out[f] = sum_i u1^i sum_j u2^j T[f, n i + j], both sums by Horner's rule (the scalar AWAF path)
+_HORNER_C = """
+void awaf_horner(const double *T, int nf, int n, double u1, double u2, double *out) {
+    for (int f = 0; f < nf; f++) {
+        const double *t = T + (long)f * n * n;
+        double acc = 0.0;
+        for (int i = n - 1; i >= 0; i--) {
+            double row = 0.0;
+            for (int j = n - 1; j >= 0; j--) row = row * u2 + t[(long)i * n + j];
+            acc = acc * u1 + row;
+        }
+        out[f] = acc;
+    }
+}
+"""
+
 
 def _states(Z) -> np.ndarray:
     Z = np.asarray(Z, dtype=float)
@@ -158,31 +174,62 @@ class AWAF:
 
     @cached_property
     def _tensors(self) -> tuple:
-        """Per primitive, the 5 fits in monomial form stacked as T[(k, i), j] for u1^i u2^j."""
+        """Per primitive, the 5 fits in monomial form as T[k, (d + 1) i + j] for u1^i u2^j, and
+        the exponents 0..d."""
         out = []
         for fits in self.fits:
             d = max(f.degree for f in fits)
             T = np.zeros((len(fits), d + 1, d + 1))
             for k, f in enumerate(fits):
                 T[k, : f.degree + 1, : f.degree + 1] = monomial_matrix(f.basis, f.degree, f.coefficients)
-            out.append((T.reshape(-1, d + 1).copy(), np.arange(d + 1)))
+            out.append((np.ascontiguousarray(T.reshape(len(fits), -1)), np.arange(d + 1, dtype=float)))
+        return tuple(out)
+
+    @cached_property
+    def _frame(self) -> tuple[float, float, float, float]:
+        """(c1, c2, 1 / R, 1 + TOL) of the box, as floats for the scalar path."""
+        (c1, c2), r = self.box.center, self.box.radius
+        return float(c1), float(c2), 1.0 / float(r), 1.0 + TOL
+
+    @cached_property
+    def _compiled(self) -> tuple | None:
+        """Per primitive, a ctypes call that evaluates its 5 fits at (u1, u2) into a buffer (the
+        C Horner loop of ``_HORNER_C``), or None without a C compiler."""
+        from ..control.codegen import compile_c
+        lib = compile_c("awaf_horner", _HORNER_C)
+        if lib is None:
+            return None
+        import ctypes
+        fn = lib.awaf_horner
+        fn.argtypes = [ctypes.c_void_p, ctypes.c_int, ctypes.c_int, ctypes.c_double, ctypes.c_double, ctypes.c_void_p]
+        fn.restype = None
+        out = []
+        for T, k in self._tensors:
+            buf = np.zeros(len(T))
+            out.append((fn, T.ctypes.data, len(T), len(k), buf, buf.ctypes.data))
         return tuple(out)
 
     def _scalar(self, p: int, z1: float, z2: float):
-        """The 5 values at one state of B_R, or None outside it (primitive index p already checked)."""
-        (c1, c2), r = self.box.center, self.box.radius
-        u1, u2 = (z1 - c1) / r, (z2 - c2) / r
-        if abs(u1) > 1.0 + TOL or abs(u2) > 1.0 + TOL:
+        """The 5 values at one state of B_R, or None outside it (primitive index p already checked):
+        compiled Horner (about 2 us), else numpy (one power call, an outer product, a product)."""
+        c1, c2, inv_r, edge = self._frame
+        u1, u2 = (float(z1) - c1) * inv_r, (float(z2) - c2) * inv_r
+        if abs(u1) > edge or abs(u2) > edge:
             return None
+        if self._compiled is not None:
+            fn, T, nf, n, buf, out = self._compiled[p]
+            fn(T, nf, n, u1, u2, out)
+            return buf.tolist()
         T, k = self._tensors[p]
-        return np.dot(np.dot(T, u2 ** k).reshape(len(FUNCTIONS), -1), u1 ** k)
+        P = np.power(((u1,), (u2,)), k)
+        return (T @ (P[0][:, None] * P[1]).ravel()).tolist()
 
     def action(self, p: int, z) -> tuple[float, float, float, float, float]:
         """(z1_next, z2_next, dq1, l, s) at one state z (fast scalar path); DomainError outside B_R."""
         v = self._scalar(_primitive(p, self.primitives), z[0], z[1])
         if v is None:
             raise self.box.domain_error(z)
-        return tuple(v.tolist())
+        return tuple(v)
 
     def batch(self, p: int, Z) -> ArcBatch:
         """AWAF (18) at states Z; states outside B_R get ok = False and NaN values.

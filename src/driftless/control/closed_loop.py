@@ -1,4 +1,5 @@
-"""The full-order closed loop (1) under u*_p, compiled: x = (q, qd) -> (xd, ground force, u, y).
+"""The full-order closed loop (1) under u*_p, compiled: x = (q, qd) -> (xd, ground force, u, y,
+swing toe), with one DOP853 step of it (``dop853.py``).
 
 The same CasADi RNEA as the zero dynamics gives M(q) (its Jacobian in qdd) and h(q, qd); the
 IO-linearising law of ``hzd.py`` is then formed symbolically and the whole right-hand side compiled
@@ -29,7 +30,7 @@ def closed_loop_function(model: BipedModel, M: int) -> ca.Function:
     thd = ca.dot(ca.DM(THETA_GRAD), qd)
     h, h1, h2 = path_terms(th, alpha, th_p, th_m, th_c, y0, dy0, hs, hc_on)
     acc = ca.SX.sym("acc", 9)
-    tau, F, _ = rnea(model.chain, q, qd, acc)
+    tau, F, toe = rnea(model.chain, q, qd, acc)
     Mm = ca.jacobian(tau, acc)
     hv = ca.substitute(tau, acc, ca.DM.zeros(9))
     JF = ca.jacobian(F, acc)
@@ -42,12 +43,22 @@ def closed_loop_function(model: BipedModel, M: int) -> ca.Function:
     u = ca.solve(A, H @ X[:, 7] + h2 * thd**2 - kp * y - kd * yd)
     qdd = X[:, :7] @ u - X[:, 7]
     grf = JF @ qdd + F0
-    return ca.Function("closed_loop", [x, P, hc_on, kp, kd], [ca.vertcat(qd, qdd), grf, u, y])
+    return ca.Function("closed_loop", [x, P, hc_on, kp, kd], [ca.vertcat(qd, qdd), grf, u, y, toe])
 
 
-def compiled_closed_loop(model: BipedModel, M: int) -> ca.Function:
+def compiled_closed_loop(model: BipedModel, M: int) -> dict[str, ca.Function]:
+    """The compiled closed loop and its DOP853 step (``dop853.step_function``), in one library.
+
+    Args:
+        model: the robot.
+        M: the Bezier degree.
+    Returns:
+        dict with "closed_loop" (x, P, hc_on, kp, kd) -> (xd, grf, u, y, swing toe) and
+        "dop853_step".
+    """
+    from .dop853 import step_function
     key = (model.params_hash, M)
     if key not in _COMPILED:
         f = closed_loop_function(model, M)
-        _COMPILED[key] = compile_functions(f"closed_loop_{model.params_hash}_d{M}", [f])["closed_loop"]
+        _COMPILED[key] = compile_functions(f"closed_loop_{model.params_hash}_d{M}", [f, step_function(f)])
     return _COMPILED[key]

@@ -121,8 +121,8 @@ def compile_functions(name: str, functions: list[ca.Function], flags=None) -> di
     Raises:
         DriftlessError: the compiler failed.
     """
-    cc = shutil.which(os.environ.get("CC", "gcc")) or shutil.which("cc")
-    if cc is None or os.environ.get("DRIFTLESS_NO_COMPILE"):
+    cc = _compiler()
+    if cc is None:
         return {f.name(): f for f in functions}
     with tempfile.TemporaryDirectory() as tmp:
         gen = ca.CodeGenerator(f"{name}.c", {"with_header": False})
@@ -130,6 +130,19 @@ def compile_functions(name: str, functions: list[ca.Function], flags=None) -> di
             gen.add(f)
         gen.generate(tmp + os.sep)
         src = Path(tmp, f"{name}.c").read_text()
+    lib = _library(cc, name, src, flags)
+    return {f.name(): ca.external(f.name(), str(lib)) for f in functions}
+
+
+def _compiler() -> str | None:
+    """The C compiler ($CC, gcc or cc), or None (none found, or $DRIFTLESS_NO_COMPILE set)."""
+    if os.environ.get("DRIFTLESS_NO_COMPILE"):
+        return None
+    return shutil.which(os.environ.get("CC", "gcc")) or shutil.which("cc")
+
+
+def _library(cc: str, name: str, src: str, flags=None) -> Path:
+    """The cached, verified shared library of C source ``src``, built if missing or damaged."""
     flags = default_flags(cc) if flags is None else tuple(flags)
     cpu = cpu_identity() if "-march=native" in flags else ""
     key = hashlib.sha256((src + " ".join(flags) + ca.__version__ + cpu).encode()).hexdigest()[:16]
@@ -139,7 +152,23 @@ def compile_functions(name: str, functions: list[ca.Function], flags=None) -> di
             print(f"driftless: compiled library {lib.name} in the cache is damaged or unverified; rebuilding it",
                   file=sys.stderr)
         _build(cc, flags, src, lib)
-    return {f.name(): ca.external(f.name(), str(lib)) for f in functions}
+    return lib
+
+
+def compile_c(name: str, src: str):
+    """Compile hand-written C source to a cached, verified shared library and load it with ctypes.
+
+    Args:
+        name: the library's base name.
+        src: the C source.
+    Returns:
+        ctypes.CDLL, or None without a C compiler (the caller falls back to numpy).
+    Raises:
+        DriftlessError: the compiler failed.
+    """
+    import ctypes
+    cc = _compiler()
+    return None if cc is None else ctypes.CDLL(str(_library(cc, name, src)))
 
 
 class FastCall:

@@ -20,7 +20,7 @@ from ..model.mirror import S_MIRROR
 from ..model.robot import BipedModel
 from ..model.simulate import pinocchio_dynamics, simulate_phase
 from .gait import GaitParams
-from .hzd import IOLinearizingController, StepOutputs, compiled_dynamics, theta_of
+from .hzd import IOLinearizingController, StepOutputs, theta_of
 from .surface import Surface, build_surface, to_heading_frame
 
 if TYPE_CHECKING:
@@ -93,7 +93,7 @@ class FullOrderModel:
     """Closed-loop full-order simulation of strides for a set of gait primitives."""
 
     def __init__(self, model: BipedModel, kp: float = 100.0, kd: float = 20.0, friction: float = 0.7,
-                 rtol: float = 1e-9, atol: float = 1e-10, n_samples: int = 0, backend: str = "compiled"):
+                 rtol: float = 5e-10, atol: float = 5e-11, n_samples: int = 0, backend: str = "compiled"):
         if backend not in ("compiled", "pinocchio"):
             raise ValueError("backend must be 'compiled' or 'pinocchio'")
         self.backend = backend
@@ -137,23 +137,28 @@ class FullOrderModel:
 
     def _step(self, gait, surf, q, qd, frame, sign, t0, records, k):
         out = StepOutputs.after_impact(gait, surf, q, qd, sign)
-        if self.backend == "pinocchio":
-            dyn1 = dyn2 = pinocchio_dynamics(self.model, IOLinearizingController(out, self.kp, self.kd))
-        else:
-            dyn1 = compiled_dynamics(self.model, out, 1.0, self.kp, self.kd)
-            dyn2 = compiled_dynamics(self.model, out, 0.0, self.kp, self.kd)
-        half = 0.5 * (surf.theta_plus + surf.theta_minus)
         common = dict(friction=self.friction, rtol=self.rtol, atol=self.atol, n_samples=self.n_samples,
                       step_index=k)
-        r1 = simulate_phase(self.model, q, qd, dyn1, t0, stop=lambda qq: theta_of(qq) - out.theta_c,
-                            touchdown_ok=lambda qq: False, **common)
-        r2 = simulate_phase(self.model, r1.q_end, r1.qd_end, dyn2, r1.t_end,
-                            touchdown_ok=lambda qq: theta_of(qq) > half, **common)
+        if self.backend == "pinocchio":
+            dyn = pinocchio_dynamics(self.model, IOLinearizingController(out, self.kp, self.kd))
+            phases = [dict(dynamics=dyn), dict(dynamics=dyn)]
+        else:
+            from .closed_loop import compiled_closed_loop
+            from .dop853 import Stepper
+            fns = compiled_closed_loop(self.model, gait.degree)
+            P = out.path_params()
+            phases = [dict(dynamics=None, stepper=Stepper(fns, P, on, self.kp, self.kd, self.friction, self.rtol,
+                                                          self.atol)) for on in (1.0, 0.0)]
+        half = 0.5 * (surf.theta_plus + surf.theta_minus)
+        r1 = simulate_phase(self.model, q, qd, t0=t0, stop=lambda qq: theta_of(qq) - out.theta_c,
+                            touchdown_ok=lambda qq: False, **common, **phases[0])
+        r2 = simulate_phase(self.model, r1.q_end, r1.qd_end, t0=r1.t_end,
+                            touchdown_ok=lambda qq: theta_of(qq) > half, **common, **phases[1])
         ymax = 0.0
         for r in (r1, r2):
             records.append((frame, r))
-            for qq, vv in zip(r.q, r.qd):
-                ymax = max(ymax, float(np.max(np.abs(out.output(qq, vv)[0]))))
+            ys = r.y if r.y is not None else [out.output(qq, vv)[0] for qq, vv in zip(r.q, r.qd)]
+            ymax = max(ymax, float(np.max(np.abs(ys))))
         return r2, ymax
 
     def stride(self, gait: GaitParams, state: WalkState) -> StrideOutcome:

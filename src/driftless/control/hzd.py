@@ -88,16 +88,3 @@ class IOLinearizingController:
         A = H @ Minv_B[:, :7]
         rhs = H @ Minv_B[:, 7] + h2 * thd**2 - self.kp * y - self.kd * yd
         return np.linalg.solve(A, rhs)
-
-
-def compiled_dynamics(model, outputs: StepOutputs, hc_on: float, kp: float = 0.0, kd: float = 0.0):
-    """The same closed loop as IOLinearizingController, compiled (``closed_loop.py``)."""
-    from .closed_loop import compiled_closed_loop
-    from .codegen import FastCall
-    f = FastCall(compiled_closed_loop(model, outputs.gait.degree))
-    P = outputs.path_params()
-
-    def dyn(x):
-        xd, grf, u, _ = f(x, P, hc_on, kp, kd)
-        return xd[9:].copy(), u.copy(), grf.copy()
-    return dyn

@@ -39,6 +39,7 @@ class StepRecord:
     qd_end: np.ndarray
     touchdown: bool  # True: ended by swing-toe touchdown; False: by ``stop`` (phase switch)
     impact: ImpactResult | None
+    y: np.ndarray | None = None  # (n, 7) outputs y of (6) at the samples, where the integrator gives them
 
 
 def pinocchio_dynamics(model: BipedModel, control: Control) -> Dynamics:
@@ -58,10 +59,63 @@ def simulate_phase(model: BipedModel, q0, qd0, dynamics: Dynamics, t0: float = 0
                    stop: Callable[[np.ndarray], float] | None = None,
                    touchdown_ok: Callable[[np.ndarray], bool] | None = None,
                    friction: float = 0.7, rtol: float = 1e-10, atol: float = 1e-11,
-                   n_samples: int = 0, step_index: int | None = None) -> StepRecord:
-    """Integrate the closed loop ``dynamics`` from (q0, qd0) until touchdown (then apply Delta) or
-    until ``stop(q)`` rises through 0 (a phase switch, e.g. where h_c ends). ``touchdown_ok(q)``
-    guards the touchdown. ``dynamics`` comes from ``pinocchio_dynamics`` or a compiled closed loop."""
+                   n_samples: int = 0, step_index: int | None = None, stepper=None) -> StepRecord:
+    """Integrate the closed loop from (q0, qd0) until touchdown (then apply Delta) or until
+    ``stop(q)`` rises through 0 (a phase switch, e.g. where h_c ends). ``touchdown_ok(q)`` guards
+    the touchdown.
+
+    Args:
+        model: the robot.
+        q0, qd0: the start state.
+        dynamics: the closed loop (``pinocchio_dynamics``), integrated by SciPy's DOP853; unused
+            with a ``stepper``.
+        t0, t_max: start time and the longest phase (s).
+        stop, touchdown_ok: the phase switch and the touchdown guard.
+        friction: mu_s; rtol, atol: tolerances; n_samples: samples to record (0: the steps).
+        step_index: for messages.
+        stepper: a ``control.dop853.Stepper`` (the same method with compiled steps), or None.
+    Returns:
+        StepRecord.
+    Raises:
+        GaitFailure: a fall or an integration failure, named.
+    """
+    x0 = np.concatenate([q0, qd0])
+    if stepper is not None:
+        r = stepper.integrate(x0, t0, t_max, stop, n_samples, MAX_EVALUATIONS, step_index)
+        hit = r.hit[:3] + r.hit[3:4] * (stop is not None)
+        t_end, x_end, ts, xs, us, gs, ys = r.t_end, r.x_end, r.t, r.x, r.u, r.grf, r.y
+    else:
+        hit, t_end, x_end, ts, xs, us, gs = _integrate(model, x0, dynamics, t0, t_max, stop, friction, rtol, atol,
+                                                       n_samples, step_index)
+        ys = None
+    if not any(hit):
+        raise GaitFailure("no_impact", f"no touchdown within {t_max} s", step=step_index, at=t_end)
+    if hit[1]:
+        raise GaitFailure("normal_force", f"stance normal force reached 0 at t = {t_end:.4f} s",
+                          step=step_index, at=t_end)
+    if hit[2]:
+        raise GaitFailure("friction", f"friction ratio exceeded {friction} at t = {t_end:.4f} s",
+                          step=step_index, at=t_end)
+    q_end, qd_end = x_end[:9], x_end[9:]
+    imp = None
+    if hit[0]:
+        if touchdown_ok is not None and not touchdown_ok(q_end):
+            raise GaitFailure("clearance", f"swing toe touched the ground early at t = {t_end:.4f} s",
+                              step=step_index, at=t_end)
+        imp = impact(model, q_end, qd_end)
+        F = imp.impulse
+        if F[2] <= 0 or np.hypot(F[0], F[1]) > friction * F[2]:
+            raise GaitFailure("impact_friction", f"impact impulse {F} outside the friction cone "
+                              f"(mu = {friction})", step=step_index, at=t_end)
+        if imp.old_toe_velocity[2] < -1e-9:
+            raise GaitFailure("liftoff", "old stance toe pushed into the ground at impact",
+                              step=step_index, at=t_end)
+    return StepRecord(np.asarray(ts), np.asarray(xs)[:, :9], np.asarray(xs)[:, 9:], np.asarray(us), np.asarray(gs),
+                      float(t_end), q_end, qd_end, bool(hit[0]), imp, None if ys is None else np.asarray(ys))
+
+
+def _integrate(model, x0, dynamics, t0, t_max, stop, friction, rtol, atol, n_samples, step_index):
+    """SciPy's DOP853 on ``dynamics`` with the phase's events: (hit, t_end, x_end, t, x, u, grf)."""
     last = {}
 
     def terms(x):  # events and the right-hand side often ask at the same state
@@ -101,42 +155,16 @@ def simulate_phase(model: BipedModel, q0, qd0, dynamics: Dynamics, t0: float = 0
             return stop(x[:9])
         stop_ev.terminal, stop_ev.direction = True, 1
         events.append(stop_ev)
-    x0 = np.concatenate([q0, qd0])
     sol = solve_ivp(f, (t0, t0 + t_max), x0, method="DOP853", rtol=rtol, atol=atol, events=events,
                     dense_output=n_samples > 0)
     if sol.status == -1:
         raise GaitFailure("integration", f"integrator failed: {sol.message}", step=step_index, at=sol.t[-1])
     hit = [len(e) > 0 for e in sol.t_events]
-    if not any(hit):
-        raise GaitFailure("no_impact", f"no touchdown within {t_max} s", step=step_index, at=sol.t[-1])
-    t_end = sol.t[-1]
-    x_end = sol.y[:, -1]
-    if hit[1]:
-        raise GaitFailure("normal_force", f"stance normal force reached 0 at t = {t_end:.4f} s",
-                          step=step_index, at=t_end)
-    if hit[2]:
-        raise GaitFailure("friction", f"friction ratio exceeded {friction} at t = {t_end:.4f} s",
-                          step=step_index, at=t_end)
-    ts = np.linspace(t0, t_end, n_samples) if n_samples > 0 else sol.t
+    ts = np.linspace(t0, sol.t[-1], n_samples) if n_samples > 0 else sol.t
     xs = sol.sol(ts).T if n_samples > 0 else sol.y.T
     us, gs = [], []
     for x in xs:
         _, u, g = terms(x)
         us.append(u)
         gs.append(g)
-    q_end, qd_end = x_end[:9], x_end[9:]
-    imp = None
-    if hit[0]:
-        if touchdown_ok is not None and not touchdown_ok(q_end):
-            raise GaitFailure("clearance", f"swing toe touched the ground early at t = {t_end:.4f} s",
-                              step=step_index, at=t_end)
-        imp = impact(model, q_end, qd_end)
-        F = imp.impulse
-        if F[2] <= 0 or np.hypot(F[0], F[1]) > friction * F[2]:
-            raise GaitFailure("impact_friction", f"impact impulse {F} outside the friction cone "
-                              f"(mu = {friction})", step=step_index, at=t_end)
-        if imp.old_toe_velocity[2] < -1e-9:
-            raise GaitFailure("liftoff", "old stance toe pushed into the ground at impact",
-                              step=step_index, at=t_end)
-    return StepRecord(ts, xs[:, :9], xs[:, 9:], np.array(us), np.array(gs), float(t_end), q_end, qd_end,
-                      bool(hit[0]), imp)
+    return hit, sol.t[-1], sol.y[:, -1], ts, xs, np.array(us), np.array(gs)
