@@ -64,11 +64,11 @@ def bench_strides():
     out["reduced_stride_checked_default_us"] = 1e6 * timeit(lambda: sm.evaluate(z), 5, 300)
     fo12 = FullOrderModel(pipe.model, rtol=1e-12, atol=1e-13)
     st = fo12.initial_state(g, z)
-    z_ref = fo12.stride(g, st).z
+    z_ref = fo12.stride(g, st).z_next
     for rtol in (1e-8, 1e-9, 1e-10):
         fo = FullOrderModel(pipe.model, rtol=rtol, atol=rtol / 10)
         out[f"full_order_stride_rtol{rtol:.0e}_ms"] = 1e3 * timeit(lambda: fo.stride(g, st), 5, 1)
-        out[f"full_order_stride_rtol{rtol:.0e}_error"] = float(np.max(np.abs(fo.stride(g, st).z - z_ref)))
+        out[f"full_order_stride_rtol{rtol:.0e}_error"] = float(np.max(np.abs(fo.stride(g, st).z_next - z_ref)))
     return out
 
 

@@ -96,6 +96,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true")
     _common(p)
 
+    p = sub.add_parser("push", help="push test: impulses on the pelvis at K phases of a step and in D "
+                       "directions, then walks of --strides strides (full-order model)")
+    p.add_argument("--primitive", required=True, help="the primitive's name, e.g. R1")
+    p.add_argument("--impulse-ns", type=float, required=True, help="the impulse (N s)")
+    p.add_argument("--phases", type=int, default=8)
+    p.add_argument("--directions", type=int, default=8)
+    p.add_argument("--strides", type=int, default=10, help="strides walked after the pushed one")
+    p.add_argument("--json", action="store_true")
+    _engine_options(p)
+    _common(p)
+
     p = sub.add_parser("reproduce", help="run every stage and write the report")
     p.add_argument("--out", required=True)
     p.add_argument("--env", default=None, help="environment for the planning figure (default fig5)")

@@ -239,6 +239,30 @@ def cmd_animate(args) -> int:
 
 
 @with_engine
+def cmd_push(args) -> int:
+    from .errors import ConfigError
+    from .experiments.push import push_study
+    pipe = _pipe(args)
+    lib = pipe.library
+    if args.primitive not in lib.names:
+        raise ConfigError(f"--primitive: expected one of {list(lib.names)}, got {args.primitive!r}", "primitive",
+                          args.primitive)
+    p = list(lib.names).index(args.primitive)
+    res = push_study(pipe.cfg.robot, lib.gaits[p], pipe.cfg.execute, pipe.fixed_points[p], args.primitive,
+                     args.impulse_ns, args.phases, args.directions, args.strides, pipe.engine, pipe.progress)
+    s = res.summary()
+    falls = [{"direction_deg": t.direction_deg, "phase": t.phase, "failure": t.failure} for t in res.trials if t.fell]
+    worst = "none walked on" if s["worst_dz"] is None else f"worst |dz| after the pushed stride {s['worst_dz']:.3g} rad/s"
+    rec = "" if s["recovered_strides"] is None else (f"; back within 1e-3 of z* after {s['recovered_strides']:.1f} "
+                                                     f"strides on average ({s['not_recovered']} not within the walk)")
+    lines = [f"{args.primitive}, {args.impulse_ns:g} N s, {s['trials']} trials ({args.directions} directions x "
+             f"{args.phases} phases): {s['falls']} falls; {worst}{rec}"]
+    lines += [f"  fell: {f['direction_deg']:.0f} deg, phase {f['phase']:.3f}: {f['failure']}" for f in falls]
+    _emit(s | {"falls_at": falls}, args.json, "\n".join(lines))
+    return 0
+
+
+@with_engine
 def cmd_reproduce(args) -> int:
     from .planning import load_environment
     env = load_environment(args.env or _default_env())  # a bad file fails now, not after the stages

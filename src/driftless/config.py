@@ -59,7 +59,9 @@ class DriftConfig(Section):
 class ExecConfig(Section):
     """Full-order execution: PD gains on the outputs (kp in 1/s^2, kd in 1/s), integrator
     tolerances (DOP853; the defaults give a stride within 6e-11 in z of an rtol 1e-12 run), the
-    friction coefficient mu_s, and the CoM samples per phase for paths."""
+    friction coefficient mu_s, the CoM samples per phase for paths, and the least progress in
+    theta (fraction of the step) at which a swing-toe touchdown is an impact (a shorter step), not
+    a fall."""
 
     kp: float = bounded(100.0, 0.0, 1e4)
     kd: float = bounded(20.0, 0.0, 1e3)
@@ -67,6 +69,7 @@ class ExecConfig(Section):
     atol: float = bounded(5e-11, 1e-14, 1e-3)
     friction: float = bounded(0.7, 0.0, 2.0, lo_open=True)
     samples_per_phase: int = bounded(8, 1, 1000)
+    min_touchdown_progress: float = bounded(0.5, 0.0, 1.0)  # a touchdown before this fraction of the step is a fall
 
 
 def _sections() -> dict[str, type]:

@@ -46,7 +46,7 @@ class Mesh:
         return np.array(self.box.center) + self.box.radius * np.column_stack([u1.ravel(), u2.ravel()])
 
 
-MESH_CHUNK = 16  # nodes per task: fixed by the mesh, never by the engine, so results never depend on it
+MESH_CHUNK = 128  # nodes per task (about 40 ms: well above a Dask task's ~3 ms overhead); fixed, never set by the engine
 
 
 def _picklable(obj) -> bool:

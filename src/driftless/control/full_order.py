@@ -89,17 +89,49 @@ class StrideOutcome:
         return np.array(pts).reshape(-1, 3)
 
 
+@dataclass(frozen=True)
+class Push:
+    """A horizontal impulse on the pelvis, applied as an instantaneous velocity jump through the
+    pinned mass matrix (the stance toe holds; the ground's reaction impulse is what the pin needs):
+    qd+ = qd- + M(q)^-1 J_pelvis(q)^T P.
+
+    step: the stride's step it acts in (0: the first, 1: the second); phase: where, as a fraction
+    of the step's theta range [theta+, theta-], in [0, 1); impulse: (P_x, P_y) in the world (N s).
+    """
+
+    step: int
+    phase: float
+    impulse: tuple[float, float]
+
+    def velocity_jump(self, model: BipedModel, q: np.ndarray, frame: "Frame") -> np.ndarray:
+        """The change of qd (model coordinates of the step's frame) the impulse causes."""
+        P = np.array([self.impulse[0], self.impulse[1], 0.0])
+        if frame.mirrored:
+            P = S_MIRROR @ P
+        J = model.frame_jacobian(q, "pelvis")[:3, 3:]
+        return np.linalg.solve(model.mass_matrix(q), J.T @ P)
+
+
 class FullOrderModel:
-    """Closed-loop full-order simulation of strides for a set of gait primitives."""
+    """Closed-loop full-order simulation of strides for a set of gait primitives.
+
+    A swing-toe touchdown is an impact when theta has covered at least ``min_touchdown_progress``
+    of the step's range [theta+, theta-] (earlier: a fall, "clearance"), the toe moves down into
+    the ground (else a fall, "scuff") and the impulse lies in the friction cone (else
+    "impact_friction"); an early touchdown is a shorter step, and the next step's h_c is matched to
+    the state it leaves.
+    """
 
     def __init__(self, model: BipedModel, kp: float = 100.0, kd: float = 20.0, friction: float = 0.7,
-                 rtol: float = 5e-10, atol: float = 5e-11, n_samples: int = 0, backend: str = "compiled"):
+                 rtol: float = 5e-10, atol: float = 5e-11, n_samples: int = 0, backend: str = "compiled",
+                 min_touchdown_progress: float = 0.5):
         if backend not in ("compiled", "pinocchio"):
             raise ValueError("backend must be 'compiled' or 'pinocchio'")
         self.backend = backend
         self.model = model
         self.kp, self.kd, self.friction = kp, kd, friction
         self.rtol, self.atol, self.n_samples = rtol, atol, n_samples
+        self.min_touchdown_progress = min_touchdown_progress
         self._surfaces: dict = {}
 
     @classmethod
@@ -114,7 +146,8 @@ class FullOrderModel:
             FullOrderModel.
         """
         n = config.samples_per_phase if n_samples is None else n_samples
-        return cls(model, config.kp, config.kd, config.friction, config.rtol, config.atol, n)
+        return cls(model, config.kp, config.kd, config.friction, config.rtol, config.atol, n,
+                   min_touchdown_progress=config.min_touchdown_progress)
 
     def surface(self, gait: GaitParams) -> Surface:
         key = id(gait)
@@ -135,7 +168,7 @@ class FullOrderModel:
         p = np.array([X, Y, 0.0]) - S_MIRROR @ np.array([c[0], c[1], 0.0])
         return WalkState(q, qd, Frame(p, True))
 
-    def _step(self, gait, surf, q, qd, frame, sign, t0, records, k):
+    def _step(self, gait, surf, q, qd, frame, sign, t0, records, k, push: Push | None = None):
         out = StepOutputs.after_impact(gait, surf, q, qd, sign)
         common = dict(friction=self.friction, rtol=self.rtol, atol=self.atol, n_samples=self.n_samples,
                       step_index=k)
@@ -149,20 +182,46 @@ class FullOrderModel:
             P = out.path_params()
             phases = [dict(dynamics=None, stepper=Stepper(fns, P, on, self.kp, self.kd, self.friction, self.rtol,
                                                           self.atol)) for on in (1.0, 0.0)]
-        half = 0.5 * (surf.theta_plus + surf.theta_minus)
-        r1 = simulate_phase(self.model, q, qd, t0=t0, stop=lambda qq: theta_of(qq) - out.theta_c,
-                            touchdown_ok=lambda qq: False, **common, **phases[0])
-        r2 = simulate_phase(self.model, r1.q_end, r1.qd_end, t0=r1.t_end,
-                            touchdown_ok=lambda qq: theta_of(qq) > half, **common, **phases[1])
-        ymax = 0.0
-        for r in (r1, r2):
+        th0, span = surf.theta_plus, surf.theta_minus - surf.theta_plus
+        earliest = th0 + self.min_touchdown_progress * span
+        # segments (phase, theta where it stops or None for touchdown): h_c acts until theta_c; a
+        # push splits the segment it falls in
+        segments = [(0, out.theta_c, False), (1, None, False)]
+        if push is not None:
+            th_p = th0 + push.phase * span
+            i = 0 if th_p <= out.theta_c else 1
+            segments.insert(i, (i, th_p, True))
+        ymax, t, r = 0.0, t0, None
+        for phase, th_stop, pushed in segments:
+            if th_stop is not None and theta_of(q) >= th_stop:  # a push exactly at theta_c: nothing to integrate
+                if pushed:
+                    qd = qd + push.velocity_jump(self.model, q, frame)
+                continue
+            stop = None if th_stop is None else (lambda qq, a=th_stop: theta_of(qq) - a)
+            r = simulate_phase(self.model, q, qd, t0=t, stop=stop, touchdown_ok=lambda qq: theta_of(qq) >= earliest,
+                               **common, **phases[phase])
             records.append((frame, r))
             ys = r.y if r.y is not None else [out.output(qq, vv)[0] for qq, vv in zip(r.q, r.qd)]
             ymax = max(ymax, float(np.max(np.abs(ys))))
-        return r2, ymax
+            q, qd, t = r.q_end, r.qd_end, r.t_end
+            if r.touchdown:
+                break
+            if pushed:
+                qd = qd + push.velocity_jump(self.model, q, frame)
+        return r, ymax
 
-    def stride(self, gait: GaitParams, state: WalkState) -> StrideOutcome:
-        """Impact, left step (+beta), impact, right step (-beta, mirrored coordinates)."""
+    def stride(self, gait: GaitParams, state: WalkState, push: Push | None = None) -> StrideOutcome:
+        """Impact, left step (+beta), impact, right step (-beta, mirrored coordinates).
+
+        Args:
+            gait: the primitive.
+            state: the pre-impact state that ends the previous stride.
+            push: an impulse during the stride, or None.
+        Returns:
+            StrideOutcome.
+        Raises:
+            GaitFailure: a fall, named.
+        """
         surf = self.surface(gait)
         m = self.model
         records: list = []
@@ -175,7 +234,8 @@ class FullOrderModel:
             q, qd = imp.q, imp.qd
             if heading_start is None:
                 heading_start = frame.yaw(m.heading(q))
-            r, y = self._step(gait, surf, q, qd, frame, sign, t, records, k)
+            r, y = self._step(gait, surf, q, qd, frame, sign, t, records, k,
+                              push if push is not None and push.step == k else None)
             ymax = max(ymax, y)
             q, qd, t = r.q_end, r.qd_end, r.t_end
         end = WalkState(q, qd, frame)

@@ -16,6 +16,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from ..errors import GaitFailure
+from .chain import THETA_GRAD
 from .impact import ImpactResult, impact
 from .robot import B_MATRIX, BipedModel
 
@@ -100,8 +101,12 @@ def simulate_phase(model: BipedModel, q0, qd0, dynamics: Dynamics, t0: float = 0
     imp = None
     if hit[0]:
         if touchdown_ok is not None and not touchdown_ok(q_end):
-            raise GaitFailure("clearance", f"swing toe touched the ground early at t = {t_end:.4f} s",
-                              step=step_index, at=t_end)
+            raise GaitFailure("clearance", f"swing toe touched the ground early (theta = "
+                              f"{float(THETA_GRAD @ q_end):.4f} rad) at t = {t_end:.4f} s", step=step_index, at=t_end)
+        vz = float(model.swing_toe_velocity(q_end, qd_end)[2])
+        if vz > -1e-6:
+            raise GaitFailure("scuff", f"swing toe grazed the ground (vertical speed {vz:.2g} m/s) at "
+                              f"t = {t_end:.4f} s", step=step_index, at=t_end)
         imp = impact(model, q_end, qd_end)
         F = imp.impulse
         if F[2] <= 0 or np.hypot(F[0], F[1]) > friction * F[2]:

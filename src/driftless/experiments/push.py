@@ -1,0 +1,120 @@
+"""The push test: a horizontal impulse on the pelvis at K phases of a step and in D directions,
+then 10 strides of the same primitive, on the full-order closed loop (``control.full_order.Push``).
+
+Directions are measured in the world from the robot's heading at the pushed stride's start
+(0 deg: forward, 90 deg: to its left, 180 deg: backward); phases are fractions k / K of the first
+step's theta range (0: just after the impact). Each trial starts on the primitive's orbit (its
+fixed point z*) and is one task of the sweep engine, so trials run anywhere with the same result.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import ConfigError, GaitFailure
+
+RECOVERED_TOL = 1e-3  # |z - z*| (rad/s) below which a pushed robot counts as back on its orbit
+
+
+@dataclass(frozen=True)
+class PushTrial:
+    """One pushed walk: where and how hard, whether it fell (and how), the change of z over the
+    pushed stride, and the strides until |z - z*| < RECOVERED_TOL (None: not within the walk)."""
+
+    direction_deg: float
+    phase: float
+    impulse_ns: float
+    fell: bool
+    failure: str
+    dz: float
+    recovered: int | None
+
+
+@dataclass(frozen=True)
+class PushResult:
+    """A push study of one primitive."""
+
+    primitive: str
+    impulse_ns: float
+    strides: int
+    trials: tuple[PushTrial, ...]
+
+    def summary(self) -> dict:
+        """``{"trials", "falls", "worst_dz", "recovered_strides"}`` and the study's settings:
+        worst_dz is the largest |z - z*| after the pushed stride among the walks that did not
+        fall (rad/s); recovered_strides the mean number of strides until |z - z*| < 1e-3 among
+        them (a walk that never gets there counts as its length, and is counted in
+        ``not_recovered``)."""
+        up = [t for t in self.trials if not t.fell]
+        rec = [self.strides if t.recovered is None else t.recovered for t in up]
+        return {"primitive": self.primitive, "impulse_ns": self.impulse_ns, "trials": len(self.trials),
+                "falls": len(self.trials) - len(up), "worst_dz": max((t.dz for t in up), default=None),
+                "recovered_strides": float(np.mean(rec)) if rec else None,
+                "not_recovered": sum(t.recovered is None for t in up)}
+
+
+def _push_task(robot, gait, exec_config, z_star, direction_deg: float, phase: float, impulse_ns: float,
+               strides: int) -> PushTrial:
+    """One trial (a sweep task): plain parameters in, the full-order model built per worker."""
+    from ..artifacts import content_hash
+    from ..control.full_order import FullOrderModel, Push
+    from ..model.robot import BipedModel
+    from ..sweep import memo
+    model = memo(("model", content_hash(robot.to_dict())), lambda: BipedModel(robot))
+    fo = memo(("full_order", content_hash(robot.to_dict()), repr(exec_config)),
+              lambda: FullOrderModel.from_config(model, exec_config, 0))
+    a = math.radians(direction_deg)
+    push = Push(0, phase, (impulse_ns * math.cos(a), impulse_ns * math.sin(a)))
+    z_star = np.asarray(z_star, float)
+    state = fo.initial_state(gait, z_star)
+    dz, recovered = 0.0, None
+    try:
+        for k in range(strides + 1):
+            out = fo.stride(gait, state, push if k == 0 else None)
+            state = out.state
+            err = float(np.linalg.norm(out.z_next - z_star))
+            if k == 0:
+                dz = err
+            if recovered is None and err < RECOVERED_TOL:
+                recovered = k + 1
+    except GaitFailure as exc:
+        return PushTrial(direction_deg, phase, impulse_ns, True, str(exc), dz, None)
+    return PushTrial(direction_deg, phase, impulse_ns, False, "", dz, recovered)
+
+
+def push_study(robot, gait, exec_config, z_star, primitive: str, impulse_ns: float, phases: int = 8,
+               directions: int = 8, strides: int = 10, engine=None, progress: bool = True) -> PushResult:
+    """Push primitive ``gait`` at ``phases`` phases and in ``directions`` directions.
+
+    Args:
+        robot: the RobotParams.
+        gait: the primitive's GaitParams.
+        exec_config: the ``ExecConfig`` of the closed loop (gains, tolerances, touchdown rule).
+        z_star: the primitive's fixed point (rad/s).
+        primitive: its name.
+        impulse_ns: the impulse (N s, >= 0).
+        phases, directions: K and D (>= 1 each).
+        strides: strides walked after the pushed one.
+        engine: where the trials run (``sweep.Engine``; default: this process).
+        progress: show a progress bar.
+    Returns:
+        PushResult.
+    Raises:
+        ConfigError: a bad count or impulse.
+    """
+    from ..sweep import Engine
+    for name, v, lo, hi in (("phases", phases, 1, 360), ("directions", directions, 1, 360), ("strides", strides, 1, 1000)):
+        if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= hi:
+            raise ConfigError(f"{name}: expected an integer in {lo}..{hi}, got {v!r}", name, v)
+    if isinstance(impulse_ns, bool) or not isinstance(impulse_ns, (int, float)) or not 0 <= impulse_ns <= 1000 \
+            or not math.isfinite(impulse_ns):
+        raise ConfigError(f"impulse_ns: expected a number of N s in 0..1000, got {impulse_ns!r}", "impulse_ns",
+                          impulse_ns)
+    tasks = [(360.0 * d / directions, k / phases) for d in range(directions) for k in range(phases)]
+    trials = (engine or Engine()).map(_push_task, [(d, ph, float(impulse_ns), strides) for d, ph in tasks],
+                                      shared=(robot, gait, exec_config, tuple(map(float, z_star))),
+                                      desc=f"push {primitive}", progress=progress, unit="trial")
+    return PushResult(primitive, float(impulse_ns), strides, tuple(trials))
