@@ -65,7 +65,7 @@ def bench_strides():
     fo12 = FullOrderModel(pipe.model, rtol=1e-12, atol=1e-13)
     st = fo12.initial_state(g, z)
     z_ref = fo12.stride(g, st).z_next
-    for rtol in (1e-8, 1e-9, 1e-10):
+    for rtol in (1e-8, 1e-9, 5e-10, 1e-10):  # 5e-10: the [execute] default
         fo = FullOrderModel(pipe.model, rtol=rtol, atol=rtol / 10)
         out[f"full_order_stride_rtol{rtol:.0e}_ms"] = 1e3 * timeit(lambda: fo.stride(g, st), 5, 1)
         out[f"full_order_stride_rtol{rtol:.0e}_error"] = float(np.max(np.abs(fo.stride(g, st).z_next - z_ref)))
@@ -133,6 +133,7 @@ def bench_sweeps():
     from driftless.arcs.box import Box
     from driftless.arcs.mesh import Mesh, sample_mesh
     from driftless.config import RunConfig
+    from driftless.experiments.push import push_study
     from driftless.gaits import optimize_library
     from driftless.model.robot import BipedModel
     from driftless.pipeline import Pipeline
@@ -154,6 +155,10 @@ def bench_sweeps():
         results[(tag, "drift")] = p.drift(DriftConfig(200, 100, 0)).to_dict()
         out[f"drift_200x100_{tag}_s"] = time.perf_counter() - t0
         t0 = time.perf_counter()
+        results[(tag, "push")] = push_study(p.cfg.robot, p.library.gaits[0], p.cfg.execute, p.fixed_points[0], "R1",
+                                            3.0, 8, 8, 10, engine, False).summary()
+        out[f"push_R1_3Ns_64_trials_{tag}_s"] = time.perf_counter() - t0
+        t0 = time.perf_counter()
         results[(tag, "gaits")] = optimize_library(BipedModel(), RunConfig.load().gaits, False, engine).config()
         out[f"gaits_default_{tag}_s"] = time.perf_counter() - t0
 
@@ -171,7 +176,7 @@ def bench_sweeps():
         for pr in reversed(procs):
             pr.terminate()
             pr.wait()
-    for key in ("mesh_20x20", "mesh_40x40", "drift_200x100", "gaits_default"):
+    for key in ("mesh_20x20", "mesh_40x40", "drift_200x100", "push_R1_3Ns_64_trials", "gaits_default"):
         out[f"{key}_speedup_local2"] = out[f"{key}_serial_s"] / out[f"{key}_local2_s"]
         out[f"{key}_speedup_tcp2"] = out[f"{key}_serial_s"] / out[f"{key}_tcp2_s"]
 
@@ -183,7 +188,7 @@ def bench_sweeps():
                        for x, y in zip(a.nodes + a.check, b.nodes + b.check))
         return a == b
     out["identical_results"] = all(same(results[("serial", k)], results[(t, k)]) for t in ("local2", "tcp2")
-                                   for k in ("mesh20", "mesh40", "drift", "gaits"))
+                                   for k in ("mesh20", "mesh40", "drift", "push", "gaits"))
     return out
 
 

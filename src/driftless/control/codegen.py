@@ -173,7 +173,9 @@ def compile_c(name: str, src: str):
 
 class FastCall:
     """Low-overhead calls of a CasADi function through preallocated numpy buffers (~5 us instead of
-    ~50-100 us per call from Python). Returns the output buffers themselves: copy to keep them."""
+    ~50-100 us per call from Python). Returns the output buffers themselves: copy to keep them.
+    A call with fewer inputs than the function has sets the first ones; the others keep the values
+    they were last given (constant parameters are set once)."""
 
     def __init__(self, f: ca.Function):
         import numpy as np

@@ -27,6 +27,7 @@ from ..errors import GaitFailure
 SAFETY, MIN_FACTOR, MAX_FACTOR = 0.9, 0.2, 10.0  # SciPy's step-size control
 ERROR_EXPONENT = -1.0 / 8.0  # -1 / (error estimator order 7 + 1)
 STAGES = 12  # right-hand-side evaluations per step (the 13th is the next step's first)
+EVENT_XTOL = 1e-12  # s: where an event is located (the state moves ~1 m/s: 1e-12 m)
 DIRECTIONS = (-1, -1, -1, 1)  # toe height falls, F_z falls, friction margin falls, theta passes theta_c
 
 
@@ -62,6 +63,19 @@ def step_function(closed_loop: ca.Function) -> ca.Function:
     return ca.Function("dop853_step", [x, f0, h, P, on, kp, kd, rtol, atol, mu], [xn, fn, err, events, grf, u, y])
 
 
+_CALLS: dict = {}
+
+
+def _fast_calls(functions: dict):
+    """One pair of FastCalls per compiled library, shared by its Steppers (used one at a time:
+    each loads its constants when it starts integrating)."""
+    key = id(functions["dop853_step"])
+    if key not in _CALLS:
+        from .codegen import FastCall
+        _CALLS[key] = (FastCall(functions["closed_loop"]), FastCall(functions["dop853_step"]))
+    return _CALLS[key]
+
+
 @dataclass
 class PhaseResult:
     """What one integrated phase gives ``model.simulate.simulate_phase`` (samples in rows)."""
@@ -88,23 +102,27 @@ class Stepper:
 
     def __init__(self, functions: dict, P, hc_on: float, kp: float, kd: float, friction: float,
                  rtol: float, atol: float):
-        from .codegen import FastCall
-        self._cl, self._st = FastCall(functions["closed_loop"]), FastCall(functions["dop853_step"])
+        self._cl, self._st = _fast_calls(functions)
         self.P, self.on, self.kp, self.kd = np.asarray(P, float), float(hc_on), float(kp), float(kd)
         self.friction, self.rtol, self.atol = friction, rtol, atol
         self.evaluations = 0
 
+    def _load(self):
+        """Put the constant inputs into the (shared) call buffers; each call then sets only (x, f0, h)."""
+        self._cl(np.zeros(18), self.P, self.on, self.kp, self.kd)
+        self._st(np.zeros(18), np.zeros(18), 0.0, self.P, self.on, self.kp, self.kd, self.rtol, self.atol,
+                 self.friction)
+
     def rhs(self, x):
         """(xd, grf, u, y, toe) at x, copied."""
         self.evaluations += 1
-        return [r.copy() for r in self._cl(x, self.P, self.on, self.kp, self.kd)]
+        return [r.copy() for r in self._cl(x)]
 
     def step(self, x, f0, h: float, stop):
         """(x_new, f_new, err, events, grf, u, y) of one step of length h, copied; the events
         with ``stop``'s value appended."""
         self.evaluations += STAGES
-        xn, fn, err, ev, grf, u, y = self._st(x, f0, h, self.P, self.on, self.kp, self.kd, self.rtol, self.atol,
-                                              self.friction)
+        xn, fn, err, ev, grf, u, y = self._st(x, f0, h)
         xn = xn.copy()
         ev = np.append(ev, stop(xn[:9])) if stop is not None else ev.copy()
         return xn, fn.copy(), float(err[0]), ev, grf.copy(), u.copy(), y.copy()
@@ -140,6 +158,7 @@ class Stepper:
         Raises:
             GaitFailure: the step size fell below its floor, or the evaluation budget ran out.
         """
+        self._load()
         t_bound = t0 + t_max
         t, x = t0, np.asarray(x0, float)
         f, grf, u, y, toe = self.rhs(x)
@@ -184,7 +203,7 @@ class Stepper:
             def value(i):
                 return lambda s: self._at(x, f, s, stop)[1][i]
             roots = {i: (h if gn[i] == 0 else 0.0 if g[i] == 0 else
-                         brentq(value(i), 0.0, h, xtol=1e-15, rtol=4 * np.finfo(float).eps))
+                         brentq(value(i), 0.0, h, xtol=EVENT_XTOL, rtol=4 * np.finfo(float).eps))
                      for i in np.flatnonzero(fired)}
             tau = min(roots.values())
             for i, r in roots.items():
