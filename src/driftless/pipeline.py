@@ -154,16 +154,18 @@ class Pipeline:
         return path.with_name(path.stem + ".failed.json")
 
     def optimize_library(self):
-        """Optimise a gait library for ``cfg.robot`` with ``cfg.gaits``. A failure is recorded in
-        the cache under these inputs and reported again, without rerunning, until the record is
-        deleted.
+        """Optimise a gait library for ``cfg.robot`` with ``cfg.gaits``; when M-bar of the optimum
+        reaches outside the certified domain (Theorem 1 fails), refine it with the fixed points
+        held closer (``gaits.refine_library``, up to ``[gaits] theorem1_refinements`` times). A
+        failure is recorded in the cache under these inputs and reported again, without
+        rerunning, until the record is deleted.
 
         Returns:
             GaitLibrary.
         Raises:
             DriftlessError: the optimisation failed now or earlier with these inputs.
         """
-        from .gaits import optimize_library
+        from .gaits import optimize_library, refine_library
         failed = self._failure_record()
         if failed.exists():
             try:
@@ -174,8 +176,17 @@ class Pipeline:
                 raise DriftlessError(f"{msg} (remembered from an earlier run with these inputs; delete "
                                      f"{failed} to try again)")
         t0 = time.perf_counter()
+        g = self.cfg.gaits
         try:
-            lib = optimize_library(self.model, self.cfg.gaits, self.progress, self.engine)
+            lib = optimize_library(self.model, g, self.progress, self.engine)
+            for k in range(1, g.theorem1_refinements + 1):
+                cert = Pipeline(self.cfg, lib, self.cache, False, self.notice, engine=self.engine).certificate
+                if cert.theorem1_holds or cert.mbar_in_domain:  # only M-bar outside D is what closer z* fix
+                    break
+                self.notice(f"driftless: {cert.premise_failure(list(lib.names))}; refining the optimum with the "
+                            f"fixed points closer (max_fixed_point_spread x {g.refine_spread_factor ** k:.3g}, "
+                            f"{k} of at most {g.theorem1_refinements})")
+                lib = refine_library(self.model, lib, g, g.refine_spread_factor ** k, self.progress, self.engine)
         except DriftlessError as exc:
             save_artifact(failed, "gait_failure", {"message": str(exc)}, self._stage_key("gait_library"),
                           make_parents=True)

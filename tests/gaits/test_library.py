@@ -202,3 +202,16 @@ def test_seeded_continuation_on_a_short_schedule_reproduces_itself():
     assert np.array_equal(a.base.alpha, b.base.alpha) and a.betas == b.betas and a.base.hs_aux == b.base.hs_aux
     assert a.robot == model.params and a.provenance["robot_stages"][-1]["robot"] == model.params.to_dict()
     assert a.provenance["targets"]["step_length_m"] == pytest.approx(0.34)
+
+
+def test_refinement_holds_the_fixed_points_closer(model):
+    """refine_library continues from a library with a tighter spread limit and says so."""
+    from driftless.gaits import refine_library
+    lib = load_library()
+    cfg = GaitOptConfig(rounds=(2,), recentre_every=5, extra_rounds=2)
+    spread = lambda zs: max(np.linalg.norm(a - b) for a in zs for b in zs)  # noqa: E731
+    factor = 0.95 * spread(lib.fixed_points) / cfg.max_fixed_point_spread  # 5 % closer than now
+    out = refine_library(model, lib, cfg, factor, progress=False)
+    assert out.provenance["refinements"][-1]["spread_factor"] == factor
+    assert out.provenance["targets"]["max_fixed_point_spread"] == pytest.approx(factor * cfg.max_fixed_point_spread)
+    assert spread(out.fixed_points) <= factor * cfg.max_fixed_point_spread + 1e-6 < spread(lib.fixed_points)

@@ -102,6 +102,11 @@ class Reproduction:
     timings: dict
 
 
+def _length(m: float) -> str:
+    """A distance in m as mm, or um below 0.01 mm, to 3 significant digits."""
+    return f"{m * 1e3:.3g} mm" if abs(m) >= 1e-5 else f"{m * 1e6:.3g} um"
+
+
 def write_report(r: Reproduction, out_dir: str | Path) -> Path:
     """Write out_dir/report.md, report.html and the figures (Figs. 3-5).
 
@@ -184,7 +189,7 @@ def write_report(r: Reproduction, out_dir: str | Path) -> Path:
             rows.append([name.upper(), "no plan", pl.iterations, pl.nodes, _f(pl.wall_s, 3), "-", "-", "-", "-"])
             continue
         rows.append([name.upper(), pl.strides, pl.iterations, pl.nodes, _f(pl.wall_s, 3),
-                     f"{ex.final_drift_m * 1e3:.3f} mm", f"{ex.max_drift_m * 1e3:.3f} mm",
+                     _length(ex.final_drift_m), _length(ex.max_drift_m),
                      ex.collision, ex.reached_goal and not ex.fell])
     rep.table(["actions", "strides", "iterations", "nodes", "plan wall [s]", "final drift (full order)",
                "max drift", "collision", "reached goal"], rows)

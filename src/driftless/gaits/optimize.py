@@ -66,6 +66,10 @@ class GaitOptConfig(Section):
         (``for_robot``), so the defaults give today's targets for today's robot.
     robot_step: for another robot, the optimisation continues from the shipped library in stages
         of at most this relative change of any robot parameter, each warm-started from the last.
+    theorem1_refinements, refine_spread_factor: when M-bar of the optimum is not inside the
+        certified domain (Theorem 1 fails), the optimisation continues from the optimum with
+        max_fixed_point_spread multiplied by refine_spread_factor, up to theorem1_refinements
+        times (``refine_library``; the pipeline checks the certificate).
     """
 
     names: tuple[str, ...] = ("R1", "R2", "R3")
@@ -93,6 +97,8 @@ class GaitOptConfig(Section):
     init_jitter: float = bounded(0.0, 0.0, 1.0)
     scale_to_robot: bool = True  # lengths and rates above are for the built-in robot: scale them
     robot_step: float = bounded(0.1, 0.005, 1.0)  # largest relative parameter change per stage
+    theorem1_refinements: int = bounded(3, 0, 20)  # re-optimisations with the fixed points closer
+    refine_spread_factor: float = bounded(0.8, 0.05, 1.0, hi_open=True)  # spread limit factor per refinement
 
     def for_robot(self, robot) -> "GaitOptConfig":
         """The targets for ``robot``: scaled from the built-in robot (``scale_to_robot``).
@@ -565,4 +571,36 @@ def optimize_library(model: BipedModel, cfg: GaitOptConfig, progress: bool = Tru
         template, z0, beta0 = base, np.array(zs[0]), _turning_beta(betas, beta0)
     prov = {"optimiser": "SLSQP in a re-centred box", "config": dataclass_dict(cfg), "targets": tcfg.targets(),
             "robot_stages": stages, "history": history}
+    return build_library(model, base, cfg.names, betas, zs[0], cfg.steps_per_step, prov)
+
+
+def refine_library(model: BipedModel, lib: GaitLibrary, cfg: GaitOptConfig, spread_factor: float,
+                   progress: bool = True, engine=None) -> GaitLibrary:
+    """Continue the optimisation from ``lib``'s optimum with the fixed points held closer together
+    (``max_fixed_point_spread`` times ``spread_factor``): what Theorem 1 asks for when M-bar
+    reaches outside the certified domain.
+
+    Args:
+        model: the robot of ``lib``.
+        lib: the library to refine.
+        cfg: the settings it was optimised with.
+        spread_factor: the factor (0 < f < 1) on the spread limit.
+        progress: show a progress bar.
+        engine: where the gradients' points are evaluated.
+    Returns:
+        GaitLibrary (its provenance records the refinement).
+    Raises:
+        DriftlessError: no feasible library with the tighter limit.
+    """
+    tight = dataclasses.replace(cfg, max_fixed_point_spread=cfg.max_fixed_point_spread * spread_factor)
+    tcfg = tight.for_robot(model.params)
+    base, betas, zs, hist = optimize_parameters(model, lib.base, tcfg, lib.fixed_points[0],
+                                                _turning_beta(lib.betas, 0.1), progress,
+                                                label=f"refinement for Theorem 1 (spread x {spread_factor:.3g})",
+                                                engine=engine)
+    prov = dict(lib.provenance)
+    prov["history"] = list(prov.get("history", [])) + hist
+    prov["refinements"] = list(prov.get("refinements", [])) + [{"spread_factor": spread_factor,
+                                                               "max_fixed_point_spread": tcfg.max_fixed_point_spread}]
+    prov["targets"] = tcfg.targets()
     return build_library(model, base, cfg.names, betas, zs[0], cfg.steps_per_step, prov)
