@@ -187,3 +187,12 @@ def test_gait_optimisation_on_two_workers_is_bit_identical(cluster):
     b = optimize_parameters(model, template, cfg, z0, beta0, progress=False, require_feasible=False, engine=cluster)
     assert np.array_equal(a[0].alpha, b[0].alpha) and a[1] == b[1] and a[2] == b[2] and a[3] == b[3]
     assert not np.array_equal(a[0].alpha[:, 1:], template.alpha[:, 1:])  # it did move
+
+
+def test_push_study_on_two_workers_is_bit_identical(cluster, pipe):
+    """Full-order trials (the kind of sweep the robustness study is made of) on the cluster."""
+    from driftless.experiments.push import push_study
+    args = (pipe.cfg.robot, pipe.library.gaits[1], pipe.cfg.execute, pipe.fixed_points[1], "R2", 1.5)
+    a = push_study(*args, phases=2, directions=3, strides=3, progress=False)
+    b = push_study(*args, phases=2, directions=3, strides=3, engine=cluster, progress=False)
+    assert a == b and a.summary() == b.summary()
