@@ -137,7 +137,7 @@ class Engine:
         Args:
             fn: a module-level function (workers import it by name).
             tasks: the per-task argument tuples.
-            shared: arguments common to every task (sent to each worker once).
+            shared: arguments common to every task (small plain data: sent with each task).
             desc: the progress bar's text.
             progress: show a progress bar.
             sizes: the units each task counts for in the bar (default 1 each).
@@ -166,9 +166,9 @@ class Engine:
         from distributed import as_completed
         from distributed.client import FutureCancelledError
         from distributed.scheduler import KilledWorker
-        try:
-            common = [self.client.scatter(a, broadcast=True, hash=False) for a in shared]
-            futures = [self.client.submit(fn, *common, *task, pure=False) for task in tasks]
+        try:  # the shared arguments go with every task (they are small); scattered data would die
+            # with the worker holding it, and the tasks that need it with them
+            futures = [self.client.submit(fn, *shared, *task, pure=False) for task in tasks]
         except (OSError, TimeoutError) as exc:
             raise DriftlessError(f"the Dask cluster could not take the tasks ({exc})") from None
         index = {f.key: i for i, f in enumerate(futures)}
