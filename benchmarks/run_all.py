@@ -129,7 +129,8 @@ def _localhost_cluster(n: int):
 
 def bench_sweeps():
     """Each sweep on 1 worker (in-process), a LocalCluster of 2, and 2 ``dask worker`` processes
-    on localhost, in one run; the clusters are warmed first (workers build their stride maps)."""
+    on localhost, in one run; the clusters are warmed first (workers build their stride maps and
+    closed loops); the fastest of 3 runs (2 for the drift study, 1 for the gait optimisation)."""
     from driftless.arcs.box import Box
     from driftless.arcs.mesh import Mesh, sample_mesh
     from driftless.config import RunConfig
@@ -146,18 +147,24 @@ def bench_sweeps():
     def sweeps(engine, tag):
         p = Pipeline(RunConfig.load(), progress=False, engine=engine)
         p.waf  # noqa: B018
-        sample_mesh(p.waf.batch, Mesh(box, 4), names, False, engine)  # warm the workers
+        sample_mesh(p.waf.batch, Mesh(box, 4), names, False, engine)  # warm the workers: stride maps,
+        push_study(p.cfg.robot, p.library.gaits[0], p.cfg.execute, p.fixed_points[0], "R1", 0.0, 2, 2, 1, engine,
+                   False)  # and the full-order closed loop
+
+        def best(key, fn, repeat=3):  # the fastest of a few runs: the 2 cores are shared with other load
+            times = []
+            for _ in range(repeat):
+                t0 = time.perf_counter()
+                results[(tag, key)] = fn()
+                times.append(time.perf_counter() - t0)
+            return min(times)
         for n in (20, 40):
-            t0 = time.perf_counter()
-            results[(tag, f"mesh{n}")] = sample_mesh(p.waf.batch, Mesh(box, n), names, False, engine)
-            out[f"mesh_{n}x{n}_{tag}_s"] = time.perf_counter() - t0
-        t0 = time.perf_counter()
-        results[(tag, "drift")] = p.drift(DriftConfig(200, 100, 0)).to_dict()
-        out[f"drift_200x100_{tag}_s"] = time.perf_counter() - t0
-        t0 = time.perf_counter()
-        results[(tag, "push")] = push_study(p.cfg.robot, p.library.gaits[0], p.cfg.execute, p.fixed_points[0], "R1",
-                                            3.0, 8, 8, 10, engine, False).summary()
-        out[f"push_R1_3Ns_64_trials_{tag}_s"] = time.perf_counter() - t0
+            out[f"mesh_{n}x{n}_{tag}_s"] = best(f"mesh{n}", lambda: sample_mesh(p.waf.batch, Mesh(box, n), names, False,
+                                                                                engine))
+        out[f"drift_200x100_{tag}_s"] = best("drift", lambda: p.drift(DriftConfig(200, 100, 0)).to_dict(), 2)
+        out[f"push_R1_3Ns_64_trials_{tag}_s"] = best("push", lambda: push_study(
+            p.cfg.robot, p.library.gaits[0], p.cfg.execute, p.fixed_points[0], "R1", 3.0, 8, 8, 10, engine,
+            False).summary())
         t0 = time.perf_counter()
         results[(tag, "gaits")] = optimize_library(BipedModel(), RunConfig.load().gaits, False, engine).config()
         out[f"gaits_default_{tag}_s"] = time.perf_counter() - t0

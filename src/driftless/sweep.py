@@ -168,7 +168,11 @@ class Engine:
         from distributed.scheduler import KilledWorker
         try:  # the shared arguments go with every task (they are small); scattered data would die
             # with the worker holding it, and the tasks that need it with them
-            futures = [self.client.submit(fn, *shared, *task, pure=False) for task in tasks]
+            rows = [(*shared, *task) for task in tasks]
+            if rows and rows[0]:  # one batched submission (a task costs ~2 ms this way, ~4 ms one by one)
+                futures = self.client.map(fn, *[list(col) for col in zip(*rows)], pure=False)
+            else:
+                futures = [self.client.submit(fn, *row, pure=False) for row in rows]
         except (OSError, TimeoutError) as exc:
             raise DriftlessError(f"the Dask cluster could not take the tasks ({exc})") from None
         index = {f.key: i for i, f in enumerate(futures)}
