@@ -196,3 +196,22 @@ def test_push_study_on_two_workers_is_bit_identical(cluster, pipe):
     a = push_study(*args, phases=2, directions=3, strides=3, progress=False)
     b = push_study(*args, phases=2, directions=3, strides=3, engine=cluster, progress=False)
     assert a == b and a.summary() == b.summary()
+
+
+def test_robustness_on_two_workers_is_bit_identical(cluster, pipe):
+    """Perturbed, pushed plants, replanning: the same trials whichever engine runs them."""
+    import dataclasses as dc
+    from driftless.experiments.robustness import robustness_study
+    from driftless.planning import load_environment
+    env = load_environment(ROOT / "environments" / "fig5.toml")
+    plan = pipe.plan(env, "awaf")
+    pc = pipe.cfg.planner
+    replan = (pipe.awaf, pipe.planning_environment(env), dc.replace(pc, dwell=max(pc.dwell, pipe.dwell)))
+    args = (pipe.cfg.robot, pipe.library.gaits, pipe.cfg.execute, plan, env, 2, 7)
+    kw = dict(mass_error=0.02, length_error=0.01, push_ns=1.0, push_every=12, policy="replan", replan=replan,
+              progress=False)
+    a = robustness_study(*args, **kw)
+    b = robustness_study(*args, engine=cluster, **kw)
+    assert a.trials == b.trials
+    assert {k: v for k, v in a.summary().items() if k != "wall_s"} == {k: v for k, v in b.summary().items()
+                                                                        if k != "wall_s"}

@@ -107,6 +107,22 @@ def build_parser() -> argparse.ArgumentParser:
     _engine_options(p)
     _common(p)
 
+    p = sub.add_parser("robustness", help="execute one plan on many perturbed, pushed plants (full-order model)")
+    p.add_argument("--env", required=True)
+    p.add_argument("--trials", type=int, required=True)
+    p.add_argument("--seed", type=int, required=True, help="the study's seed (trial i draws from (seed, i))")
+    p.add_argument("--actions", choices=["nwa", "waf", "awaf"], default="awaf")
+    p.add_argument("--mass-error", type=float, default=0.0, help="each body's mass times U[1-F, 1+F]")
+    p.add_argument("--length-error", type=float, default=0.0, help="each link length times U[1-F, 1+F]")
+    p.add_argument("--push-ns", type=float, default=0.0, help="impulse of each push on the pelvis (N s)")
+    p.add_argument("--push-every", type=int, default=8, help="a push every K-th stride")
+    p.add_argument("--policy", choices=["open-loop", "replan"], default="open-loop",
+                   help="open-loop: the plan's primitives whatever happens; replan: a stride-level supervisor "
+                   "replans from the measured state ([execute] replan_* thresholds)")
+    p.add_argument("--json", action="store_true")
+    _engine_options(p)
+    _common(p)
+
     p = sub.add_parser("reproduce", help="run every stage and write the report")
     p.add_argument("--out", required=True)
     p.add_argument("--env", default=None, help="environment for the planning figure (default fig5)")

@@ -263,6 +263,33 @@ def cmd_push(args) -> int:
 
 
 @with_engine
+def cmd_robustness(args) -> int:
+    from .experiments.robustness import robustness_study
+    from .planning import load_environment
+    env = load_environment(args.env)
+    pipe = _pipe(args)
+    _warn_theorem1(pipe)
+    plan = pipe.plan(env, args.actions)
+    if not plan.found:
+        raise DriftlessError(f"no {args.actions} plan found in {args.env} within {plan.iterations} iterations; "
+                             "nothing to execute")
+    replan = None
+    if args.policy == "replan":
+        pc = pipe.cfg.planner
+        replan = (pipe.awaf, pipe.planning_environment(env), dataclasses.replace(pc, dwell=max(pc.dwell, pipe.dwell)))
+    res = robustness_study(pipe.cfg.robot, pipe.library.gaits, pipe.cfg.execute, plan, env, args.trials, args.seed,
+                           args.mass_error, args.length_error, args.push_ns, args.push_every, args.policy,
+                           pipe.engine, pipe.progress, replan)
+    s = res.summary() | {"actions": args.actions}
+    e = s["final_error_m"]
+    err = "all fell" if e["mean"] is None else f"final error mean {e['mean'] * 1e3:.3g} mm, max {e['max'] * 1e3:.3g} mm"
+    _emit(s, args.json, f"{s['trials']} trials of a {s['strides']}-stride {args.actions} plan ({args.policy}): reached "
+          f"{s['reached']} ({100 * s['reach_rate']:.0f} %), collisions {s['collisions']}, falls {s['falls']}; {err}; "
+          f"{s['wall_s']:.1f} s")
+    return 0
+
+
+@with_engine
 def cmd_reproduce(args) -> int:
     from .planning import load_environment
     env = load_environment(args.env or _default_env())  # a bad file fails now, not after the stages

@@ -61,7 +61,9 @@ class ExecConfig(Section):
     tolerances (DOP853; the defaults give a stride within 6e-11 in z of an rtol 1e-12 run), the
     friction coefficient mu_s, the CoM samples per phase for paths, and the least progress in
     theta (fraction of the step) at which a swing-toe touchdown is an impact (a shorter step), not
-    a fall."""
+    a fall. The replanning supervisor (``experiments.robustness``) replans after a stride whose
+    measured CoM, heading or z is farther than replan_position_m, replan_heading_rad or replan_z
+    from the plan's prediction."""
 
     kp: float = bounded(100.0, 0.0, 1e4)
     kd: float = bounded(20.0, 0.0, 1e3)
@@ -70,6 +72,9 @@ class ExecConfig(Section):
     friction: float = bounded(0.7, 0.0, 2.0, lo_open=True)
     samples_per_phase: int = bounded(8, 1, 1000)
     min_touchdown_progress: float = bounded(0.5, 0.0, 1.0)  # a touchdown before this fraction of the step is a fall
+    replan_position_m: float = bounded(0.05, 0.0, 100.0, lo_open=True)  # supervisor: CoM off its prediction
+    replan_heading_rad: float = bounded(0.05, 0.0, 10.0, lo_open=True)  # supervisor: heading off its prediction
+    replan_z: float = bounded(0.02, 0.0, 10.0, lo_open=True)  # supervisor: |z - predicted z| (rad/s)
 
 
 def _sections() -> dict[str, type]:

@@ -131,3 +131,12 @@ def test_compiled_scalar_path_equals_the_numpy_path(awaf):
     for z in states(20, seed=11):
         for p in range(3):
             assert np.allclose(awaf.action(p, z), plain.action(p, z), rtol=0, atol=1e-13)
+
+
+def test_awaf_pickles_after_its_compiled_path_was_used(awaf):
+    """The ctypes evaluator is dropped on pickling and rebuilt on first use (for Dask workers)."""
+    import pickle
+    z = states(1, seed=2)[0]
+    before = awaf.action(0, z)
+    back = pickle.loads(pickle.dumps(awaf))
+    assert "_compiled" not in back.__dict__ and back.action(0, z) == before

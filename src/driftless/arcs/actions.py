@@ -191,6 +191,12 @@ class AWAF:
         (c1, c2), r = self.box.center, self.box.radius
         return float(c1), float(c2), 1.0 / float(r), 1.0 + TOL
 
+    def __getstate__(self):  # the compiled evaluator holds ctypes pointers: rebuilt after unpickling
+        return {k: v for k, v in self.__dict__.items() if k != "_compiled"}
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+
     @cached_property
     def _compiled(self) -> tuple | None:
         """Per primitive, a ctypes call that evaluates its 5 fits at (u1, u2) into a buffer (the

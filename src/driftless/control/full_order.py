@@ -124,11 +124,23 @@ class FullOrderModel:
 
     def __init__(self, model: BipedModel, kp: float = 100.0, kd: float = 20.0, friction: float = 0.7,
                  rtol: float = 5e-10, atol: float = 5e-11, n_samples: int = 0, backend: str = "compiled",
-                 min_touchdown_progress: float = 0.5):
+                 min_touchdown_progress: float = 0.5, controller: BipedModel | None = None):
+        """Args:
+            model: the robot simulated (the plant): its dynamics, impacts and kinematics.
+            kp, kd: PD gains on the outputs; friction: mu_s; rtol, atol: tolerances.
+            n_samples: samples recorded per phase (0: the integrator's steps).
+            backend: "compiled" (the compiled closed loop and DOP853 steps) or "pinocchio" (SciPy's
+                DOP853 on Pinocchio's dynamics, the reference).
+            min_touchdown_progress: see the class.
+            controller: the model the controller believes in (its gait surfaces and u*), when it
+                is not the plant; the plant then runs on Pinocchio's dynamics under the compiled
+                u* of ``controller``.
+        """
         if backend not in ("compiled", "pinocchio"):
             raise ValueError("backend must be 'compiled' or 'pinocchio'")
         self.backend = backend
         self.model = model
+        self.controller = controller if controller is not None and controller.params != model.params else None
         self.kp, self.kd, self.friction = kp, kd, friction
         self.rtol, self.atol, self.n_samples = rtol, atol, n_samples
         self.min_touchdown_progress = min_touchdown_progress
@@ -150,9 +162,10 @@ class FullOrderModel:
                    min_touchdown_progress=config.min_touchdown_progress)
 
     def surface(self, gait: GaitParams) -> Surface:
+        """The gait's surface S cap Z, as the controller knows it."""
         key = id(gait)
         if key not in self._surfaces:
-            self._surfaces[key] = (gait, build_surface(self.model, gait))
+            self._surfaces[key] = (gait, build_surface(self.controller or self.model, gait))
         return self._surfaces[key][1]
 
     def initial_state(self, gait: GaitParams, z: np.ndarray, pose=(0.0, 0.0, 0.0)) -> WalkState:
@@ -175,6 +188,9 @@ class FullOrderModel:
         if self.backend == "pinocchio":
             dyn = pinocchio_dynamics(self.model, IOLinearizingController(out, self.kp, self.kd))
             phases = [dict(dynamics=dyn), dict(dynamics=dyn)]
+        elif self.controller is not None:
+            phases = [dict(dynamics=pinocchio_dynamics(self.model, self._nominal_control(gait, out, on)))
+                      for on in (1.0, 0.0)]
         else:
             from .closed_loop import compiled_closed_loop
             from .dop853 import Stepper
@@ -209,6 +225,17 @@ class FullOrderModel:
             if pushed:
                 qd = qd + push.velocity_jump(self.model, q, frame)
         return r, ymax
+
+    def _nominal_control(self, gait, out, hc_on: float):
+        """u*(q, qd) of the controller's model (its compiled closed loop), whatever the plant's M, h."""
+        from .closed_loop import compiled_closed_loop
+        from .codegen import FastCall
+        f = FastCall(compiled_closed_loop(self.controller, gait.degree)["closed_loop"])
+        f(np.zeros(18), out.path_params(), hc_on, self.kp, self.kd)
+
+        def control(q, qd, M, h):
+            return f(np.concatenate([q, qd]))[2].copy()
+        return control
 
     def stride(self, gait: GaitParams, state: WalkState, push: Push | None = None) -> StrideOutcome:
         """Impact, left step (+beta), impact, right step (-beta, mirrored coordinates).
@@ -253,7 +280,7 @@ class FullOrderModel:
         return out
 
 
-def replay_full(fo: FullOrderModel, gaits: list[GaitParams], primitives, z0, pose0):
+def replay_full(fo: FullOrderModel, gaits: list[GaitParams], primitives, z0, pose0, pushes=None):
     """Run a primitive sequence on the full-order model from a plan's root node.
 
     Args:
@@ -262,13 +289,15 @@ def replay_full(fo: FullOrderModel, gaits: list[GaitParams], primitives, z0, pos
         primitives: the primitive index of each stride.
         z0: the reduced state (q1', theta') at the root (rad/s).
         pose0: the root pose (X [m], Y [m], Theta [rad]).
+        pushes: {stride index: Push}, or None.
     Yields:
         (stride index, primitive, StrideOutcome); a fall raises GaitFailure.
     """
     prims = [int(p) for p in primitives]
+    pushes = pushes or {}
     state = fo.initial_state(gaits[prims[0] if prims else 0], z0, tuple(pose0))
     for k, p in enumerate(prims):
-        o = fo.stride(gaits[p], state)
+        o = fo.stride(gaits[p], state, pushes.get(k))
         yield k, p, o
         state = o.state
 

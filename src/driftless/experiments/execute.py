@@ -50,21 +50,23 @@ class Execution:
                                  "z": self.z.tolist()}
 
 
-def execute_full(plan, env, fo: FullOrderModel, gaits) -> Execution:
+def execute_full(plan, env, fo: FullOrderModel, gaits, pushes=None) -> Execution:
     """Run a plan on the full-order closed loop and compare with its prediction (Fig. 5).
 
     Args:
         plan: the Plan.
         env: its Environment (collision and goal checks), or None.
-        fo: the full-order closed loop (``FullOrderModel.from_config``).
+        fo: the full-order closed loop (``FullOrderModel.from_config``; its plant may differ from
+            the controller's model).
         gaits: the library's gaits, indexed by primitive.
+        pushes: {stride index: ``control.full_order.Push``}, or None.
     Returns:
         Execution (a fall ends it early, with ``fell`` and ``failure``).
     """
     xy, path, zs = [plan.poses[0, :2].copy()], [plan.poses[0, :2].copy()], [plan.z[0].copy()]
     failure = ""
     try:
-        for _, _, o in replay_full(fo, gaits, plan.primitives, plan.z[0], plan.poses[0]):
+        for _, _, o in replay_full(fo, gaits, plan.primitives, plan.z[0], plan.poses[0], pushes):
             path.extend(o.com_path(fo.model)[:, :2])
             xy.append(o.com_end[:2])
             zs.append(o.z_next)

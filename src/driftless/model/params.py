@@ -17,6 +17,7 @@ integrators stop meaning anything, so the value is refused with a message naming
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -113,3 +114,38 @@ def load_robot(path: str | Path | None) -> RobotParams:
         from .urdf import params_from_urdf
         return params_from_urdf(path)
     return RobotParams.from_toml(path)
+
+
+def perturbed(params: RobotParams, mass_error: float, length_error: float, rng) -> RobotParams:
+    """A plant near ``params``: each body's mass (femur, tibia, torso) times U[1 - mass_error,
+    1 + mass_error], each length (femur, tibia, torso CoM height, hip width) times U[1 -
+    length_error, 1 + length_error], inertias times (mass factor) (length factor)^2 and CoMs at the
+    same fractions of their links. Both legs get the same factors (the model's legs are one set of
+    parameters).
+
+    Args:
+        params: the nominal robot.
+        mass_error, length_error: the relative half-widths (0 <= F < 1).
+        rng: a numpy Generator (the draws, in the order above).
+    Returns:
+        RobotParams.
+    Raises:
+        ConfigError: an error outside [0, 1), or a plant outside the physical envelope.
+    """
+    for name, v in (("mass_error", mass_error), ("length_error", length_error)):
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not 0 <= v < 1:
+            raise ConfigError(f"{name}: expected a fraction in [0, 1), got {v!r}", name, v)
+    m = [float(x) for x in rng.uniform(1 - mass_error, 1 + mass_error, 3)]
+    ln = [float(x) for x in rng.uniform(1 - length_error, 1 + length_error, 4)]
+    p = params
+
+    def inertia(i, a, b):
+        return tuple(float(x) * a * b * b for x in i)
+    out = dataclasses.replace(
+        p, femur_mass=p.femur_mass * m[0], tibia_mass=p.tibia_mass * m[1], torso_mass=p.torso_mass * m[2],
+        femur_length=p.femur_length * ln[0], tibia_length=p.tibia_length * ln[1],
+        torso_com_height=p.torso_com_height * ln[2], hip_width=p.hip_width * ln[3],
+        femur_inertia=inertia(p.femur_inertia, m[0], ln[0]), tibia_inertia=inertia(p.tibia_inertia, m[1], ln[1]),
+        torso_inertia=inertia(p.torso_inertia, m[2], ln[2]))
+    out.validate("plant.")
+    return out

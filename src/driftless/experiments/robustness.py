@@ -1,0 +1,231 @@
+"""The robustness study: one plan executed on many plants that are not the model, with pushes.
+
+Each trial draws, from its own seed ``(seed, trial)``, a plant (``model.params.perturbed``: body
+masses and link lengths within +-F of the model's, inertias scaled consistently) and, every K-th
+stride, a horizontal push on the pelvis of F N s at a random phase of a random step of that stride
+in a random world direction (``control.full_order.Push``, an instantaneous velocity jump through
+the plant's mass matrix). The controller keeps the model's u* and gait surfaces; the plant's own
+dynamics, impacts and kinematics run. Policy "open-loop": the plan's primitives, stride by stride,
+whatever happens. Policy "replan": a stride-level supervisor (``supervise``) compares the measured
+CoM, heading and z after every stride with the current plan's prediction and, beyond the
+``[execute] replan_*`` thresholds, plans again from the measured state (RRT from scratch over AWAF:
+about 0.05 s on fig5); a z outside the AWAF box B_R is first brought back by walking R1 (the dwell
+of Theorem 1, N_d = 1 for the shipped library, holds across replans since every switch is allowed
+after one stride; a larger N_d is kept by the planner's dwell and by never switching before it).
+Trials are tasks of the sweep engine and depend only on their seed, never on the order they run in.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import ConfigError
+
+POLICIES = ("open-loop", "replan")
+MAX_STRIDES_FACTOR = 3  # a replanning walk gives up after this many times the first plan's strides
+
+
+@dataclass(frozen=True)
+class RobustnessTrial:
+    """One trial: the outcome and the distance between the executed final CoM and the final CoM
+    the plan predicted (m; NaN after a fall)."""
+
+    reached: bool
+    collision: bool
+    fell: bool
+    failure: str
+    final_error_m: float
+    replans: int
+
+
+@dataclass(frozen=True)
+class RobustnessResult:
+    """The study's trials and settings."""
+
+    trials: tuple[RobustnessTrial, ...]
+    policy: str
+    settings: dict
+    wall_s: float
+
+    def summary(self) -> dict:
+        """The keys of ``driftless robustness --json`` (a contract): trials, reached, collisions,
+        falls, reach_rate, final_error_m {mean, max} over the trials that did not fall (None when
+        all fell), replans (mean per trial), policy and wall_s, plus the settings."""
+        t = self.trials
+        err = [x.final_error_m for x in t if not x.fell]
+        return {"trials": len(t), "reached": sum(x.reached for x in t), "collisions": sum(x.collision for x in t),
+                "falls": sum(x.fell for x in t), "reach_rate": sum(x.reached for x in t) / len(t) if t else 0.0,
+                "final_error_m": {"mean": float(np.mean(err)) if err else None,
+                                  "max": float(np.max(err)) if err else None},
+                "replans": float(np.mean([x.replans for x in t])) if t else 0.0, "policy": self.policy,
+                "wall_s": self.wall_s} | self.settings
+
+
+def draw_pushes(rng, strides: int, push_ns: float, push_every: int) -> dict:
+    """{stride index: Push} for every ``push_every``-th stride (the K-th, 2K-th, ...): a random
+    step of the stride, a random phase in [0, 1), a random world direction.
+
+    Args:
+        rng: the trial's numpy Generator.
+        strides: the plan's length.
+        push_ns: the impulse (N s); 0 gives no pushes.
+        push_every: K (>= 1).
+    Returns:
+        dict.
+    """
+    from ..control.full_order import Push
+    out = {}
+    if push_ns <= 0:
+        return out
+    for k in range(push_every - 1, strides, push_every):
+        step, phase, a = int(rng.integers(0, 2)), float(rng.uniform(0, 1)), float(rng.uniform(0, 2 * math.pi))
+        out[k] = Push(step, phase, (push_ns * math.cos(a), push_ns * math.sin(a)))
+    return out
+
+
+def _trial_task(robot, gaits, exec_config, plan, env, mass_error, length_error, push_ns, push_every, replan,
+                seed, trial) -> RobustnessTrial:
+    """One trial (a sweep task); ``replan`` is None (open loop) or (awaf, planning_env, planner_config)."""
+    from ..artifacts import content_hash
+    from ..control.full_order import FullOrderModel
+    from ..model.params import perturbed
+    from ..model.robot import BipedModel
+    from ..sweep import memo
+    from .execute import execute_full
+    rng = np.random.default_rng([seed, trial])
+    nominal = memo(("model", content_hash(robot.to_dict())), lambda: BipedModel(robot))
+    plant_params = perturbed(robot, mass_error, length_error, rng) if mass_error or length_error else robot
+    plant = nominal if plant_params == robot else BipedModel(plant_params)
+    fo = FullOrderModel(plant, exec_config.kp, exec_config.kd, exec_config.friction, exec_config.rtol,
+                        exec_config.atol, exec_config.samples_per_phase,
+                        min_touchdown_progress=exec_config.min_touchdown_progress, controller=nominal)
+    pushes = draw_pushes(rng, MAX_STRIDES_FACTOR * len(plan.primitives), push_ns, push_every)
+    if replan is None:
+        ex = execute_full(plan, env, fo, gaits, pushes)
+        err = float("nan") if ex.fell else float(np.linalg.norm(ex.executed_xy[-1] - plan.poses[-1, :2]))
+        return RobustnessTrial(bool(ex.reached_goal), bool(ex.collision), bool(ex.fell), ex.failure, err, 0)
+    return supervise(plan, env, fo, gaits, pushes, exec_config, *replan)
+
+
+def supervise(plan, env, fo, gaits, pushes, exec_config, awaf, planning_env, planner_config) -> RobustnessTrial:
+    """Walk ``plan`` on ``fo`` with the stride-level replanning supervisor.
+
+    Args:
+        plan: the first plan; env: the Environment (collisions, goal); fo: the closed loop.
+        gaits: the library's gaits; pushes: {stride: Push} over the whole walk.
+        exec_config: the thresholds ``replan_position_m``, ``replan_heading_rad``, ``replan_z``.
+        awaf: the AWAF action model; planning_env: ``env`` with inflated obstacles (the planner's).
+        planner_config: the PlannerConfig of the replans (with the certificate's dwell).
+    Returns:
+        RobustnessTrial (final_error_m against the last plan's predicted final CoM).
+    """
+    from ..errors import GaitFailure
+    from ..planning.rrt import plan as rrt_plan
+    cur, i, replans, failure = plan, 0, 0, ""
+    state = fo.initial_state(gaits[int(plan.primitives[0])], plan.z[0], tuple(plan.poses[0]))
+    path = [plan.poses[0, :2].copy()]
+    xy = plan.poses[0, :2].copy()
+    goal = np.array(env.goal)
+    budget = MAX_STRIDES_FACTOR * len(plan.primitives)
+    for k in range(budget):
+        back_in_box = awaf.box.contains(state.z[None, :])[0]
+        p = int(cur.primitives[i]) if i < len(cur.primitives) and back_in_box else 0
+        try:
+            o = fo.stride(gaits[p], state, pushes.get(k))
+        except GaitFailure as exc:
+            failure = str(exc)
+            break
+        state, i = o.state, i + 1
+        path.extend(o.com_path(fo.model)[:, :2])
+        xy = o.com_end[:2].copy()
+        if np.hypot(*(xy - goal)) <= env.tolerance:
+            break
+        pose = np.array([xy[0], xy[1], o.heading_end])
+        pred = cur.poses[min(i, len(cur.poses) - 1)]
+        zp = cur.z[min(i, len(cur.z) - 1)]
+        dh = (pose[2] - pred[2] + np.pi) % (2 * np.pi) - np.pi
+        off = (np.hypot(*(xy - pred[:2])) > exec_config.replan_position_m or abs(dh) > exec_config.replan_heading_rad
+               or np.max(np.abs(o.z_next - zp)) > exec_config.replan_z or i >= len(cur.primitives))
+        if not off or not awaf.box.contains(o.z_next[None, :])[0]:
+            continue  # on track, or z first has to come back into B_R (walking R1)
+        try:
+            start = dataclasses.replace(planning_env, start=(float(xy[0]), float(xy[1])),
+                                        heading_deg=float(np.degrees(pose[2])))
+        except ConfigError:
+            continue  # the measured CoM is inside an inflated obstacle: no plan from there; walk on
+        new = rrt_plan(start, awaf, o.z_next, planner_config)
+        replans += 1
+        if new.found:
+            cur, i = new, 0
+    path = np.array(path)
+    collision = bool(len(path) > 1 and not np.all(env.segments_free(path[:-1], path[1:])))
+    reached = bool(not failure and np.hypot(*(xy - goal)) <= env.tolerance)
+    err = float("nan") if failure else float(np.linalg.norm(xy - cur.poses[-1, :2]))
+    return RobustnessTrial(reached, collision, bool(failure), failure, err, replans)
+
+
+def robustness_study(robot, gaits, exec_config, plan, env, trials: int, seed: int, mass_error: float = 0.0,
+                     length_error: float = 0.0, push_ns: float = 0.0, push_every: int = 8,
+                     policy: str = "open-loop", engine=None, progress: bool = True,
+                     replan: tuple | None = None) -> RobustnessResult:
+    """Execute ``plan`` on ``trials`` perturbed, pushed plants.
+
+    Args:
+        robot: the model's RobotParams (the controller's).
+        gaits: the library's gaits, indexed by primitive.
+        exec_config: the ``ExecConfig`` of the closed loop.
+        plan: a found Plan; env: its Environment.
+        trials: how many (>= 1); seed: the study's seed (trial i uses (seed, i)).
+        mass_error, length_error: F of the plant draws (fractions in [0, 1)).
+        push_ns: the push impulse (N s, >= 0); push_every: K, strides between pushes (>= 1).
+        policy: "open-loop" or "replan".
+        engine: where the trials run (``sweep.Engine``; default: this process).
+        progress: show a progress bar.
+        replan: for "replan", (awaf, planning_env, planner_config) of ``supervise``.
+    Returns:
+        RobustnessResult.
+    Raises:
+        ConfigError: a bad setting.
+    """
+    from ..schema import SEED_MAX
+    from ..sweep import Engine
+
+    def bad(name, v, expected):
+        return ConfigError(f"{name}: expected {expected}, got {v!r}", name, v)
+
+    def is_int(v):
+        return not isinstance(v, bool) and isinstance(v, (int, np.integer))
+
+    def is_num(v):
+        return not isinstance(v, bool) and isinstance(v, (int, float)) and math.isfinite(v)
+    if not is_int(trials) or not 1 <= trials <= 1_000_000:
+        raise bad("trials", trials, "an integer in 1..1000000")
+    if not is_int(seed) or not 0 <= seed <= SEED_MAX:
+        raise bad("seed", seed, f"an integer in 0..{SEED_MAX}")
+    for name, v in (("mass_error", mass_error), ("length_error", length_error)):
+        if not is_num(v) or not 0 <= v < 0.5:
+            raise bad(name, v, "a fraction in [0, 0.5)")
+    if not is_num(push_ns) or not 0 <= push_ns <= 1000:
+        raise bad("push_ns", push_ns, "an impulse in 0..1000 N s")
+    if not is_int(push_every) or not 1 <= push_every <= 1_000_000:
+        raise bad("push_every", push_every, "an integer >= 1")
+    if policy not in POLICIES:
+        raise bad("policy", policy, f"one of {POLICIES}")
+    if not plan.found:
+        raise ConfigError("the plan did not reach the goal; nothing to execute", "plan")
+    if (policy == "replan") != (replan is not None):
+        raise ConfigError("policy: 'replan' needs the supervisor's (awaf, planning_env, planner_config), and only "
+                          "it", "policy", policy)
+    t0 = time.perf_counter()
+    out = (engine or Engine()).map(
+        _trial_task, [(i,) for i in range(trials)],
+        shared=(robot, gaits, exec_config, plan, env, float(mass_error), float(length_error), float(push_ns),
+                int(push_every), replan, int(seed)), desc=f"robustness ({policy})", progress=progress, unit="trial")
+    settings = {"seed": int(seed), "mass_error": float(mass_error), "length_error": float(length_error),
+                "push_ns": float(push_ns), "push_every": int(push_every), "strides": len(plan.primitives)}
+    return RobustnessResult(tuple(out), policy, settings, time.perf_counter() - t0)

@@ -1,0 +1,116 @@
+"""The robustness study: perturbed plants, seeded pushes, open loop against the replanning
+supervisor, and bad input."""
+
+import dataclasses
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from driftless.config import RunConfig
+from driftless.errors import ConfigError
+from driftless.experiments.robustness import draw_pushes, robustness_study
+from driftless.model.params import RobotParams, perturbed
+from driftless.pipeline import Pipeline
+from driftless.planning import load_environment
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+@pytest.fixture(scope="module")
+def setup():
+    pipe = Pipeline(RunConfig(), progress=False)
+    env = load_environment(ROOT / "environments" / "fig5.toml")
+    plan = pipe.plan(env, "awaf")
+    pc = pipe.cfg.planner
+    replan = (pipe.awaf, pipe.planning_environment(env), dataclasses.replace(pc, dwell=max(pc.dwell, pipe.dwell)))
+    return pipe, env, plan, replan
+
+
+def _study(setup, **kw):
+    pipe, env, plan, replan = setup
+    args = dict(trials=1, seed=0) | kw
+    if args.get("policy") == "replan":
+        args["replan"] = replan
+    return robustness_study(pipe.cfg.robot, pipe.library.gaits, pipe.cfg.execute, plan, env, progress=False, **args)
+
+
+def test_perturbed_plants_stay_in_their_bands_and_scale_inertias():
+    r = RobotParams()
+    for seed in range(5):
+        p = perturbed(r, 0.05, 0.02, np.random.default_rng(seed))
+        a = p.femur_mass / r.femur_mass
+        b = p.femur_length / r.femur_length
+        assert 0.95 <= a <= 1.05 and 0.98 <= b <= 1.02
+        assert np.allclose(np.array(p.femur_inertia) / np.array(r.femur_inertia), a * b * b)
+        assert 0.98 <= p.hip_width / r.hip_width <= 1.02 and p.femur_com_fraction == r.femur_com_fraction
+    assert perturbed(r, 0.05, 0.02, np.random.default_rng(3)) == perturbed(r, 0.05, 0.02, np.random.default_rng(3))
+    assert perturbed(r, 0.0, 0.0, np.random.default_rng(0)) == r
+    for bad in (-0.1, 1.0, float("nan"), True):
+        with pytest.raises(ConfigError):
+            perturbed(r, bad, 0.0, np.random.default_rng(0))
+
+
+def test_pushes_every_kth_stride_with_the_given_impulse():
+    p = draw_pushes(np.random.default_rng(0), 30, 3.0, 8)
+    assert sorted(p) == [7, 15, 23] and all(math.isclose(math.hypot(*x.impulse), 3.0) for x in p.values())
+    assert all(x.step in (0, 1) and 0 <= x.phase < 1 for x in p.values())
+    assert draw_pushes(np.random.default_rng(0), 30, 0.0, 8) == {}
+
+
+def test_the_nominal_plant_reaches_with_the_plans_own_accuracy(setup):
+    """No model error and no push: the open-loop walk is the plan's execution (drift < 1 um)."""
+    s = _study(setup, trials=2).summary()
+    assert s["reached"] == 2 and s["collisions"] == 0 and s["falls"] == 0 and s["reach_rate"] == 1.0
+    assert s["final_error_m"]["max"] < 1e-6 and s["replans"] == 0.0
+
+
+def test_replanning_recovers_what_the_open_loop_loses(setup):
+    """A plant 5 % / 2 % off the model: the open-loop walk misses the goal by metres; the supervisor
+    replans from the measured state and reaches it, ending near its last plan's prediction."""
+    kw = dict(mass_error=0.05, length_error=0.02)
+    open_loop = _study(setup, **kw).summary()
+    assert open_loop["reached"] == 0 and open_loop["final_error_m"]["max"] > 0.5
+    closed = _study(setup, policy="replan", **kw).summary()
+    assert closed["reached"] == 1 and closed["collisions"] == 0 and closed["falls"] == 0
+    assert closed["replans"] >= 1 and closed["final_error_m"]["max"] < 0.2
+
+
+def test_trials_depend_only_on_their_seed(setup):
+    a = _study(setup, trials=2, seed=4, push_ns=1.0, push_every=10)
+    b = _study(setup, trials=2, seed=4, push_ns=1.0, push_every=10)
+    assert a.trials == b.trials
+
+
+@pytest.mark.parametrize("kw", [dict(trials=0), dict(seed=-1), dict(mass_error=0.6), dict(length_error=-0.1),
+                                dict(push_ns=float("inf")), dict(push_every=0), dict(policy="closed")])
+def test_bad_settings_are_config_errors(setup, kw):
+    with pytest.raises(ConfigError):
+        _study(setup, **kw)
+
+
+def test_cli_robustness_json_keys():
+    r = subprocess.run([sys.executable, "-m", "driftless.cli", "robustness", "--env", "environments/fig5.toml",
+                        "--trials", "1", "--seed", "0", "--json", "--quiet"], capture_output=True, text=True,
+                       timeout=600, cwd=ROOT)
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)
+    assert {"trials", "reached", "collisions", "falls", "reach_rate", "final_error_m", "replans", "policy",
+            "wall_s"} <= set(d)
+    assert set(d["final_error_m"]) == {"mean", "max"} and d["policy"] == "open-loop"
+
+
+@pytest.mark.parametrize("argv", [["--trials", "0"], ["--trials", "1", "--mass-error", "0.7"],
+                                  ["--trials", "1", "--push-every", "0"], ["--trials", "1", "--policy", "bogus"],
+                                  ["--trials", "1", "--env", "missing.toml"]])
+def test_cli_robustness_bad_input_exits_2(argv):
+    base = ["--env", "environments/fig5.toml", "--seed", "0"]
+    if "--env" in argv:
+        base = ["--seed", "0"]
+    r = subprocess.run([sys.executable, "-m", "driftless.cli", "robustness", "--quiet", *base, *argv],
+                       capture_output=True, text=True, timeout=600, cwd=ROOT)
+    assert r.returncode == 2 and r.stderr.strip(), r.stderr
