@@ -206,7 +206,8 @@ def test_robustness_on_two_workers_is_bit_identical(cluster, pipe):
     env = load_environment(ROOT / "environments" / "fig5.toml")
     plan = pipe.plan(env, "awaf")
     pc = pipe.cfg.planner
-    replan = (pipe.awaf, pipe.planning_environment(env), dc.replace(pc, dwell=max(pc.dwell, pipe.dwell)))
+    wide = env.inflated_by(pipe.cfg.execute.replan_position_m, "the supervisor's threshold")
+    replan = (pipe.awaf, pipe.planning_environment(wide), dc.replace(pc, dwell=max(pc.dwell, pipe.dwell)))
     args = (pipe.cfg.robot, pipe.library.gaits, pipe.cfg.execute, plan, env, 2, 7)
     kw = dict(mass_error=0.02, length_error=0.01, push_ns=1.0, push_every=12, policy="replan", replan=replan,
               progress=False)

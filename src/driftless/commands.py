@@ -269,14 +269,15 @@ def cmd_robustness(args) -> int:
     env = load_environment(args.env)
     pipe = _pipe(args)
     _warn_theorem1(pipe)
-    plan = pipe.plan(env, args.actions)
+    replan, plan_env = None, env
+    if args.policy == "replan":  # the supervisor lets the CoM stray up to its threshold: plans keep that clear too
+        plan_env = env.inflated_by(pipe.cfg.execute.replan_position_m, "the supervisor's replanning threshold")
+        pc = pipe.cfg.planner
+        replan = (pipe.awaf, pipe.planning_environment(plan_env), dataclasses.replace(pc, dwell=max(pc.dwell, pipe.dwell)))
+    plan = pipe.plan(plan_env, args.actions)
     if not plan.found:
         raise DriftlessError(f"no {args.actions} plan found in {args.env} within {plan.iterations} iterations; "
                              "nothing to execute")
-    replan = None
-    if args.policy == "replan":
-        pc = pipe.cfg.planner
-        replan = (pipe.awaf, pipe.planning_environment(env), dataclasses.replace(pc, dwell=max(pc.dwell, pipe.dwell)))
     res = robustness_study(pipe.cfg.robot, pipe.library.gaits, pipe.cfg.execute, plan, env, args.trials, args.seed,
                            args.mass_error, args.length_error, args.push_ns, args.push_every, args.policy,
                            pipe.engine, pipe.progress, replan)

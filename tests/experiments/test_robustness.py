@@ -26,8 +26,9 @@ def setup():
     pipe = Pipeline(RunConfig(), progress=False)
     env = load_environment(ROOT / "environments" / "fig5.toml")
     plan = pipe.plan(env, "awaf")
+    wide = env.inflated_by(pipe.cfg.execute.replan_position_m, "the supervisor's threshold")  # as the CLI does
     pc = pipe.cfg.planner
-    replan = (pipe.awaf, pipe.planning_environment(env), dataclasses.replace(pc, dwell=max(pc.dwell, pipe.dwell)))
+    replan = (pipe.awaf, pipe.planning_environment(wide), dataclasses.replace(pc, dwell=max(pc.dwell, pipe.dwell)))
     return pipe, env, plan, replan
 
 
