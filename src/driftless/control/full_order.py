@@ -147,19 +147,22 @@ class FullOrderModel:
         self._surfaces: dict = {}
 
     @classmethod
-    def from_config(cls, model: BipedModel, config: "ExecConfig", n_samples: int | None = None) -> "FullOrderModel":
+    def from_config(cls, model: BipedModel, config: "ExecConfig", n_samples: int | None = None,
+                    controller: BipedModel | None = None) -> "FullOrderModel":
         """The closed loop with the gains, tolerances and friction of an execution config.
 
         Args:
-            model: the robot.
-            config: an ``ExecConfig`` (kp, kd, rtol, atol, friction, samples_per_phase).
+            model: the robot (the plant).
+            config: an ``ExecConfig`` (kp, kd, rtol, atol, friction, samples_per_phase,
+                min_touchdown_progress).
             n_samples: samples recorded per phase (default: config.samples_per_phase).
+            controller: the controller's model when it is not the plant (default: the plant).
         Returns:
             FullOrderModel.
         """
         n = config.samples_per_phase if n_samples is None else n_samples
         return cls(model, config.kp, config.kd, config.friction, config.rtol, config.atol, n,
-                   min_touchdown_progress=config.min_touchdown_progress)
+                   min_touchdown_progress=config.min_touchdown_progress, controller=controller)
 
     def surface(self, gait: GaitParams) -> Surface:
         """The gait's surface S cap Z, as the controller knows it."""

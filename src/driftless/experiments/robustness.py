@@ -101,9 +101,7 @@ def _trial_task(robot, gaits, exec_config, plan, env, mass_error, length_error, 
     nominal = memo(("model", content_hash(robot.to_dict())), lambda: BipedModel(robot))
     plant_params = perturbed(robot, mass_error, length_error, rng) if mass_error or length_error else robot
     plant = nominal if plant_params == robot else BipedModel(plant_params)
-    fo = FullOrderModel(plant, exec_config.kp, exec_config.kd, exec_config.friction, exec_config.rtol,
-                        exec_config.atol, exec_config.samples_per_phase,
-                        min_touchdown_progress=exec_config.min_touchdown_progress, controller=nominal)
+    fo = FullOrderModel.from_config(plant, exec_config, controller=nominal)
     pushes = draw_pushes(rng, MAX_STRIDES_FACTOR * len(plan.primitives), push_ns, push_every)
     if replan is None:
         ex = execute_full(plan, env, fo, gaits, pushes)
