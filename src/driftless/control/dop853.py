@@ -94,7 +94,7 @@ class Stepper:
     """DOP853 with compiled steps for one step's closed loop (fixed P, h_c switch and gains).
 
     Args:
-        functions: the compiled ``closed_loop`` and ``dop853_step`` (``closed_loop.compiled_stepper``).
+        functions: the compiled ``closed_loop`` and ``dop853_step`` (``closed_loop.compiled_closed_loop``).
         P: the path parameters; hc_on: 1 while h_c acts; kp, kd: the PD gains.
         friction: mu_s of the friction-margin event.
         rtol, atol: tolerances, as SciPy's.
@@ -198,7 +198,6 @@ class Stepper:
     def _finish(self, acc, x, f, t, h, g, gn, fired, stop, n_samples) -> PhaseResult:
         """Locate the first event inside the last step and gather the samples."""
         tau, hit = 0.0, np.zeros(4, bool)
-        end = None
         if fired.any():
             def value(i):
                 return lambda s: self._at(x, f, s, stop)[1][i]
@@ -208,13 +207,9 @@ class Stepper:
             tau = min(roots.values())
             for i, r in roots.items():
                 hit[i] = r <= tau
-            end = self._at(x, f, tau, stop)[0]
         t_end = t + tau
-        if end is None:
-            end = acc[-1]
-        else:
-            end = (t_end, *end)
-        pts = acc + ([end] if end[0] > acc[-1][0] else [])
+        pts = acc if tau == 0 else acc + [(t_end, *self._at(x, f, tau, stop)[0])]
+        end = pts[-1]
         if n_samples > 0:
             ts = np.linspace(acc[0][0], t_end, n_samples)
             starts = np.array([p[0] for p in pts])

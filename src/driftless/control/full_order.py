@@ -212,19 +212,16 @@ class FullOrderModel:
             segments.insert(i, (i, th_p, True))
         ymax, t, r = 0.0, t0, None
         for phase, th_stop, pushed in segments:
-            if th_stop is not None and theta_of(q) >= th_stop:  # a push exactly at theta_c: nothing to integrate
-                if pushed:
-                    qd = qd + push.velocity_jump(self.model, q, frame)
-                continue
-            stop = None if th_stop is None else (lambda qq, a=th_stop: theta_of(qq) - a)
-            r = simulate_phase(self.model, q, qd, t0=t, stop=stop, touchdown_ok=lambda qq: theta_of(qq) >= earliest,
-                               **common, **phases[phase])
-            records.append((frame, r))
-            ys = r.y if r.y is not None else [out.output(qq, vv)[0] for qq, vv in zip(r.q, r.qd)]
-            ymax = max(ymax, float(np.max(np.abs(ys))))
-            q, qd, t = r.q_end, r.qd_end, r.t_end
-            if r.touchdown:
-                break
+            if th_stop is None or theta_of(q) < th_stop:  # (a push exactly at theta_c: nothing to integrate)
+                stop = None if th_stop is None else (lambda qq, a=th_stop: theta_of(qq) - a)
+                r = simulate_phase(self.model, q, qd, t0=t, stop=stop,
+                                   touchdown_ok=lambda qq: theta_of(qq) >= earliest, **common, **phases[phase])
+                records.append((frame, r))
+                ys = r.y if r.y is not None else [out.output(qq, vv)[0] for qq, vv in zip(r.q, r.qd)]
+                ymax = max(ymax, float(np.max(np.abs(ys))))
+                q, qd, t = r.q_end, r.qd_end, r.t_end
+                if r.touchdown:
+                    break
             if pushed:
                 qd = qd + push.velocity_jump(self.model, q, frame)
         return r, ymax

@@ -225,8 +225,7 @@ class GaitProblem:
         if key not in self._cache:
             if len(self._cache) > 50000:
                 self._cache.clear()
-            self._cache[key] = self.evaluate_from(v, self.z)
-            self.note(v, self._cache[key])
+            self.record(v, self.evaluate_from(v, self.z))
         return self._cache[key]
 
     def recentre(self, v) -> _Evaluation:
@@ -243,8 +242,10 @@ class GaitProblem:
             self._cache = {v.tobytes(): ev}
         return ev
 
-    def note(self, v, ev: _Evaluation):
-        """Record an evaluation for the best-point tracking (falls are not recorded)."""
+    def record(self, v, ev: _Evaluation):
+        """Keep an evaluation of ``v`` (made here or by a worker from the same centre) in the
+        cache and in the best-point tracking (falls are not tracked)."""
+        self._cache.setdefault(v.tobytes(), ev)
         if not ev.z and not ev.ok and ev.cost >= 1e6:
             return
         merit = (0, ev.cost) if ev.ok else (1, float(np.sum(np.maximum(0.0, -ev.cons))))
@@ -373,8 +374,7 @@ class _Gradients:
             evs = self.engine.map(_problem_task, [(pt,) for pt in points], shared=(self.spec, self.prob.z),
                                   progress=False)
             for pt, ev in zip(points, evs):
-                self.prob._cache.setdefault(pt.tobytes(), ev)
-                self.prob.note(pt, ev)
+                self.prob.record(pt, ev)
             f0 = np.concatenate([[base.cost], base.cons])
             F = np.array([np.concatenate([[ev.cost], ev.cons]) for ev in evs])
             self._key, self._J = x.tobytes(), ((F - f0) / steps[:, None]).T

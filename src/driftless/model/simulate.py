@@ -83,7 +83,7 @@ def simulate_phase(model: BipedModel, q0, qd0, dynamics: Dynamics, t0: float = 0
     x0 = np.concatenate([q0, qd0])
     if stepper is not None:
         r = stepper.integrate(x0, t0, t_max, stop, n_samples, MAX_EVALUATIONS, step_index)
-        hit = r.hit[:3] + r.hit[3:4] * (stop is not None)
+        hit = r.hit  # [touchdown, normal force, friction, stop]; stop False without a ``stop``
         t_end, x_end, ts, xs, us, gs, ys = r.t_end, r.x_end, r.t, r.x, r.u, r.grf, r.y
     else:
         hit, t_end, x_end, ts, xs, us, gs = _integrate(model, x0, dynamics, t0, t_max, stop, friction, rtol, atol,
