@@ -109,6 +109,45 @@ def bench_plan():
     return out
 
 
+def bench_page():
+    """fig5's 3D replay page: its size, the time to write it, and the frame rate of its default
+    view in headless Chromium (SwiftShader, the software renderer; 1280 x 720) while playing."""
+    import shutil
+    import tempfile
+    from driftless.planning import load_environment
+    from driftless.viz.replay import write_replay
+    pipe = _pipe()
+    env = load_environment(Path(__file__).resolve().parents[1] / "environments" / "fig5.toml")
+    plan = pipe.plan(env, "awaf")
+    lib = pipe.library
+    with tempfile.TemporaryDirectory() as d:
+        t0 = time.perf_counter()
+        page = write_replay(pipe.model, lib.gaits, lib.names, pipe.cfg.execute, plan, env, Path(d) / "walk.html")
+        out = {"page_write_s": time.perf_counter() - t0, "page_mb": page.bytes / 1e6, "page_strides": page.strides}
+        chromium = shutil.which("chromium")
+        if chromium is None:
+            print("  (no chromium: frame rate not measured)")
+            return out
+        from playwright.sync_api import sync_playwright
+        with sync_playwright() as pw:
+            browser = pw.chromium.launch(executable_path=chromium, args=[
+                "--no-sandbox", "--disable-gpu", "--use-angle=swiftshader", "--enable-unsafe-swiftshader",
+                "--disable-background-networking", "--disable-component-update", "--no-first-run"])
+            tab = browser.new_page(viewport={"width": 1280, "height": 720})
+            t0 = time.perf_counter()
+            tab.goto(page.path.as_uri())
+            tab.wait_for_function("window.driftlessReplay && window.driftlessReplay.frames > 2", timeout=60_000)
+            out["page_first_frame_s"] = time.perf_counter() - t0
+            fps = []
+            for _ in range(3):
+                r0, t0 = tab.evaluate("window.driftlessReplay.renders()"), time.perf_counter()
+                tab.wait_for_timeout(3000)
+                fps.append((tab.evaluate("window.driftlessReplay.renders()") - r0) / (time.perf_counter() - t0))
+            out["page_fps_median"] = float(np.median(fps))
+            browser.close()
+    return out
+
+
 def _localhost_cluster(n: int):
     """A scheduler and ``n`` single-threaded ``dask worker`` processes on localhost (the CLI a lab
     runs), as (address, processes)."""
@@ -200,7 +239,7 @@ def bench_sweeps():
 
 
 BENCHES = {"model": bench_model, "strides": bench_strides, "arcs": bench_arcs, "plan": bench_plan,
-           "sweeps": bench_sweeps}
+           "page": bench_page, "sweeps": bench_sweeps}
 
 
 def main(names):

@@ -137,6 +137,12 @@ CONFIG_CASES = [
     ("fit_mesh_n_1e5", "[fit]\nmesh_n = 100000\n", "mesh_n", "drift"),
     ("planner_max_iter_0", "[planner]\nmax_iter = 0\n", "max_iter", "drift"),
     ("drift_sequences_negative", "[drift]\nsequences = -1\n", "sequences", "drift"),
+    ("report_trials_negative", "[report]\ntrials = -1\n", "trials", "drift"),
+    ("report_push_ns_nan", "[report]\npush_ns = [0.0, nan]\n", "push_ns", "drift"),
+    ("report_push_ns_negative", "[report]\npush_ns = [-2.0]\n", "push_ns", "drift"),
+    ("report_mass_errors_empty", "[report]\nmass_errors = []\n", "mass_errors", "drift"),
+    ("report_mass_error_half", "[report]\nmass_errors = [0.5]\n", "mass_errors", "drift"),
+    ("report_push_every_0", "[report]\npush_every = 0\n", "push_every", "drift"),
 ]
 
 
@@ -277,6 +283,11 @@ OUTPUT_CASES = [
     ("animate_out_txt", lambda plan, d: ["animate", plan, "--out", d / "w.txt", "--quiet"], None),
     ("animate_out_missing_folder", lambda plan, d: ["animate", plan, "--out", d / "missing_folder" / "w.gif",
                                                     "--quiet"], None),
+    ("animate_html_missing_folder", lambda plan, d: ["animate", plan, "--out", d / "missing_folder" / "w.html",
+                                                     "--quiet"], None),
+    ("animate_out_webm", lambda plan, d: ["animate", plan, "--out", d / "w.webm", "--quiet"], None),
+    ("animate_plan_missing", lambda plan, d: ["animate", d / "no_such_plan.json", "--out", d / "w.html",
+                                              "--quiet"], None),
     ("certify_out_is_dir", lambda plan, d: ["certify", "--out", d / "figdir", "--quiet"], "figdir"),
 ]
 

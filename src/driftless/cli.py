@@ -129,11 +129,12 @@ def build_parser() -> argparse.ArgumentParser:
     _engine_options(p)
     _common(p)
 
-    p = sub.add_parser("animate", help="3D animation of an executed plan (GIF, and MP4 with ffmpeg)")
+    p = sub.add_parser("animate", help="3D replay of an executed plan: a self-contained page to open in a browser "
+                       "(.html), or a GIF (an MP4 beside it with ffmpeg) or MP4")
     p.add_argument("plan")
     p.add_argument("--out", required=True)
-    p.add_argument("--fps", type=int, default=20)
-    p.add_argument("--max-frames", type=int, default=400)
+    p.add_argument("--fps", type=int, default=20, help="frames per second of a GIF or MP4")
+    p.add_argument("--max-frames", type=int, default=400, help="the most frames of a GIF or MP4")
     p.add_argument("--max-strides", type=int, default=None, help="animate only the first strides")
     _common(p)
     return ap

@@ -227,10 +227,18 @@ def cmd_execute(args) -> int:
 
 
 def cmd_animate(args) -> int:
+    from .artifacts import check_output_path
     from .viz.animate import animate
+    out = check_output_path(args.out, (".gif", ".mp4", ".html"))
     pipe = _pipe(args)
     plan, env = _load_plan(args, pipe)
     lib = pipe.library
+    if out.suffix.lower() == ".html":
+        from .viz.replay import write_replay
+        page = write_replay(pipe.model, lib.gaits, lib.names, pipe.cfg.execute, plan, env, out, args.max_strides)
+        print(f"wrote {page.path} ({page.strides} strides, {page.duration_s:.1f} s of walking, "
+              f"{page.bytes / 1e6:.1f} MB)")
+        return 0
     a = animate(pipe.model, lib.gaits, lib.names, pipe.cfg.execute, plan, env, args.out, args.fps,
                 args.max_frames, args.max_strides)
     wrote = " and ".join(str(x) for x in (a.gif, a.mp4) if x is not None)
@@ -269,15 +277,7 @@ def cmd_robustness(args) -> int:
     env = load_environment(args.env)
     pipe = _pipe(args)
     _warn_theorem1(pipe)
-    replan, plan_env = None, env
-    if args.policy == "replan":  # the supervisor lets the CoM stray up to its threshold: plans keep that clear too
-        plan_env = env.inflated_by(pipe.cfg.execute.replan_position_m, "the supervisor's replanning threshold")
-        pc = pipe.cfg.planner
-        replan = (pipe.awaf, pipe.planning_environment(plan_env), dataclasses.replace(pc, dwell=max(pc.dwell, pipe.dwell)))
-    plan = pipe.plan(plan_env, args.actions)
-    if not plan.found:
-        raise DriftlessError(f"no {args.actions} plan found in {args.env} within {plan.iterations} iterations; "
-                             "nothing to execute")
+    plan, replan = pipe.robustness_run(env, args.policy, args.actions)
     res = robustness_study(pipe.cfg.robot, pipe.library.gaits, pipe.cfg.execute, plan, env, args.trials, args.seed,
                            args.mass_error, args.length_error, args.push_ns, args.push_every, args.policy,
                            pipe.engine, pipe.progress, replan)

@@ -1,10 +1,10 @@
 """The run configuration: one typed dataclass of typed sections, loaded from one TOML file.
 
 ``RunConfig.load(path, robot)`` reads the tables ``[gaits]``, ``[reduced]``, ``[certificate]``,
-``[fit]``, ``[drift]``, ``[planner]``, ``[execute]`` (each optional) and the robot parameters, and
+``[fit]``, ``[drift]``, ``[planner]``, ``[execute]``, ``[report]`` (each optional) and the robot parameters, and
 checks every value once (``driftless.schema``). Each stage owns its section's defaults
 (``GaitOptConfig`` in ``gaits``, ``CertificateConfig`` in ``stability``, ``FitConfig`` in ``arcs``,
-``PlannerConfig`` in ``planning``); the three sections of no single stage live here. Command-line
+``PlannerConfig`` in ``planning``); the sections of no single stage live here. Command-line
 options override a section with ``RunConfig.replace`` (``commands.py``), never by a second route.
 """
 
@@ -22,7 +22,7 @@ from .planning.rrt import PlannerConfig
 from .schema import SEED_MAX, Section, bounded, read_toml
 from .stability.config import CertificateConfig
 
-__all__ = ["RunConfig", "ReducedConfig", "DriftConfig", "ExecConfig", "RobotParams", "load_robot"]
+__all__ = ["RunConfig", "ReducedConfig", "DriftConfig", "ExecConfig", "ReportConfig", "RobotParams", "load_robot"]
 
 
 @dataclass(frozen=True)
@@ -77,9 +77,40 @@ class ExecConfig(Section):
     replan_z: float = bounded(0.02, 0.0, 10.0, lo_open=True)  # supervisor: |z - predicted z| (rad/s)
 
 
+@dataclass(frozen=True)
+class ReportConfig(Section):
+    """The robustness curves of ``reproduce``'s report (``experiments.robustness.robustness_curves``):
+    ``trials`` trials per point and policy (0 leaves the curves out), seeded by ``seed``.
+
+    Reach rate against the push impulse: ``push_ns`` (N s) every ``push_every`` strides, on plants
+    of ``push_mass_error`` / ``push_length_error`` (fractions). Reach rate against the model error:
+    mass error F in ``mass_errors`` with length error ``length_per_mass`` * F, no pushes.
+    """
+
+    trials: int = bounded(2, 0, 10_000)
+    seed: int = bounded(0, 0, SEED_MAX)
+    push_ns: tuple[float, ...] = bounded((0.0, 2.0, 4.0, 6.0, 8.0, 10.0), 0.0, 1000.0)
+    push_every: int = bounded(8, 1, 1_000_000)
+    push_mass_error: float = bounded(0.05, 0.0, 0.5, hi_open=True)
+    push_length_error: float = bounded(0.02, 0.0, 0.5, hi_open=True)
+    mass_errors: tuple[float, ...] = bounded((0.0, 0.05, 0.10, 0.15), 0.0, 0.5, hi_open=True)
+    length_per_mass: float = bounded(0.4, 0.0, 1.0)
+
+    def check(self, prefix: str = ""):
+        """Each curve has at least one point.
+
+        Args:
+            prefix: prepended to field names in messages.
+        """
+        for name in ("push_ns", "mass_errors"):
+            if not getattr(self, name):
+                raise ConfigError(f"{prefix}{name}: expected at least one value, got []", prefix + name, [])
+
+
 def _sections() -> dict[str, type]:
     return {"gaits": GaitOptConfig, "reduced": ReducedConfig, "certificate": CertificateConfig,
-            "fit": FitConfig, "drift": DriftConfig, "planner": PlannerConfig, "execute": ExecConfig}
+            "fit": FitConfig, "drift": DriftConfig, "planner": PlannerConfig, "execute": ExecConfig,
+            "report": ReportConfig}
 
 
 @dataclass(frozen=True)
@@ -94,6 +125,7 @@ class RunConfig:
     drift: DriftConfig = field(default_factory=DriftConfig)
     planner: PlannerConfig = field(default_factory=PlannerConfig)
     execute: ExecConfig = field(default_factory=ExecConfig)
+    report: ReportConfig = field(default_factory=ReportConfig)
 
     @classmethod
     def load(cls, path: str | Path | None = None, robot: str | Path | None = None) -> "RunConfig":

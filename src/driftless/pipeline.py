@@ -401,6 +401,31 @@ class Pipeline:
         self.timings[f"execute_{mode}_{plan.action}"] = time.perf_counter() - t0
         return out
 
+    def robustness_run(self, env, policy: str, actions: str = "awaf"):
+        """The plan a robustness policy executes, and the supervisor's inputs.
+
+        For "replan" the supervisor lets the CoM stray up to ``[execute] replan_position_m`` from
+        its prediction, so the plan (and every replan) keeps that much more clear of obstacles.
+
+        Args:
+            env: the Environment; policy: "open-loop" or "replan"; actions: the plan's actions.
+        Returns:
+            (plan, replan): replan is None for "open-loop", else (awaf, planning_env,
+            planner_config) for ``experiments.robustness.supervise``.
+        Raises:
+            DriftlessError: no plan found.
+        """
+        replan, plan_env = None, env
+        if policy == "replan":
+            plan_env = env.inflated_by(self.cfg.execute.replan_position_m, "the supervisor's replanning threshold")
+            pc = self.cfg.planner
+            replan = (self.awaf, self.planning_environment(plan_env), dataclasses.replace(pc, dwell=max(pc.dwell, self.dwell)))
+        plan = self.plan(plan_env, actions)
+        if not plan.found:
+            raise DriftlessError(f"no {actions} plan found in '{env.name}' within {plan.iterations} iterations; "
+                                 "nothing to execute")
+        return plan, replan
+
     def with_config(self, **changes) -> "Pipeline":
         """The same pipeline with some sections changed; stages that do not depend on them are
         shared, not recomputed.
@@ -431,19 +456,21 @@ class Pipeline:
         """
         from .arcs.fit import PAPER_FIT
         from .experiments.report import Reproduction, write_report
+        from .experiments.robustness import POLICIES, robustness_curves
+        from .viz.replay import write_replay
         t_all = time.perf_counter()
-        log("[1/6] gait library")
+        log("[1/7] gait library")
         lib = self.library
-        log("[2/6] certificate (Lyapunov, SOS, Theorem 1)")
+        log("[2/7] certificate (Lyapunov, SOS, Theorem 1)")
         cert = self.certificate
-        log("[3/6] AWAF fits on the mesh of B_R")
+        log("[3/7] AWAF fits on the mesh of B_R")
         build = self.awaf_build
-        log("[4/6] Table I drift study")
+        log("[4/7] Table I drift study")
         drift = self.drift()
         paper_mode = self.with_config(fit=dict(basis=PAPER_FIT.basis, degrees=PAPER_FIT.degrees))
         drift_paper = paper_mode.drift()
         self.timings["drift_paper_degrees"] = paper_mode.timings.get("drift", 0.0)
-        log(f"[5/6] planning in the '{env.name}' environment (AWAF and NWA)")
+        log(f"[5/7] planning in the '{env.name}' environment (AWAF and NWA)")
         runs = {}
         for name in ("awaf", "nwa"):
             pl = self.plan(env, name)
@@ -452,8 +479,24 @@ class Pipeline:
                 log(f"      executing the {name.upper()} plan ({pl.strides} strides) on the full-order dynamics")
                 ex = self.execute(pl, env, "full")
             runs[name] = (pl, ex)
-        log("[6/6] report")
+        out = Path(out_dir)
+        out.mkdir(parents=True, exist_ok=True)
+        replay = None
+        if runs["awaf"][1] is not None:
+            log("      writing the 3D replay of the AWAF plan (walk.html)")
+            t0 = time.perf_counter()
+            replay = write_replay(self.model, lib.gaits, lib.names, self.cfg.execute, runs["awaf"][0], env,
+                                  out / "walk.html")
+            self.timings["replay"] = time.perf_counter() - t0
+        curves = None
+        if self.cfg.report.trials:
+            log(f"[6/7] robustness curves ({self.cfg.report.trials} trials a point; [report] trials = 0 skips them)")
+            curves = robustness_curves(self.cfg.robot, lib.gaits, self.cfg.execute,
+                                       {p: self.robustness_run(env, p) for p in POLICIES}, env, self.cfg.report,
+                                       self.engine, self.progress)
+            self.timings["robustness"] = curves.wall_s
+        log("[7/7] report")
         self.timings["total"] = time.perf_counter() - t_all
         rep = Reproduction(self.cfg.robot, lib, cert, build, self.cfg.fit, drift, drift_paper, env, runs,
-                           dict(self.timings))
-        return write_report(rep, out_dir)
+                           dict(self.timings), replay, curves)
+        return write_report(rep, out)

@@ -1,10 +1,16 @@
-"""`driftless reproduce` on a reduced configuration, and `driftless animate` (issue 7)."""
+"""`driftless reproduce` on a reduced configuration, and `driftless animate` (issues 7 and 17):
+the report and the 3D replay page, opened in headless Chromium."""
 
+import json
+import re
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 from PIL import Image
+
+from tests.chromium import browser_page, image
 
 from .test_plan_execute import SMALL
 
@@ -20,7 +26,12 @@ degrees = [4, 6, 5, 6]
 [drift]
 sequences = 4
 length = 12
+[report]
+trials = 1
+push_ns = [0, 6]
+mass_errors = [0, 0.1]
 """
+BACKGROUND = np.array([0xcf, 0xe3, 0xf5]) / 255.0  # the replay's sky
 
 
 def run(*args):
@@ -35,11 +46,18 @@ def files(tmp_path_factory):
     return d
 
 
-def test_reproduce_writes_every_section(files):
+@pytest.fixture(scope="module")
+def report(files):
+    """The folder of a reduced ``reproduce`` in the small environment."""
     out = files / "out"
     r = run("reproduce", "--out", str(out), "--config", str(files / "run.toml"), "--env", str(files / "small.toml"),
             "--cache", str(files / "cache"), "--quiet")
     assert r.returncode == 0, r.stderr
+    return out
+
+
+def test_reproduce_writes_every_section(report):
+    out = report
     md = (out / "report.md").read_text()
     for section in ("## Model", "## Gait primitives", "## Certificate (Theorem 1)", "## AWAF fits (18)",
                     "## Table I", "## Planning and execution", "## Wall time of each stage"):
@@ -51,6 +69,35 @@ def test_reproduce_writes_every_section(files):
     assert "0.6658" in md and "3.40 mm" in md  # the paper's values beside ours
     html = (out / "report.html").read_text()
     assert html.startswith("<!doctype html>") and "fig5.png" in html
+    assert "robustness.png" in html and "walk.html" in html and (out / "walk.html").is_file()
+    with Image.open(out / "robustness.png") as im:
+        assert im.format == "PNG"
+    # every reach rate in the robustness table is a percentage of the one trial
+    rates = re.findall(r"<td>(\d+) %</td>", html)
+    assert len(rates) == 2 * (2 + 2) and set(rates) <= {"0", "100"}
+
+
+def test_report_opens_in_chromium(report, tmp_path):
+    """report.html at a laptop's size: no JavaScript error, every figure loaded, no table wider
+    than the page, and the embedded replay renders."""
+    with browser_page(1366, 768) as (page, errors):
+        page.goto((report / "report.html").as_uri())
+        page.wait_for_load_state("load")
+        widths = page.evaluate("() => ({page: document.documentElement.scrollWidth, "
+                               "view: document.documentElement.clientWidth, "
+                               "tables: [...document.querySelectorAll('table')].map("
+                               "t => [t.scrollWidth, t.parentElement.clientWidth]), "
+                               "images: [...document.images].map(i => i.complete && i.naturalWidth)})")
+        assert widths["page"] <= widths["view"], "the page scrolls sideways"
+        assert all(w <= c for w, c in widths["tables"]), f"a table overflows: {widths['tables']}"
+        assert len(widths["images"]) >= 5 and all(w and w > 100 for w in widths["images"]), widths["images"]
+        page.locator("iframe.replay").scroll_into_view_if_needed()
+        replay = page.frame_locator("iframe.replay")
+        frame = next(f for f in page.frames if f.url.endswith("walk.html"))
+        frame.wait_for_function("window.driftlessReplay && window.driftlessReplay.frames > 5", timeout=30_000)
+        assert replay.locator("canvas").count() == 1
+        page.screenshot(path=str(tmp_path / "report.png"), full_page=True)
+        assert errors == [], errors
 
 
 def test_animate_writes_gif_with_expected_frames(files):
@@ -63,3 +110,93 @@ def test_animate_writes_gif_with_expected_frames(files):
     assert r.returncode == 0, r.stderr
     with Image.open(gif) as im:
         assert im.format == "GIF" and im.n_frames == 12
+
+
+@pytest.fixture(scope="module")
+def walk(files):
+    """A plan of the small environment and its 3D replay page."""
+    plan = files / "plan.json"
+    cache = ["--cache", str(files / "cache"), "--config", str(files / "run.toml")]
+    if not plan.exists():
+        r = run("plan", "--env", str(files / "small.toml"), "--seed", "1", "--out", str(plan), *cache)
+        assert r.returncode == 0, r.stderr
+    page = files / "walk.html"
+    r = run("animate", str(plan), "--out", str(page), *cache)
+    assert r.returncode == 0, r.stderr
+    return page, json.loads(plan.read_text())["payload"]
+
+
+def test_walk_html_is_self_contained(walk):
+    page, plan = walk
+    html = page.read_text()
+    assert page.stat().st_size < 10e6
+    assert not re.search(r"<script[^>]*\bsrc=", html) and not re.search(r"<link[^>]*\bhref=", html), \
+        "the page loads a file"
+    info = json.loads(re.search(r"var INFO = (.*);", html).group(1))
+    assert len(info["strides"]) == info["planned"] == len(plan["primitives"])
+    t = [s["t0"] for s in info["strides"]] + [info["strides"][-1]["t1"]]
+    assert np.all(np.diff(t) > 0.5), "strides of a walk last about 2 s"
+
+
+def _slider(page, fraction):
+    """Click the Animations panel's time slider at ``fraction`` of its length."""
+    box = page.locator("li.cr.number:has(span.property-name:text-is('time')) .slider").bounding_box()
+    page.mouse.click(box["x"] + fraction * box["width"], box["y"] + box["height"] / 2)
+    page.wait_for_timeout(300)
+
+
+def test_walk_html_plays_and_scrubs_in_chromium(walk, tmp_path):
+    """The page renders frames, the 3D canvas is not blank, no JavaScript error is logged, and the
+    time slider moves the robot: screenshots at two times differ."""
+    page_file, _ = walk
+    with browser_page() as (page, errors):
+        page.goto(page_file.as_uri())
+        page.wait_for_function("window.driftlessReplay && window.driftlessReplay.frames > 5", timeout=30_000)
+        r0 = page.evaluate("window.driftlessReplay.renders()")
+        page.wait_for_timeout(1000)
+        assert page.evaluate("window.driftlessReplay.renders()") > r0 + 5, "playing does not render frames"
+        page.get_by_text("pause", exact=True).click()
+        shots, pelvis, strides = [], [], []
+        for k, fraction in enumerate((0.1, 0.8)):
+            _slider(page, fraction)
+            page.screenshot(path=str(tmp_path / f"walk{k}.png"))
+            shots.append(image(tmp_path / f"walk{k}.png"))
+            pelvis.append(np.array(page.evaluate("window.driftlessReplay.pelvis()")))
+            strides.append(page.locator("#hud-stride").inner_text())
+        assert errors == [], errors
+    for shot in shots:
+        drawn = np.any(np.abs(shot - BACKGROUND) > 0.05, axis=2)
+        assert drawn.mean() > 0.2, "the 3D canvas is (almost) blank"
+    assert np.linalg.norm(pelvis[1][:2] - pelvis[0][:2]) > 1.0, f"the slider did not move the robot: {pelvis}"
+    assert 0.6 < pelvis[0][2] < 1.2, "the pelvis is not at walking height"
+    assert strides[0] != strides[1]
+    changed = np.any(np.abs(shots[1] - shots[0]) > 0.05, axis=2)
+    assert changed.mean() > 0.01, "the two screenshots are the same"
+
+
+def test_walk_frames_are_the_executed_walk(pipe):
+    """The frames drawn are the full-order execution: the stance toe on the ground, rigid links,
+    no jump at impacts, the stance side switching at each step, and the execution's drift."""
+    from driftless.control.full_order import FullOrderModel
+    from driftless.viz.walk import walk_frames
+    from driftless.planning import Environment, PolygonObstacle
+    env = Environment(name="small", bounds=(-2.0, 8.0, -4.0, 4.0), robot_radius=0.3, start=(0.0, 0.0),
+                      heading_deg=0.0, goal=(5.0, 1.5), tolerance=0.5,
+                      obstacles=(PolygonObstacle(((2.0, -0.6), (2.6, -0.6), (2.6, 0.8), (2.0, 0.8))),))
+    plan = pipe.plan(env, "awaf", seed=1)
+    fo = FullOrderModel.from_config(pipe.model, pipe.cfg.execute, n_samples=10)
+    w = walk_frames(fo, pipe.library.gaits, plan, max_strides=3)
+    assert w.strides == 3 and not w.failure and np.all(np.diff(w.t) > 0)
+    left, right = w.legs()
+    stance = np.where(w.right_stance[:, None], right[:, 0], left[:, 0])
+    swing = np.where(w.right_stance[:, None], left[:, 0], right[:, 0])
+    assert np.max(np.abs(stance[:, 2])) < 1e-9 and np.min(swing[:, 2]) > -1e-9
+    p = pipe.cfg.robot
+    for leg in (left, right):
+        assert np.allclose(np.linalg.norm(leg[:, 1] - leg[:, 0], axis=1), p.tibia_length, atol=1e-9)
+        assert np.allclose(np.linalg.norm(leg[:, 2] - leg[:, 1], axis=1), p.femur_length, atol=1e-9)
+    pts = np.concatenate([left, right, w.torso], axis=1)
+    assert np.max(np.linalg.norm(np.diff(pts, axis=0), axis=2)) < 0.15, "a point jumps between samples"
+    assert np.count_nonzero(np.diff(w.right_stance.astype(int))) == 2 * 3 - 1  # two steps a stride
+    ex = pipe.execute(plan, env, "full")
+    assert np.allclose(w.drift_m, ex.drift_m[:3], rtol=0, atol=1e-9)

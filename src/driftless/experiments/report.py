@@ -15,14 +15,34 @@ from pathlib import Path
 
 from .. import __version__
 from ..artifacts import atomic_write_text
+from ..viz.figure import format_length
 
 PAPER_TABLE_I = {"nwa": (0.6658, 0.4692, 0.0444, 2.1335), "awaf": (0.0047, 0.0026, 0.0005, 0.0104)}
 PAPER_FIG5 = {"awaf_final_drift_m": 0.00340, "strides": 85, "ref2_drift_m": 2.59, "ref3_drift_m": 1.20}
 
 
+_CSS = """
+body { font-family: system-ui, sans-serif; line-height: 1.45; margin: 0; color: #222; }
+main { max-width: 72rem; margin: auto; padding: 1rem 1.5rem 3rem; }
+nav { background: #f4f6f8; padding: .5rem 1rem; border-radius: 4px; }
+nav ol { margin: .2rem 0; columns: 2; }
+h1 { font-size: 1.6rem; } h2 { font-size: 1.25rem; margin-top: 2rem; border-bottom: 1px solid #ddd; }
+.table { overflow-x: auto; max-width: 100%; }
+table { border-collapse: collapse; font-size: .82rem; margin: .5rem 0; }
+td, th { border: 1px solid #bbb; padding: 2px 6px; text-align: right; }
+th { background: #f0f0f0; font-weight: 600; }
+td:first-child, th:first-child { text-align: left; }
+figure { margin: 1rem 0; }
+figure img { max-width: 100%; height: auto; border: 1px solid #eee; }
+figcaption { font-size: .9rem; color: #444; }
+iframe.replay { width: 100%; height: 32rem; border: 1px solid #ccc; }
+"""
+
+
 @dataclass
 class Report:
-    """Blocks of (kind, content): ("h", text), ("p", text), ("table", (header, rows)), ("img", path)."""
+    """Blocks of (kind, content): ("h", text), ("p", text), ("table", (header, rows)),
+    ("img", (path, caption)), ("replay", (path, caption)): a 3D replay page, embedded in the HTML."""
 
     blocks: list = field(default_factory=list)
 
@@ -37,6 +57,9 @@ class Report:
 
     def img(self, path, caption):
         self.blocks.append(("img", (path, caption)))
+
+    def replay(self, path, caption):
+        self.blocks.append(("replay", (path, caption)))
 
     def markdown(self) -> str:
         out = []
@@ -53,27 +76,44 @@ class Report:
                 out.append("")
             elif kind == "img":
                 out.append(f"![{c[1]}]({c[0]})\n\n*{c[1]}*\n")
+            elif kind == "replay":
+                out.append(f"[3D replay: {c[0]}]({c[0]}): *{c[1]}*\n")
         return "# driftless: reproduction of the paper\n\n" + "\n".join(out)
 
     def html(self) -> str:
+        """The report as one HTML page: contents, sections, tables, numbered figures with captions
+        (the figure files beside it) and the embedded 3D replay."""
         e = html.escape
-        out = ["<!doctype html><html><head><meta charset='utf-8'><title>driftless report</title>",
-               "<style>body{font-family:sans-serif;max-width:60em;margin:auto}table{border-collapse:collapse}"
-               "td,th{border:1px solid #999;padding:2px 6px;text-align:right}img{max-width:100%}</style>",
-               "</head><body><h1>driftless: reproduction of the paper</h1>"]
+        heads = [c for kind, c in self.blocks if kind == "h"]
+        out = ["<!doctype html><html lang='en'><head><meta charset='utf-8'>",
+               "<meta name='viewport' content='width=device-width, initial-scale=1'>",
+               f"<title>driftless report</title><style>{_CSS}</style></head><body><main>",
+               "<h1>driftless: reproduction of the paper</h1>",
+               "<nav><b>Contents</b><ol>" + "".join(f"<li><a href='#s{i}'>{e(h)}</a></li>" for i, h in enumerate(heads))
+               + "</ol></nav>"]
+        n_head = n_fig = 0
         for kind, c in self.blocks:
             if kind == "h":
-                out.append(f"<h2>{e(c)}</h2>")
+                out.append(f"<h2 id='s{n_head}'>{e(c)}</h2>")
+                n_head += 1
             elif kind == "p":
                 out.append(f"<p>{e(c)}</p>")
             elif kind == "table":
                 head, rows = c
-                out.append("<table><tr>" + "".join(f"<th>{e(str(h))}</th>" for h in head) + "</tr>")
+                out.append("<div class='table'><table><tr>" + "".join(f"<th>{e(str(h))}</th>" for h in head) + "</tr>")
                 out += ["<tr>" + "".join(f"<td>{e(str(x))}</td>" for x in r) + "</tr>" for r in rows]
-                out.append("</table>")
+                out.append("</table></div>")
             elif kind == "img":
-                out.append(f"<figure><img src='{e(c[0])}'><figcaption>{e(c[1])}</figcaption></figure>")
-        return "\n".join(out + ["</body></html>"])
+                n_fig += 1
+                out.append(f"<figure><a href='{e(c[0])}'><img src='{e(c[0])}' alt='{e(c[1])}'></a>"
+                           f"<figcaption><b>Figure {n_fig}.</b> {e(c[1])} (<a href='{e(c[0])}'>{e(c[0])}</a>)"
+                           "</figcaption></figure>")
+            elif kind == "replay":
+                n_fig += 1
+                out.append(f"<figure><iframe class='replay' src='{e(c[0])}' title='3D replay'></iframe>"
+                           f"<figcaption><b>Figure {n_fig}.</b> {e(c[1])} (<a href='{e(c[0])}'>open {e(c[0])} "
+                           "on its own</a>)</figcaption></figure>")
+        return "\n".join(out + ["</main></body></html>"])
 
 
 def _f(x, n=4):
@@ -87,7 +127,8 @@ class Reproduction:
     robot: RobotParams; library: GaitLibrary; certificate: Certificate; awaf_build: AwafBuild;
     fit: the FitConfig of the default fits; drift, drift_paper: DriftResult of the default fits and
     of the paper's mode; env: the planning Environment; runs: {"awaf"/"nwa": (Plan, Execution or
-    None)}; timings: stage name -> wall time (s).
+    None)}; timings: stage name -> wall time (s); replay: the ``viz.replay.ReplayPage`` of the AWAF
+    plan (None without one); curves: the ``RobustnessCurves`` (None when ``[report] trials = 0``).
     """
 
     robot: object
@@ -100,15 +141,13 @@ class Reproduction:
     env: object
     runs: dict
     timings: dict
-
-
-def _length(m: float) -> str:
-    """A distance in m as mm, or um below 0.01 mm, to 3 significant digits."""
-    return f"{m * 1e3:.3g} mm" if abs(m) >= 1e-5 else f"{m * 1e6:.3g} um"
+    replay: object = None
+    curves: object = None
 
 
 def write_report(r: Reproduction, out_dir: str | Path) -> Path:
-    """Write out_dir/report.md, report.html and the figures (Figs. 3-5).
+    """Write out_dir/report.md, report.html and the figures (Figs. 3-5, the robustness curves),
+    each figure as a PNG file; the 3D replay (walk.html) is already there.
 
     Args:
         r: the results.
@@ -119,6 +158,7 @@ def write_report(r: Reproduction, out_dir: str | Path) -> Path:
     from ..viz.fig3 import plot_fig3
     from ..viz.fig4 import plot_drift
     from ..viz.fig5 import plot_plan
+    from ..viz.robustness import plot_robustness
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -189,7 +229,7 @@ def write_report(r: Reproduction, out_dir: str | Path) -> Path:
             rows.append([name.upper(), "no plan", pl.iterations, pl.nodes, _f(pl.wall_s, 3), "-", "-", "-", "-"])
             continue
         rows.append([name.upper(), pl.strides, pl.iterations, pl.nodes, _f(pl.wall_s, 3),
-                     _length(ex.final_drift_m), _length(ex.max_drift_m),
+                     format_length(ex.final_drift_m), format_length(ex.max_drift_m),
                      ex.collision, ex.reached_goal and not ex.fell])
     rep.table(["actions", "strides", "iterations", "nodes", "plan wall [s]", "final drift (full order)",
                "max drift", "collision", "reached goal"], rows)
@@ -202,6 +242,31 @@ def write_report(r: Reproduction, out_dir: str | Path) -> Path:
         if ex is not None:
             plot_plan(env, pl, ex.path_xy).save(out / fig)
             rep.img(fig, caption)
+    if r.replay is not None:
+        rep.replay(r.replay.path.name, f"3D replay of the AWAF plan executed on the full-order model "
+                   f"({r.replay.strides} strides, {r.replay.duration_s:.0f} s of walking): play, pause, time "
+                   "slider and speed in the Animations panel; drag to orbit; the heads-up line gives the stride, "
+                   "its primitive and its drift")
+
+    if r.curves is not None:
+        c = r.curves
+        s = c.settings
+        rep.h("Robustness: plants that are not the model, and pushes")
+        rep.p(f"The plan above executed on perturbed plants (every body's mass and every link length scaled by "
+              f"U[1-F, 1+F], inertias consistently; the controller keeps the model's u*), {s['trials']} trials a "
+              f"point, seed {s['seed']}. Open loop runs the plan's primitives; replanning runs a stride-level "
+              "supervisor that plans again from the measured state when the CoM, heading or z leave the "
+              "[execute] replan_* thresholds.")
+        rows = []
+        for policy in c.reach_push:
+            rows += [[policy, f"push {f:g} N s every {s['push_every']}", f"{100 * r:.0f} %", n]
+                     for f, r, n in zip(c.push_ns, c.reach_push[policy], c.falls_push[policy])]
+            rows += [[policy, f"mass error {100 * f:.0f} %", f"{100 * r:.0f} %", n]
+                     for f, r, n in zip(c.mass_errors, c.reach_error[policy], c.falls_error[policy])]
+        rep.table(["policy", "disturbance", "reached goal", "falls"], rows)
+        plot_robustness(c).save(out / "robustness.png")
+        rep.img("robustness.png", "Reach rate against the push impulse (left) and the model error (right), "
+                "open loop against replanning")
 
     rep.h("Wall time of each stage")
     rep.table(["stage", "wall [s]"], [[k, _f(v, 3)] for k, v in r.timings.items()])

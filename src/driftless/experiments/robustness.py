@@ -227,3 +227,55 @@ def robustness_study(robot, gaits, exec_config, plan, env, trials: int, seed: in
     settings = {"seed": int(seed), "mass_error": float(mass_error), "length_error": float(length_error),
                 "push_ns": float(push_ns), "push_every": int(push_every), "strides": len(plan.primitives)}
     return RobustnessResult(tuple(out), policy, settings, time.perf_counter() - t0)
+
+
+@dataclass(frozen=True)
+class RobustnessCurves:
+    """Reach rates of the report's robustness figure, per policy.
+
+    push_ns: the push impulses (N s); mass_errors: the mass errors F (fractions); reach_push,
+    reach_error: {policy: reach rate at each push / each mass error}; falls_push, falls_error:
+    {policy: falls at each point}; settings: the ``[report]`` settings used; wall_s: seconds.
+    """
+
+    push_ns: tuple[float, ...]
+    mass_errors: tuple[float, ...]
+    reach_push: dict
+    reach_error: dict
+    falls_push: dict
+    falls_error: dict
+    settings: dict
+    wall_s: float
+
+    def to_dict(self) -> dict:
+        """The curves as JSON-friendly data."""
+        return dataclasses.asdict(self) | {"push_ns": list(self.push_ns), "mass_errors": list(self.mass_errors)}
+
+
+def robustness_curves(robot, gaits, exec_config, runs: dict, env, report_config, engine=None,
+                      progress: bool = True) -> RobustnessCurves:
+    """Reach rate against the push impulse and against the model error, for each policy.
+
+    Args:
+        robot: the model's RobotParams; gaits: the library's gaits; exec_config: the ``ExecConfig``.
+        runs: {policy: (plan, replan)}: the plan each policy executes and, for "replan", the
+            supervisor's (awaf, planning_env, planner_config) (None for "open-loop").
+        env: the Environment (collisions and the goal are judged in it).
+        report_config: the ``ReportConfig`` (points, trials, seed).
+        engine: where the trials run (``sweep.Engine``); progress: show progress bars.
+    Returns:
+        RobustnessCurves.
+    """
+    c = report_config
+    t0 = time.perf_counter()
+    reach_push, reach_error, falls_push, falls_error = {}, {}, {}, {}
+    for policy, (plan, replan) in runs.items():
+        def study(mass, length, push):
+            return robustness_study(robot, gaits, exec_config, plan, env, c.trials, c.seed, mass, length, push,
+                                    c.push_every, policy, engine, progress, replan).summary()
+        pushed = [study(c.push_mass_error, c.push_length_error, f) for f in c.push_ns]
+        erred = [study(f, c.length_per_mass * f, 0.0) for f in c.mass_errors]
+        reach_push[policy], falls_push[policy] = [s["reach_rate"] for s in pushed], [s["falls"] for s in pushed]
+        reach_error[policy], falls_error[policy] = [s["reach_rate"] for s in erred], [s["falls"] for s in erred]
+    return RobustnessCurves(tuple(c.push_ns), tuple(c.mass_errors), reach_push, reach_error, falls_push,
+                            falls_error, c.to_dict(), time.perf_counter() - t0)

@@ -14,10 +14,9 @@ from pathlib import Path
 import numpy as np
 
 from ..artifacts import atomic_write, check_output_path
-from ..control.full_order import FullOrderModel, replay_full
-from ..errors import ConfigError, DriftlessError, GaitFailure
-
-CHAIN = ("stance_toe", "stance_knee", "stance_hip", "swing_hip", "swing_knee", "swing_toe")
+from ..control.full_order import FullOrderModel
+from ..errors import ConfigError
+from .walk import walk_frames
 
 
 @dataclass(frozen=True)
@@ -26,41 +25,6 @@ class Animation:
     mp4: Path | None
     frames: int
     strides: int
-
-
-def walk_frames(fo: FullOrderModel, gaits, names, plan, max_strides: int | None = None):
-    """Simulate the plan on the full-order model and return per-frame skeletons and labels.
-
-    Args:
-        fo: the full-order closed loop (its n_samples sets the frames per phase).
-        gaits: the library's gaits, indexed by primitive.
-        names: the primitives' names.
-        plan: the Plan.
-        max_strides: simulate only the first strides (None: all).
-    Returns:
-        (skeletons (n, 6, 3), torso (n, 2, 3), labels, CoM (n, 3), strides done); positions in m.
-    Raises:
-        DriftlessError: no stride to animate, or a fall in the first stride.
-    """
-    prims = list(plan.primitives[:max_strides])
-    if not prims:
-        raise DriftlessError("the plan has no strides to animate")
-    skeletons, torso, labels, com = [], [], [], []
-    done = 0
-    try:
-        for k, p, o in replay_full(fo, gaits, prims, plan.z[0], plan.poses[0]):
-            for frame, rec in o.records:
-                for q in rec.q:
-                    pos = fo.model.body_positions(q)
-                    skeletons.append(np.array([frame.point(pos[n]) for n in CHAIN]))
-                    torso.append(np.array([frame.point(pos["pelvis"]), frame.point(pos["torso_top"])]))
-                    labels.append(f"stride {k + 1}/{len(prims)}: {names[p]}")
-            com.extend(o.com_path(fo.model))
-            done += 1
-    except GaitFailure as exc:
-        if done == 0:
-            raise DriftlessError(f"the robot falls in the first stride of the plan ({exc}); nothing to animate") from None
-    return np.array(skeletons), np.array(torso), labels, np.array(com), done
 
 
 def animate(model, gaits, names, exec_config, plan, env, out: str | Path, fps: int = 20, max_frames: int = 400,
@@ -85,14 +49,16 @@ def animate(model, gaits, names, exec_config, plan, env, out: str | Path, fps: i
     from matplotlib.animation import FFMpegWriter, FuncAnimation, PillowWriter
     from matplotlib.figure import Figure
 
-    for name, v in (("--max-frames", max_frames), ("--fps", fps), ("--max-strides", max_strides)):
-        if v is not None and (isinstance(v, bool) or not isinstance(v, int) or not 1 <= v <= 100_000):
+    for name, v in (("--max-frames", max_frames), ("--fps", fps)):
+        if isinstance(v, bool) or not isinstance(v, int) or not 1 <= v <= 100_000:
             raise ConfigError(f"animate: {name} must be an integer in [1, 100000], got {v!r}", name, v)
     out = check_output_path(out, (".gif", ".mp4"))
     if out.suffix.lower() == ".mp4" and not shutil.which("ffmpeg"):
         raise ConfigError(f"{out}: writing MP4 needs ffmpeg, which is not installed; write a .gif", str(out))
     fo = FullOrderModel.from_config(model, exec_config, n_samples=5)
-    sk, torso, labels, com, strides = walk_frames(fo, gaits, names, plan, max_strides)
+    w = walk_frames(fo, gaits, plan, max_strides)
+    sk, torso, com = w.skeleton, w.torso, w.com
+    labels = [f"stride {k + 1}/{w.strides}: {names[plan.primitives[k]]}" for k in w.stride]
     idx = np.unique(np.linspace(0, len(sk) - 1, min(max_frames, len(sk))).round().astype(int))
     fig = Figure(figsize=(6, 5))
     ax = fig.add_subplot(111, projection="3d")
@@ -128,4 +94,4 @@ def animate(model, gaits, names, exec_config, plan, env, out: str | Path, fps: i
             mp4 = atomic_write(out.with_suffix(".mp4"), lambda tmp: anim.save(tmp, writer=FFMpegWriter(fps=fps)))
     else:
         mp4 = atomic_write(out, lambda tmp: anim.save(tmp, writer=FFMpegWriter(fps=fps)))
-    return Animation(gif, mp4, len(idx), strides)
+    return Animation(gif, mp4, len(idx), w.strides)
