@@ -30,6 +30,7 @@ import numpy as np
 
 from ..artifacts import atomic_write_text
 from ..control.full_order import FullOrderModel
+from ..planning.environment import CircleObstacle
 from .figure import format_length
 from .walk import WalkFrames, walk_frames
 
@@ -38,6 +39,7 @@ TORSO_RADIUS_M = 0.05
 OBSTACLE_HEIGHT_M = 0.6
 LEFT_COLOR, RIGHT_COLOR, BODY_COLOR = 0x1f77b4, 0xff7f0e, 0x7f7f7f
 N_SAMPLES_PER_PHASE = 10  # keys per phase of a step (four phases a stride)
+Y_TO_Z = np.array([[1, 0, 0, 0], [0, 0, -1, 0], [0, 1, 0, 0], [0, 0, 0, 1]], float)  # a cylinder's axis upright
 
 
 @dataclass(frozen=True)
@@ -186,10 +188,9 @@ def _static_scene(s: _Scene, env, plan, w: WalkFrames):
         for i, (ob, infl) in enumerate(zip(env.obstacles, env.inflated)):
             shape = ob.shape(f"obstacles[{i}]")
             mat = g.MeshLambertMaterial(color=0x8c6d46)
-            if hasattr(ob, "radius"):
+            if isinstance(ob, CircleObstacle):
                 s.add(f"obstacles/{i}", _cylinder(OBSTACLE_HEIGHT_M, ob.radius, 48), mat)
-                rot = np.array([[1, 0, 0, 0], [0, 0, -1, 0], [0, 1, 0, 0], [0, 0, 0, 1]], float)
-                s.place(f"obstacles/{i}", _translation(*ob.center, OBSTACLE_HEIGHT_M / 2) @ rot)
+                s.place(f"obstacles/{i}", _translation(*ob.center, OBSTACLE_HEIGHT_M / 2) @ Y_TO_Z)
             else:
                 v, f = _extrusion(np.asarray(shape.exterior.coords)[:-1], OBSTACLE_HEIGHT_M)
                 s.add(f"obstacles/{i}", g.TriangularMeshGeometry(v, f), mat)
@@ -198,8 +199,7 @@ def _static_scene(s: _Scene, env, plan, w: WalkFrames):
                                                  g.LineBasicMaterial(color=0xc04040)))
         s.add("goal", _cylinder(0.01, env.tolerance, 32), g.MeshLambertMaterial(color=0x2ca02c, opacity=0.5,
                                                                              transparent=True))
-        rot = np.array([[1, 0, 0, 0], [0, 0, -1, 0], [0, 1, 0, 0], [0, 0, 0, 1]], float)
-        s.place("goal", _translation(*env.goal, 0.005) @ rot)
+        s.place("goal", _translation(*env.goal, 0.005) @ Y_TO_Z)
     for k, (x, y) in enumerate(plan.poses[:w.strides + 1, :2]):
         s.add(f"plan/{k}", _sphere(0.03, 8), g.MeshLambertMaterial(color=0xd62728))
         s.place(f"plan/{k}", _translation(x, y, 0.03))
@@ -227,7 +227,8 @@ def _robot(s: _Scene, w: WalkFrames):
         s.animate(f"robot/{name}", w.t, p)
     stance = np.where(w.right_stance[:, None], right[:, 0], left[:, 0]) * [1, 1, 0] + [0, 0, 0.004]
     s.add("robot/stance_foot", _cylinder(0.004, 0.08, 24), g.MeshLambertMaterial(color=0xd62728))
-    s.animate("robot/stance_foot", w.t, stance, np.tile([np.sqrt(0.5), 0, 0, np.sqrt(0.5)], (len(w.t), 1)))
+    s.place("robot/stance_foot", Y_TO_Z)  # the clip moves it; its orientation stays
+    s.animate("robot/stance_foot", w.t, stance)
     s.add("robot/com", _sphere(0.04), g.MeshLambertMaterial(color=0x1f4fd0))
     s.animate("robot/com", w.t, w.com)
 
