@@ -488,15 +488,20 @@ class Pipeline:
             replay = write_replay(self.model, lib.gaits, lib.names, self.cfg.execute, runs["awaf"][0], env,
                                   out / "walk.html")
             self.timings["replay"] = time.perf_counter() - t0
-        curves = None
+        curves, skipped = None, ""
         if self.cfg.report.trials:
             log(f"[6/7] robustness curves ({self.cfg.report.trials} trials a point; [report] trials = 0 skips them)")
-            curves = robustness_curves(self.cfg.robot, lib.gaits, self.cfg.execute,
-                                       {p: self.robustness_run(env, p) for p in POLICIES}, env, self.cfg.report,
-                                       self.engine, self.progress)
-            self.timings["robustness"] = curves.wall_s
+            try:
+                runs_by_policy = {p: self.robustness_run(env, p) for p in POLICIES}
+            except DriftlessError as exc:  # no plan to execute: the rest of the report stands
+                skipped = f"robustness curves skipped: {exc}"
+                log(f"      {skipped}")
+            else:
+                curves = robustness_curves(self.cfg.robot, lib.gaits, self.cfg.execute, runs_by_policy, env,
+                                           self.cfg.report, self.engine, self.progress)
+                self.timings["robustness"] = curves.wall_s
         log("[7/7] report")
         self.timings["total"] = time.perf_counter() - t_all
         rep = Reproduction(self.cfg.robot, lib, cert, build, self.cfg.fit, drift, drift_paper, env, runs,
-                           dict(self.timings), replay, curves)
+                           dict(self.timings), replay, curves, skipped)
         return write_report(rep, out)

@@ -128,7 +128,8 @@ class Reproduction:
     fit: the FitConfig of the default fits; drift, drift_paper: DriftResult of the default fits and
     of the paper's mode; env: the planning Environment; runs: {"awaf"/"nwa": (Plan, Execution or
     None)}; timings: stage name -> wall time (s); replay: the ``viz.replay.ReplayPage`` of the AWAF
-    plan (None without one); curves: the ``RobustnessCurves`` (None when ``[report] trials = 0``).
+    plan (None without one); curves: the ``RobustnessCurves`` (None when ``[report] trials = 0``
+    or no plan was found); curves_skipped: why the curves are missing when they were asked for.
     """
 
     robot: object
@@ -143,6 +144,7 @@ class Reproduction:
     timings: dict
     replay: object = None
     curves: object = None
+    curves_skipped: str = ""
 
 
 def write_report(r: Reproduction, out_dir: str | Path) -> Path:
@@ -248,6 +250,9 @@ def write_report(r: Reproduction, out_dir: str | Path) -> Path:
                    "slider and speed in the Animations panel; drag to orbit; the heads-up line gives the stride, "
                    "its primitive and its drift")
 
+    if r.curves_skipped:
+        rep.h("Robustness: plants that are not the model, and pushes")
+        rep.p(r.curves_skipped[0].upper() + r.curves_skipped[1:] + ".")
     if r.curves is not None:
         c = r.curves
         s = c.settings
