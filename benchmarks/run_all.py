@@ -148,6 +148,42 @@ def bench_page():
     return out
 
 
+def bench_mujoco():
+    """The controller on MuJoCo's plant: R1 from z*_1 for 100 strides (wall time per stride, z after
+    20 strides against z*_1, stride time), the first touchdown's measured qd 5 ms after it against the
+    rigid impact map, and the fig5 AWAF plan executed open loop (drift, strides before a fall)."""
+    from driftless.experiments.mujoco_execute import MujocoWalker
+    from driftless.planning import load_environment
+    pipe = _pipe()
+    lib = pipe.library
+    g, rep = lib.gaits[0], lib.reports[0]
+    w = MujocoWalker(pipe.model, pipe.cfg.execute)
+    state = w.initial_state(g, np.array(rep.z_star), (0.0, 0.0, 0.0))
+    t0, z, dur, fell = time.perf_counter(), [], [], ""
+    for _ in range(100):
+        try:
+            o = w.stride(g, state)
+        except Exception as exc:  # a fall ends the walk; it is reported
+            fell = str(exc)
+            break
+        state = o.state
+        z.append(o.z_next)
+        dur.append(o.duration)
+    wall = time.perf_counter() - t0
+    z = np.array(z)
+    imp = np.array([np.max(np.abs(a - b)) for a, b in w.impacts])
+    env = load_environment(Path(__file__).resolve().parents[1] / "environments" / "fig5.toml")
+    ex = pipe.execute(pipe.plan(env, "awaf"), env, "mujoco")
+    return {"mujoco_r1_strides_without_fall": len(z), "mujoco_r1_fall": fell or "none",
+            "mujoco_stride_wall_s": wall / max(len(z), 1),
+            "mujoco_r1_z20_q1dot": float(z[19, 0]), "mujoco_r1_z20_thetadot": float(z[19, 1]),
+            "model_r1_zstar_q1dot": float(rep.z_star[0]), "model_r1_zstar_thetadot": float(rep.z_star[1]),
+            "mujoco_r1_stride_time_s": float(np.mean(dur)), "model_r1_stride_time_s": float(rep.stride_time_s),
+            "mujoco_post_impact_qd_error_median": float(np.median(imp)),
+            "mujoco_fig5_open_loop_strides": ex.strides, "mujoco_fig5_open_loop_fell": ex.fell,
+            "mujoco_fig5_open_loop_final_drift_m": ex.final_drift_m}
+
+
 def _localhost_cluster(n: int):
     """A scheduler and ``n`` single-threaded ``dask worker`` processes on localhost (the CLI a lab
     runs), as (address, processes)."""
@@ -239,7 +275,7 @@ def bench_sweeps():
 
 
 BENCHES = {"model": bench_model, "strides": bench_strides, "arcs": bench_arcs, "plan": bench_plan,
-           "page": bench_page, "sweeps": bench_sweeps}
+           "page": bench_page, "mujoco": bench_mujoco, "sweeps": bench_sweeps}
 
 
 def main(names):

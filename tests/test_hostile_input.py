@@ -289,6 +289,11 @@ OUTPUT_CASES = [
     ("animate_plan_missing", lambda plan, d: ["animate", d / "no_such_plan.json", "--out", d / "w.html",
                                               "--quiet"], None),
     ("certify_out_is_dir", lambda plan, d: ["certify", "--out", d / "figdir", "--quiet"], "figdir"),
+    ("mjcf_out_missing_folder", lambda plan, d: ["mjcf", "--out", d / "missing_folder" / "r.xml"], None),
+    ("mjcf_out_txt", lambda plan, d: ["mjcf", "--out", d / "r.txt"], None),
+    ("execute_engine_bogus", lambda plan, d: ["execute", plan, "--engine", "bogus", "--quiet"], None),
+    ("execute_engine_mujoco_reduced", lambda plan, d: ["execute", plan, "--engine", "mujoco", "--reduced",
+                                                       "--quiet"], None),
 ]
 
 

@@ -44,6 +44,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--side", choices=["left", "right"], default="left")
     p.add_argument("--out", required=True)
 
+    p = sub.add_parser("mjcf", help="write the biped as MuJoCo MJCF: free-floating, foot plates, motors, ground "
+                       "(--pinned: the 9-DoF chain rooted at the stance toe, as urdf roots it)")
+    p.add_argument("--robot")
+    p.add_argument("--pinned", action="store_true")
+    p.add_argument("--out", required=True)
+
     p = sub.add_parser("gaits", help="optimise the gait library (--out) or show one (gaits show)")
     p.add_argument("action", nargs="?", choices=["show"])
     p.add_argument("file", nargs="?")
@@ -91,6 +97,8 @@ def build_parser() -> argparse.ArgumentParser:
     g = p.add_mutually_exclusive_group()
     g.add_argument("--full", action="store_true", help="full-order dynamics (default)")
     g.add_argument("--reduced", action="store_true", help="reduced (zero-dynamics) map")
+    p.add_argument("--engine", default="model", help="model: our full-order dynamics (default); mujoco: the "
+                   "controller on MuJoCo's free-floating plant with soft contact (docs/mujoco.md)")
     p.add_argument("--figure", help="write Fig. 5 (plan vs executed CoM) to this PNG")
     p.add_argument("--out", help="write the execution record (JSON)")
     p.add_argument("--json", action="store_true")

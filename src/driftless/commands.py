@@ -54,6 +54,17 @@ def cmd_urdf(args) -> int:
     return 0
 
 
+def cmd_mjcf(args) -> int:
+    from .artifacts import atomic_write_text, check_output_path
+    from .model.mjcf import floating_mjcf, pinned_mjcf
+    from .model.params import load_robot
+    params = load_robot(args.robot)
+    out = check_output_path(args.out, (".xml", ".mjcf"))
+    atomic_write_text(out, (pinned_mjcf if args.pinned else floating_mjcf)(params))
+    print(f"wrote {out}")
+    return 0
+
+
 def _gait_table(lib) -> str:
     cols = [("name", "{}"), ("dq1_deg", "{:+.2f}"), ("step_length_m", "{:.3f}"), ("speed_mps", "{:.3f}"),
             ("stride_time_s", "{:.3f}"), ("spectral_radius", "{:.4f}"), ("min_normal_force_n", "{:.1f}"),
@@ -199,7 +210,15 @@ def _load_plan(args, pipe):
 
 def cmd_execute(args) -> int:
     from .artifacts import check_output_path
+    from .errors import ConfigError
+    from .experiments.mujoco_execute import ENGINES
     from .viz.figure import FIGURE_SUFFIXES
+    if args.engine not in ENGINES:
+        raise ConfigError(f"execute: --engine must be one of {', '.join(ENGINES)}, got {args.engine!r}",
+                          "--engine", args.engine)
+    if args.engine == "mujoco" and args.reduced:
+        raise ConfigError("execute: --engine mujoco runs the full robot; it cannot be combined with --reduced",
+                          "--engine", args.engine)
     if args.out:
         check_output_path(args.out, (".json",))
     if args.figure:
@@ -208,14 +227,14 @@ def cmd_execute(args) -> int:
     plan, env = _load_plan(args, pipe)
     if not plan.found:
         raise DriftlessError(f"{args.plan}: the plan did not reach the goal; nothing to execute")
-    ex = pipe.execute(plan, env, "reduced" if args.reduced else "full")
+    ex = pipe.execute(plan, env, "mujoco" if args.engine == "mujoco" else "reduced" if args.reduced else "full")
     if args.out:
         from .artifacts import save_artifact
         save_artifact(args.out, "execution", ex.to_dict(), {"plan": Path(args.plan).name})
     if args.figure:
         from .viz.fig5 import plot_plan
         plot_plan(env, plan, ex.path_xy).save(args.figure)
-    s = ex.summary()
+    s = ex.summary() | ({"engine": "mujoco"} if args.engine == "mujoco" else {})
     _emit(s, args.json, f"{ex.mode} dynamics: {s['strides']} strides, final drift {s['final_drift_m'] * 1e3:.3f} mm, "
           f"max drift {s['max_drift_m'] * 1e3:.3f} mm, collision {s['collision']}, reached goal "
           f"{s['reached_goal']}, fell {s['fell']}" + (f" ({ex.failure})" if ex.failure else ""))

@@ -22,7 +22,8 @@ class GaitFailure(DriftlessError):
     """A walking step could not be completed: fall, friction, clearance, monotonicity, integration.
 
     ``kind`` is one of ``normal_force``, ``friction``, ``impact_friction``, ``clearance``,
-    ``theta_monotonic``, ``liftoff``, ``scuff``, ``integration``, ``no_impact``; ``where`` says when (time or
+    ``theta_monotonic``, ``liftoff``, ``scuff``, ``integration``, ``no_impact``, and in MuJoCo
+    ``fall`` and ``slip``; ``where`` says when (time or
     theta, and the step index).
     """
 

@@ -386,7 +386,8 @@ class Pipeline:
         Args:
             plan: the Plan.
             env: its Environment, or None.
-            mode: "full" (full-order dynamics) or "reduced" (the exact reduced map).
+            mode: "full" (full-order dynamics), "reduced" (the exact reduced map) or "mujoco" (the
+                controller on MuJoCo's plant, ``experiments.mujoco_execute``).
         Returns:
             Execution.
         """
@@ -396,8 +397,11 @@ class Pipeline:
             out = execute_full(plan, env, self.full_order(), self.library.gaits)
         elif mode == "reduced":
             out = execute_reduced(plan, env, self.waf.batch)
+        elif mode == "mujoco":
+            from .experiments.mujoco_execute import MujocoWalker, execute_mujoco
+            out = execute_mujoco(plan, env, MujocoWalker(self.model, self.cfg.execute), self.library.gaits)
         else:
-            raise ConfigError(f"execute: mode must be 'full' or 'reduced', got {mode!r}", "mode", mode)
+            raise ConfigError(f"execute: mode must be 'full', 'reduced' or 'mujoco', got {mode!r}", "mode", mode)
         self.timings[f"execute_{mode}_{plan.action}"] = time.perf_counter() - t0
         return out
 

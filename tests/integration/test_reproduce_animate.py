@@ -214,3 +214,20 @@ def test_reproduce_without_a_plan_skips_replay_and_curves(pipe, tmp_path):
     assert "Robustness curves skipped: no awaf plan found in 'tiny_budget'" in md
     assert not (tmp_path / "walk.html").exists() and not (tmp_path / "robustness.png").exists()
     assert (tmp_path / "report.html").is_file()
+
+
+def test_mjcf_and_execute_in_mujoco(walk, files, tmp_path):
+    """``mjcf`` writes a model MuJoCo loads; ``execute --engine mujoco --json`` runs the plan on it
+    and prints execute's keys plus the engine."""
+    import mujoco
+    r = run("mjcf", "--out", str(tmp_path / "robot.xml"))
+    assert r.returncode == 0, r.stderr
+    m = mujoco.MjModel.from_xml_path(str(tmp_path / "robot.xml"))
+    assert m.nu == 12
+    r = run("execute", str(files / "plan.json"), "--engine", "mujoco", "--json", "--cache", str(files / "cache"),
+            "--config", str(files / "run.toml"), "--quiet")
+    out = json.loads(r.stdout)
+    assert out["engine"] == "mujoco"
+    assert set(out) >= {"strides", "final_drift_m", "max_drift_m", "collision", "reached_goal", "fell"}
+    assert r.returncode == (2 if out["fell"] else 0), r.stderr
+    assert out["strides"] >= 3, "the robot fell within three strides in MuJoCo"
