@@ -294,6 +294,7 @@ OUTPUT_CASES = [
     ("execute_engine_bogus", lambda plan, d: ["execute", plan, "--engine", "bogus", "--quiet"], None),
     ("execute_engine_mujoco_reduced", lambda plan, d: ["execute", plan, "--engine", "mujoco", "--reduced",
                                                        "--quiet"], None),
+    ("execute_replan_reduced", lambda plan, d: ["execute", plan, "--replan", "--reduced", "--quiet"], None),
 ]
 
 

@@ -99,6 +99,8 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--reduced", action="store_true", help="reduced (zero-dynamics) map")
     p.add_argument("--engine", default="model", help="model: our full-order dynamics (default); mujoco: the "
                    "controller on MuJoCo's free-floating plant with soft contact (docs/mujoco.md)")
+    p.add_argument("--replan", action="store_true", help="a stride-level supervisor replans from the measured "
+                   "state when the CoM, heading or z leave the [execute] replan_* thresholds")
     p.add_argument("--figure", help="write Fig. 5 (plan vs executed CoM) to this PNG")
     p.add_argument("--out", help="write the execution record (JSON)")
     p.add_argument("--json", action="store_true")

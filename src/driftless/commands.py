@@ -216,9 +216,9 @@ def cmd_execute(args) -> int:
     if args.engine not in ENGINES:
         raise ConfigError(f"execute: --engine must be one of {', '.join(ENGINES)}, got {args.engine!r}",
                           "--engine", args.engine)
-    if args.engine == "mujoco" and args.reduced:
-        raise ConfigError("execute: --engine mujoco runs the full robot; it cannot be combined with --reduced",
-                          "--engine", args.engine)
+    if args.reduced and (args.engine == "mujoco" or args.replan):
+        raise ConfigError("execute: --reduced runs the reduced map only; it cannot be combined with "
+                          + ("--engine mujoco" if args.engine == "mujoco" else "--replan"), "--reduced", True)
     if args.out:
         check_output_path(args.out, (".json",))
     if args.figure:
@@ -227,14 +227,19 @@ def cmd_execute(args) -> int:
     plan, env = _load_plan(args, pipe)
     if not plan.found:
         raise DriftlessError(f"{args.plan}: the plan did not reach the goal; nothing to execute")
-    ex = pipe.execute(plan, env, "mujoco" if args.engine == "mujoco" else "reduced" if args.reduced else "full")
+    walk = None
+    if args.replan:
+        ex, walk = pipe.execute_supervised(plan, env, args.engine)
+    else:
+        ex = pipe.execute(plan, env, "mujoco" if args.engine == "mujoco" else "reduced" if args.reduced else "full")
     if args.out:
         from .artifacts import save_artifact
         save_artifact(args.out, "execution", ex.to_dict(), {"plan": Path(args.plan).name})
     if args.figure:
         from .viz.fig5 import plot_plan
-        plot_plan(env, plan, ex.path_xy).save(args.figure)
-    s = ex.summary() | ({"engine": "mujoco"} if args.engine == "mujoco" else {})
+        plot_plan(env, plan, ex.path_xy, replans=walk.replans if walk else None).save(args.figure)
+    s = ex.summary() | ({"engine": "mujoco"} if args.engine == "mujoco" else {}) | (
+        {"replans": walk.trial.replans} if walk else {})
     _emit(s, args.json, f"{ex.mode} dynamics: {s['strides']} strides, final drift {s['final_drift_m'] * 1e3:.3f} mm, "
           f"max drift {s['max_drift_m'] * 1e3:.3f} mm, collision {s['collision']}, reached goal "
           f"{s['reached_goal']}, fell {s['fell']}" + (f" ({ex.failure})" if ex.failure else ""))

@@ -85,6 +85,9 @@ class ReportConfig(Section):
     Reach rate against the push impulse: ``push_ns`` (N s) every ``push_every`` strides, on plants
     of ``push_mass_error`` / ``push_length_error`` (fractions). Reach rate against the model error:
     mass error F in ``mass_errors`` with length error ``length_per_mass`` * F, no pushes.
+
+    ``mujoco``: the MuJoCo section (R1 for ``mujoco_strides`` strides against z*_1 and the rigid
+    impact map; the plan open loop and replanned in MuJoCo; ``experiments.mujoco_execute``).
     """
 
     trials: int = bounded(2, 0, 10_000)
@@ -95,6 +98,8 @@ class ReportConfig(Section):
     push_length_error: float = bounded(0.02, 0.0, 0.5, hi_open=True)
     mass_errors: tuple[float, ...] = bounded((0.0, 0.05, 0.10, 0.15), 0.0, 0.5, hi_open=True)
     length_per_mass: float = bounded(0.4, 0.0, 1.0)
+    mujoco: bool = True
+    mujoco_strides: int = bounded(20, 1, 10_000)
 
     def check(self, prefix: str = ""):
         """Each curve has at least one point.

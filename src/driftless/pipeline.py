@@ -405,6 +405,42 @@ class Pipeline:
         self.timings[f"execute_{mode}_{plan.action}"] = time.perf_counter() - t0
         return out
 
+    def supervisor_inputs(self, env):
+        """What the replanning supervisor plans with: AWAF, the environment inflated for planning
+        (by the sway margin and by ``[execute] replan_position_m``, the deviation it tolerates)
+        and the planner's config with the certificate's dwell.
+
+        Args:
+            env: the Environment.
+        Returns:
+            (awaf, planning_env, planner_config) for ``experiments.robustness.supervise``.
+        """
+        plan_env = env.inflated_by(self.cfg.execute.replan_position_m, "the supervisor's replanning threshold")
+        pc = self.cfg.planner
+        return self.awaf, self.planning_environment(plan_env), dataclasses.replace(pc, dwell=max(pc.dwell, self.dwell))
+
+    def execute_supervised(self, plan, env, engine: str = "model"):
+        """Run a plan under the stride-level replanning supervisor (``execute --replan``).
+
+        Args:
+            plan: the first Plan; env: its Environment; engine: "model" (our full-order dynamics)
+                or "mujoco".
+        Returns:
+            (Execution with mode "full+replan" or "mujoco+replan", SupervisedWalk).
+        """
+        from .experiments.robustness import supervise
+        t0 = time.perf_counter()
+        if engine == "mujoco":
+            from .experiments.mujoco_execute import MujocoWalker
+            fo = MujocoWalker(self.model, self.cfg.execute)
+        else:
+            fo = self.full_order()
+        walk = supervise(plan, env, fo, self.library.gaits, {}, self.cfg.execute, *self.supervisor_inputs(env))
+        mode = ("mujoco" if engine == "mujoco" else "full") + "+replan"
+        ex = walk.execution(plan, mode)
+        self.timings[f"execute_{mode}_{plan.action}"] = time.perf_counter() - t0
+        return ex, walk
+
     def robustness_run(self, env, policy: str, actions: str = "awaf"):
         """The plan a robustness policy executes, and the supervisor's inputs.
 
@@ -422,8 +458,7 @@ class Pipeline:
         replan, plan_env = None, env
         if policy == "replan":
             plan_env = env.inflated_by(self.cfg.execute.replan_position_m, "the supervisor's replanning threshold")
-            pc = self.cfg.planner
-            replan = (self.awaf, self.planning_environment(plan_env), dataclasses.replace(pc, dwell=max(pc.dwell, self.dwell)))
+            replan = self.supervisor_inputs(env)
         plan = self.plan(plan_env, actions)
         if not plan.found:
             raise DriftlessError(f"no {actions} plan found in '{env.name}' within {plan.iterations} iterations; "
@@ -463,18 +498,18 @@ class Pipeline:
         from .experiments.robustness import POLICIES, robustness_curves
         from .viz.replay import write_replay
         t_all = time.perf_counter()
-        log("[1/7] gait library")
+        log("[1/8] gait library")
         lib = self.library
-        log("[2/7] certificate (Lyapunov, SOS, Theorem 1)")
+        log("[2/8] certificate (Lyapunov, SOS, Theorem 1)")
         cert = self.certificate
-        log("[3/7] AWAF fits on the mesh of B_R")
+        log("[3/8] AWAF fits on the mesh of B_R")
         build = self.awaf_build
-        log("[4/7] Table I drift study")
+        log("[4/8] Table I drift study")
         drift = self.drift()
         paper_mode = self.with_config(fit=dict(basis=PAPER_FIT.basis, degrees=PAPER_FIT.degrees))
         drift_paper = paper_mode.drift()
         self.timings["drift_paper_degrees"] = paper_mode.timings.get("drift", 0.0)
-        log(f"[5/7] planning in the '{env.name}' environment (AWAF and NWA)")
+        log(f"[5/8] planning in the '{env.name}' environment (AWAF and NWA)")
         runs = {}
         for name in ("awaf", "nwa"):
             pl = self.plan(env, name)
@@ -494,7 +529,7 @@ class Pipeline:
             self.timings["replay"] = time.perf_counter() - t0
         curves, skipped = None, ""
         if self.cfg.report.trials:
-            log(f"[6/7] robustness curves ({self.cfg.report.trials} trials a point; [report] trials = 0 skips them)")
+            log(f"[6/8] robustness curves ({self.cfg.report.trials} trials a point; [report] trials = 0 skips them)")
             try:
                 runs_by_policy = {p: self.robustness_run(env, p) for p in POLICIES}
             except DriftlessError as exc:  # no plan to execute: the rest of the report stands
@@ -504,8 +539,16 @@ class Pipeline:
                 curves = robustness_curves(self.cfg.robot, lib.gaits, self.cfg.execute, runs_by_policy, env,
                                            self.cfg.report, self.engine, self.progress)
                 self.timings["robustness"] = curves.wall_s
-        log("[7/7] report")
+        mujoco = None
+        if self.cfg.report.mujoco and runs["awaf"][1] is not None:
+            from .experiments.mujoco_execute import mujoco_study
+            log(f"[7/8] MuJoCo: R1 for {self.cfg.report.mujoco_strides} strides, the AWAF plan open loop and "
+                "replanned ([report] mujoco = false skips it)")
+            mujoco = mujoco_study(self.model, lib.gaits, lib.reports[0].z_star, self.cfg.execute, runs["awaf"][0],
+                                  env, self.supervisor_inputs(env), self.cfg.report.mujoco_strides)
+            self.timings["mujoco"] = mujoco.wall_s
+        log("[8/8] report")
         self.timings["total"] = time.perf_counter() - t_all
         rep = Reproduction(self.cfg.robot, lib, cert, build, self.cfg.fit, drift, drift_paper, env, runs,
-                           dict(self.timings), replay, curves, skipped)
+                           dict(self.timings), replay, curves, skipped, mujoco)
         return write_report(rep, out)

@@ -65,6 +65,7 @@ def test_torque_map_does_the_models_work(walker, mirrored):
     q, qd, frame = _random_state(walker, rng, mirrored)
     w.plant.set_state(q, qd, frame, stance, w.model, 0.0)
     u = rng.uniform(-20, 20, 7)
+    u[0] = 0.0  # u3 is saturated by the plate's load (tested below)
     w.plant.apply(u, stance, 0.0)
     pl = w.plant
     model_joints = [f"{stance}_ankle_roll", f"{stance}_knee", f"{stance}_hip_pitch", f"{stance}_hip_roll",
@@ -93,3 +94,21 @@ def test_r1_walks_five_strides_in_mujoco(walker):
     assert abs(dist - 5 * 2 * rep.step_length_m) < 0.15 * dist
     with pytest.raises(ValueError):
         w.stride(g, out[0].state)  # MuJoCo carries on from its own state only
+
+
+def test_stance_roll_torque_keeps_the_centre_of_pressure_on_the_plate(walker):
+    from driftless.experiments.mujoco_execute import COP_MARGIN
+    from driftless.model.mjcf import PLATE_HALF_M
+    w, lib = walker
+    state = w.initial_state(lib.gaits[0], np.array(lib.reports[0].z_star), (0.0, 0.0, 0.0))
+    pl = w.plant
+    for _ in range(20):
+        pl.mj.mj_step(pl.m, pl.d)  # let the stance plate load
+    force = pl.plate_force(w.stance)
+    assert force > 100
+    for u3 in (-500.0, -5.0, 5.0, 500.0):
+        pl.apply(np.array([u3, 0, 0, 0, 0, 0, 0]), w.stance, 0.0)
+        tau = abs(pl.d.ctrl[pl.act[f"{w.stance}_ankle_roll"]])
+        assert tau <= COP_MARGIN * PLATE_HALF_M * force + 1e-9
+        assert np.isclose(tau, min(abs(u3), COP_MARGIN * PLATE_HALF_M * force))
+    assert state is not None

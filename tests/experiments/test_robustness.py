@@ -115,3 +115,32 @@ def test_cli_robustness_bad_input_exits_2(argv):
     r = subprocess.run([sys.executable, "-m", "driftless.cli", "robustness", "--quiet", *base, *argv],
                        capture_output=True, text=True, timeout=600, cwd=ROOT)
     assert r.returncode == 2 and r.stderr.strip(), r.stderr
+
+
+def test_supervisor_stops_when_z_stays_outside_the_box():
+    """A plant whose z never comes back into B_R: the supervisor walks R1 for MAX_OUTSIDE_BOX strides,
+    then stops (a stated failure, not a fall), instead of walking blind for the whole budget."""
+    from types import SimpleNamespace
+
+    from driftless.experiments.robustness import MAX_OUTSIDE_BOX, supervise
+    walked = []
+
+    class Plant:
+        model = None
+
+        def initial_state(self, gait, z, pose):
+            return SimpleNamespace(z=np.array([9.0, 9.0]))
+
+        def stride(self, gait, state, push):
+            walked.append(gait)
+            n = len(walked)
+            return SimpleNamespace(state=state, z_next=state.z, com_end=np.array([0.5 * n, 0.0, 0.8]),
+                                   heading_end=0.0, com_path=lambda model: np.array([[0.5 * n, 0.0, 0.8]]))
+    plan = SimpleNamespace(primitives=np.array([1, 2, 1] * 10), z=np.zeros((31, 2)), poses=np.zeros((31, 3)))
+    env = SimpleNamespace(goal=(100.0, 0.0), tolerance=0.5, segments_free=lambda a, b: np.ones(len(a), bool))
+    awaf = SimpleNamespace(box=SimpleNamespace(contains=lambda z: np.zeros(len(z), bool)))
+    cfg = RunConfig().execute
+    walk = supervise(plan, env, Plant(), ["R1", "R2", "R3"], {}, cfg, awaf, None, None)
+    assert walked == ["R1"] * MAX_OUTSIDE_BOX  # only the primitive that brings z back
+    assert not walk.trial.fell and not walk.trial.reached and "outside B_R" in walk.trial.failure
+    assert len(walk.drift_m) == MAX_OUTSIDE_BOX

@@ -60,9 +60,11 @@ def test_reproduce_writes_every_section(report):
     out = report
     md = (out / "report.md").read_text()
     for section in ("## Model", "## Gait primitives", "## Certificate (Theorem 1)", "## AWAF fits (18)",
-                    "## Table I", "## Planning and execution", "## Wall time of each stage"):
+                    "## Table I", "## Planning and execution", "## Robustness", "## Execution in MuJoCo",
+                    "## Wall time of each stage"):
         assert section in md
-    for fig in ("fig3.png", "fig4.png", "fig5.png"):
+    assert "| AWAF plan replanned: strides, replans, reached goal, collision, fell |" in md
+    for fig in ("fig3.png", "fig4.png", "fig5.png", "fig5_mujoco.png", "robustness.png"):
         assert (out / fig).is_file() and fig in md
         with Image.open(out / fig) as im:
             assert im.format == "PNG" and im.size[0] > 100
@@ -231,3 +233,17 @@ def test_mjcf_and_execute_in_mujoco(walk, files, tmp_path):
     assert set(out) >= {"strides", "final_drift_m", "max_drift_m", "collision", "reached_goal", "fell"}
     assert r.returncode == (2 if out["fell"] else 0), r.stderr
     assert out["strides"] >= 3, "the robot fell within three strides in MuJoCo"
+
+
+def test_execute_with_replanning_on_the_model(walk, files, tmp_path):
+    """``execute --replan`` on our full-order model: the robot is the model, so the supervisor
+    never needs to replan and the walk is ``execute --full``'s."""
+    common = ["--cache", str(files / "cache"), "--config", str(files / "run.toml"), "--quiet", "--json"]
+    full = json.loads(run("execute", str(files / "plan.json"), *common).stdout)
+    r = run("execute", str(files / "plan.json"), "--replan", "--figure", str(tmp_path / "f.png"), *common)
+    assert r.returncode == 0, r.stderr
+    sup = json.loads(r.stdout)
+    assert sup["replans"] == 0 and sup["reached_goal"] and not sup["fell"] and not sup["collision"]
+    assert sup["strides"] == full["strides"]
+    assert np.isclose(sup["final_drift_m"], full["final_drift_m"], rtol=0, atol=1e-9)
+    assert (tmp_path / "f.png").is_file()

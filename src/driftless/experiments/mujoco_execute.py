@@ -8,8 +8,9 @@ step (``mjcf.TIMESTEP_S``) the controller:
    q1..q3 from the stance tibia's world orientation, q4..q9 from the joint angles, mirrored for
    right stance; qd by central differences of that map along MuJoCo's velocity;
 2. computes u* plus PD (the compiled closed loop of the nominal model, ``[execute]`` kp, kd) with
-   the step's output function, and applies it to the motors; the swing foot's three joints are
-   held level by PD (``mjcf.FOOT_HOLD_*``), the stance foot's yaw and pitch get no torque;
+   the step's output function, and applies it to the motors; the stance ankle-roll torque u3 is
+   saturated so the centre of pressure stays on the plate (``COP_MARGIN``); the swing foot's three
+   joints are held level by PD (``mjcf.FOOT_HOLD_*``), the stance foot's yaw and pitch get no torque;
 3. switches stance when the swing plate's contact normal force exceeds ``TOUCHDOWN_N`` after the
    step's minimum progress in theta: the output function of the next step (h_c) is built from our
    rigid impact map applied to the measured pre-impact state.
@@ -21,6 +22,8 @@ a step that does not end within ``STEP_TIMEOUT_S``.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from ..control.full_order import Frame, FullOrderModel, StrideOutcome, WalkState
@@ -28,7 +31,7 @@ from ..control.hzd import StepOutputs, theta_of
 from ..errors import GaitFailure
 from ..model.impact import impact
 from ..model.mirror import S_MIRROR
-from ..model.mjcf import FOOT_HOLD_KD, FOOT_HOLD_KP, LEGS, floating_mjcf
+from ..model.mjcf import FOOT_HOLD_KD, FOOT_HOLD_KP, LEGS, PLATE_HALF_M, floating_mjcf
 from ..model.simulate import StepRecord
 
 TOUCHDOWN_N = 5.0  # swing plate normal force that ends a step (N)
@@ -38,6 +41,7 @@ LIFT_S = 0.02
 STEP_TIMEOUT_S = 2.0
 FD_EPS = 1e-7  # central differences of the coordinate map (the map is smooth; error ~1e-12)
 ENGINES = ("model", "mujoco")
+COP_MARGIN = 0.9  # the stance ankle-roll torque keeps the centre of pressure within 90 % of the plate
 
 
 def _rz(a):
@@ -218,7 +222,10 @@ class MujocoBiped:
         swing = "left" if mir else "right"
         r = -1.0 if mir else 1.0
         d.ctrl[:] = 0.0
-        d.ctrl[act[f"{stance}_ankle_roll"]] = -r * u[0]
+        # the plate carries a roll torque only while the centre of pressure stays on it: saturate u3
+        # there (COP_MARGIN of the half-width), as a real ankle controller keeps the ZMP in the foot
+        limit = COP_MARGIN * PLATE_HALF_M * self.plate_force(stance)
+        d.ctrl[act[f"{stance}_ankle_roll"]] = -r * float(np.clip(u[0], -limit, limit))
         d.ctrl[act[f"{stance}_knee"]] = -u[1]
         d.ctrl[act[f"{stance}_hip_pitch"]] = -u[2]
         d.ctrl[act[f"{stance}_hip_roll"]] = -r * u[3]
@@ -230,7 +237,10 @@ class MujocoBiped:
         target = xyz_angles(Rt.T @ _rz(np.arctan2(Rt[1, 0], Rt[0, 0])))
         for j, tgt in zip(("ankle_roll", "ankle_pitch", "ankle_yaw"), target):
             err = (tgt - d.qpos[self.qadr[f"{swing}_{j}"]] + np.pi) % (2 * np.pi) - np.pi
-            d.ctrl[act[f"{swing}_{j}"]] = FOOT_HOLD_KP * err - FOOT_HOLD_KD * d.qvel[self.vadr[f"{swing}_{j}"]]
+            d.ctrl[act[f"{swing}_{j}"]] = FOOT_HOLD_KP * err
+            # the D term as joint damping, which MuJoCo integrates implicitly (the plate is light)
+            self.m.dof_damping[self.vadr[f"{swing}_{j}"]] = FOOT_HOLD_KD
+            self.m.dof_damping[self.vadr[f"{stance}_{j}"]] = 0.0
 
 
 IMPACT_SETTLE_S = 0.005
@@ -312,7 +322,10 @@ class MujocoWalker:
             if th >= earliest and pl.plate_force(swing) > TOUCHDOWN_N:
                 return q, qd, settled
             pl.apply(f(np.concatenate([q, qd]))[2], self.stance, self.heading)
+            t_before = pl.d.time
             mj.mj_step(pl.m, pl.d)
+            if pl.d.warning[mj.mjtWarning.mjWARN_BADQACC].number:
+                raise GaitFailure("integration", f"mujoco: the simulation became unstable at t = {t_before:.3f} s")
             n += 1
             if n % self.sample_every == 0:
                 path.append(q)
@@ -387,3 +400,58 @@ def execute_mujoco(plan, env, walker: MujocoWalker, gaits):
     import dataclasses
     from .execute import execute_full
     return dataclasses.replace(execute_full(plan, env, walker, gaits), mode="mujoco")
+
+
+@dataclass(frozen=True)
+class MujocoStudy:
+    """The report's MuJoCo section.
+
+    z_star: R1's fixed point on the model; z_mujoco: (n, 2) z after each of R1's strides in MuJoCo
+    from z*_1; stride_time_s: R1's mean stride time in MuJoCo; impact_error: (n,) max abs of the
+    measured qd IMPACT_SETTLE_S after each stride's first touchdown minus the rigid map's qd+;
+    open_loop: the Execution of the plan open loop in MuJoCo; replanned: (Execution, SupervisedWalk)
+    under the replanning supervisor; wall_s: seconds.
+    """
+
+    z_star: np.ndarray
+    z_mujoco: np.ndarray
+    stride_time_s: float
+    impact_error: np.ndarray
+    open_loop: object
+    replanned: tuple
+    wall_s: float
+
+
+def mujoco_study(model, gaits, z_star, exec_config, plan, env, supervisor_inputs, strides: int = 20) -> MujocoStudy:
+    """R1 in MuJoCo against its fixed point and the rigid impact map, and the plan open loop and
+    under the replanning supervisor.
+
+    Args:
+        model: the controller's BipedModel; gaits: the library's gaits (R1 first); z_star: z*_1.
+        exec_config: the ``ExecConfig``; plan: a found Plan; env: its Environment.
+        supervisor_inputs: (awaf, planning_env, planner_config) of the supervisor.
+        strides: how many strides of R1.
+    Returns:
+        MujocoStudy (a fall of R1 ends its walk early; the z and impacts before it are kept).
+    """
+    import time
+    from .robustness import supervise
+    t0 = time.perf_counter()
+    w = MujocoWalker(model, exec_config)
+    state = w.initial_state(gaits[0], np.asarray(z_star, float), (0.0, 0.0, 0.0))
+    z, durations = [], []
+    for _ in range(strides):
+        try:
+            o = w.stride(gaits[0], state)
+        except GaitFailure:
+            break
+        state = o.state
+        z.append(o.z_next)
+        durations.append(o.duration)
+    impact_error = np.array([np.max(np.abs(a - b)) for a, b in w.impacts[:len(z)]])
+    open_loop = execute_mujoco(plan, env, MujocoWalker(model, exec_config), gaits)
+    walk = supervise(plan, env, MujocoWalker(model, exec_config), gaits, {}, exec_config, *supervisor_inputs)
+    replanned = walk.execution(plan, "mujoco+replan")
+    return MujocoStudy(np.asarray(z_star, float), np.array(z).reshape(-1, 2),
+                       float(np.mean(durations)) if durations else float("nan"), impact_error, open_loop,
+                       (replanned, walk), time.perf_counter() - t0)

@@ -13,6 +13,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 
+import numpy as np
+
 from .. import __version__
 from ..artifacts import atomic_write_text
 from ..viz.figure import format_length
@@ -129,7 +131,8 @@ class Reproduction:
     of the paper's mode; env: the planning Environment; runs: {"awaf"/"nwa": (Plan, Execution or
     None)}; timings: stage name -> wall time (s); replay: the ``viz.replay.ReplayPage`` of the AWAF
     plan (None without one); curves: the ``RobustnessCurves`` (None when ``[report] trials = 0``
-    or no plan was found); curves_skipped: why the curves are missing when they were asked for.
+    or no plan was found); curves_skipped: why the curves are missing when they were asked for;
+    mujoco: the ``MujocoStudy`` (None when ``[report] mujoco = false`` or no plan was found).
     """
 
     robot: object
@@ -145,6 +148,36 @@ class Reproduction:
     replay: object = None
     curves: object = None
     curves_skipped: str = ""
+    mujoco: object = None
+
+
+def _mujoco_section(rep: Report, r: Reproduction, out: Path):
+    """The MuJoCo section: R1 against z*_1 and the rigid impact map, the plan open loop and replanned."""
+    from ..viz.fig5 import plot_plan
+    m = r.mujoco
+    rep.h("Execution in MuJoCo: the same controller on an independent engine")
+    rep.p("MuJoCo's free-floating biped with foot plates and soft contact (docs/mujoco.md); only the controller "
+          "uses our model.")
+    n = len(m.z_mujoco)
+    rows = [["R1 strides from z*_1 without a fall", n, "-"]]
+    if n:
+        rows += [[f"R1 z after {n} strides (q1', theta')", f"({m.z_mujoco[-1, 0]:.4f}, {m.z_mujoco[-1, 1]:.4f})",
+                  f"({m.z_star[0]:.4f}, {m.z_star[1]:.4f}) = z*_1"],
+                 ["R1 stride time [s]", _f(m.stride_time_s, 3), _f(r.library.reports[0].stride_time_s, 3)],
+                 ["max abs(qd 5 ms after touchdown - rigid map's qd+), median [rad/s]",
+                  _f(float(np.median(m.impact_error)), 3), "0 (rigid impact)"]]
+    ol = m.open_loop
+    ex_model = r.runs["awaf"][1]
+    rows.append(["AWAF plan open loop: strides, fell, final drift",
+                 f"{ol.strides}, {ol.fell}, {format_length(ol.final_drift_m)}",
+                 f"{ex_model.strides}, {ex_model.fell}, {format_length(ex_model.final_drift_m)} (the paper's fig5: 3.40 mm)"])
+    ex, walk = m.replanned
+    rows.append(["AWAF plan replanned: strides, replans, reached goal, collision, fell",
+                 f"{ex.strides}, {walk.trial.replans}, {ex.reached_goal}, {ex.collision}, {ex.fell}", "-"])
+    rep.table(["quantity", "MuJoCo", "our model"], rows)
+    plot_plan(r.env, r.runs["awaf"][0], ex.path_xy, replans=walk.replans).save(out / "fig5_mujoco.png")
+    rep.img("fig5_mujoco.png", f"Fig. 5 in MuJoCo: the AWAF plan (red circles), the supervisor's {len(walk.replans)} "
+            "replans (orange) and MuJoCo's executed CoM (blue)")
 
 
 def write_report(r: Reproduction, out_dir: str | Path) -> Path:
@@ -272,6 +305,9 @@ def write_report(r: Reproduction, out_dir: str | Path) -> Path:
         plot_robustness(c).save(out / "robustness.png")
         rep.img("robustness.png", "Reach rate against the push impulse (left) and the model error (right), "
                 "open loop against replanning")
+
+    if r.mujoco is not None:
+        _mujoco_section(rep, r, out)
 
     rep.h("Wall time of each stage")
     rep.table(["stage", "wall [s]"], [[k, _f(v, 3)] for k, v in r.timings.items()])

@@ -9,7 +9,8 @@ dynamics, impacts and kinematics run. Policy "open-loop": the plan's primitives,
 whatever happens. Policy "replan": a stride-level supervisor (``supervise``) compares the measured
 CoM, heading and z after every stride with the current plan's prediction and, beyond the
 ``[execute] replan_*`` thresholds, plans again from the measured state (RRT from scratch over AWAF:
-about 0.05 s on fig5); a z outside the AWAF box B_R is first brought back by walking R1 (the dwell
+about 0.05 s on fig5); a z outside the AWAF box B_R is first brought back by walking R1 (after
+``MAX_OUTSIDE_BOX`` strides outside it the supervisor stops the walk: not a fall, not reached; the dwell
 of Theorem 1, N_d = 1 for the shipped library, holds across replans since every switch is allowed
 after one stride; a larger N_d is kept by the planner's dwell and by never switching before it).
 Trials are tasks of the sweep engine and depend only on their seed, never on the order they run in.
@@ -28,6 +29,7 @@ from ..errors import ConfigError
 
 POLICIES = ("open-loop", "replan")
 MAX_STRIDES_FACTOR = 3  # a replanning walk gives up after this many times the first plan's strides
+MAX_OUTSIDE_BOX = 6  # ... or after this many strides in a row with z outside B_R (walking R1 did not bring it back)
 
 
 @dataclass(frozen=True)
@@ -107,44 +109,84 @@ def _trial_task(robot, gaits, exec_config, plan, env, mass_error, length_error, 
         ex = execute_full(plan, env, fo, gaits, pushes)
         err = float("nan") if ex.fell else float(np.linalg.norm(ex.executed_xy[-1] - plan.poses[-1, :2]))
         return RobustnessTrial(bool(ex.reached_goal), bool(ex.collision), bool(ex.fell), ex.failure, err, 0)
-    return supervise(plan, env, fo, gaits, pushes, exec_config, *replan)
+    return supervise(plan, env, fo, gaits, pushes, exec_config, *replan).trial
 
 
-def supervise(plan, env, fo, gaits, pushes, exec_config, awaf, planning_env, planner_config) -> RobustnessTrial:
+@dataclass(frozen=True)
+class SupervisedWalk:
+    """A walk under the replanning supervisor.
+
+    trial: its RobustnessTrial; path: (n, 2) the executed CoM (m, world); stride_xy: (m+1, 2) the
+    CoM at each stride's end (the first row: the start); drift_m: (m,) distance of each stride's end
+    from the prediction of the plan it followed; replans: [(stride index, Plan)] of the plans found.
+    """
+
+    trial: RobustnessTrial
+    path: np.ndarray
+    stride_xy: np.ndarray
+    drift_m: np.ndarray
+    replans: list
+
+    def execution(self, plan, mode: str):
+        """The walk as an ``experiments.execute.Execution`` (``execute --replan``'s record).
+
+        Args:
+            plan: the first plan (its CoM points are the planned ones); mode: the Execution's mode.
+        Returns:
+            Execution.
+        """
+        from .execute import Execution
+        t = self.trial
+        return Execution(mode, len(self.drift_m), plan.poses[:, :2], self.stride_xy, self.path, self.drift_m,
+                         t.collision, t.reached, t.fell, t.failure)
+
+
+def supervise(plan, env, fo, gaits, pushes, exec_config, awaf, planning_env, planner_config) -> SupervisedWalk:
     """Walk ``plan`` on ``fo`` with the stride-level replanning supervisor.
 
     Args:
-        plan: the first plan; env: the Environment (collisions, goal); fo: the closed loop.
+        plan: the first plan; env: the Environment (collisions, goal); fo: the closed loop
+            (``FullOrderModel``, or anything with its ``model``, ``initial_state`` and ``stride``,
+            such as ``experiments.mujoco_execute.MujocoWalker``).
         gaits: the library's gaits; pushes: {stride: Push} over the whole walk.
         exec_config: the thresholds ``replan_position_m``, ``replan_heading_rad``, ``replan_z``.
         awaf: the AWAF action model; planning_env: ``env`` with inflated obstacles (the planner's).
         planner_config: the PlannerConfig of the replans (with the certificate's dwell).
     Returns:
-        RobustnessTrial (final_error_m against the last plan's predicted final CoM).
+        SupervisedWalk (its trial's final_error_m against the last plan's predicted final CoM).
     """
     from ..errors import GaitFailure
     from ..planning.rrt import plan as rrt_plan
-    cur, i, replans, failure = plan, 0, 0, ""
+    cur, i, replans, failure, found = plan, 0, 0, "", []
     state = fo.initial_state(gaits[int(plan.primitives[0])], plan.z[0], tuple(plan.poses[0]))
     path = [plan.poses[0, :2].copy()]
     xy = plan.poses[0, :2].copy()
+    ends, drift = [xy.copy()], []
     goal = np.array(env.goal)
     budget = MAX_STRIDES_FACTOR * len(plan.primitives)
+    fell, outside = False, 0
     for k in range(budget):
         back_in_box = awaf.box.contains(state.z[None, :])[0]
+        outside = 0 if back_in_box else outside + 1
+        if outside > MAX_OUTSIDE_BOX:
+            failure = (f"supervisor: z = {np.round(state.z, 4).tolist()} stayed outside B_R for {MAX_OUTSIDE_BOX} "
+                       "strides of R1; stopped")
+            break
         p = int(cur.primitives[i]) if i < len(cur.primitives) and back_in_box else 0
         try:
             o = fo.stride(gaits[p], state, pushes.get(k))
         except GaitFailure as exc:
-            failure = str(exc)
+            failure, fell = str(exc), True
             break
         state, i = o.state, i + 1
         path.extend(o.com_path(fo.model)[:, :2])
         xy = o.com_end[:2].copy()
+        pred = cur.poses[min(i, len(cur.poses) - 1)]
+        ends.append(xy.copy())
+        drift.append(float(np.hypot(*(xy - pred[:2]))))
         if np.hypot(*(xy - goal)) <= env.tolerance:
             break
         pose = np.array([xy[0], xy[1], o.heading_end])
-        pred = cur.poses[min(i, len(cur.poses) - 1)]
         zp = cur.z[min(i, len(cur.z) - 1)]
         dh = (pose[2] - pred[2] + np.pi) % (2 * np.pi) - np.pi
         off = (np.hypot(*(xy - pred[:2])) > exec_config.replan_position_m or abs(dh) > exec_config.replan_heading_rad
@@ -160,11 +202,13 @@ def supervise(plan, env, fo, gaits, pushes, exec_config, awaf, planning_env, pla
         replans += 1
         if new.found:
             cur, i = new, 0
+            found.append((k + 1, new))
     path = np.array(path)
     collision = bool(len(path) > 1 and not np.all(env.segments_free(path[:-1], path[1:])))
     reached = bool(not failure and np.hypot(*(xy - goal)) <= env.tolerance)
-    err = float("nan") if failure else float(np.linalg.norm(xy - cur.poses[-1, :2]))
-    return RobustnessTrial(reached, collision, bool(failure), failure, err, replans)
+    err = float("nan") if fell else float(np.linalg.norm(xy - cur.poses[-1, :2]))
+    return SupervisedWalk(RobustnessTrial(reached, collision, fell, failure, err, replans), path,
+                          np.array(ends), np.array(drift), found)
 
 
 def robustness_study(robot, gaits, exec_config, plan, env, trials: int, seed: int, mass_error: float = 0.0,

@@ -32,7 +32,7 @@ PLATE_MASS_KG = 0.1
 TORQUE_LIMIT_NM = 150.0  # every joint motor (the library's peak is ~30 N m)
 FOOT_HOLD_LIMIT_NM = 20.0  # the swing foot's pitch and yaw holding motors
 FOOT_HOLD_KP = 2.0  # N m/rad: the plate (1.2e-4 kg m^2 in roll) at ~130 rad/s,
-FOOT_HOLD_KD = 0.02  # N m s/rad: damping ratio ~0.6
+FOOT_HOLD_KD = 0.02  # N m s/rad, as joint damping (integrated implicitly)
 TIMESTEP_S = 0.0005
 CONTACT = {
     "solref": "0.002 1",  # 2 ms time constant (4 timesteps), critically damped: stiff, no bounce

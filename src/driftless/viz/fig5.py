@@ -42,7 +42,7 @@ def _draw_environment(ax: Axes, env: Environment):
 
 
 def plot_plan(env: Environment, plan: Plan | None = None, com: np.ndarray | None = None, *,
-              show_tree: bool = True, ax: Axes | None = None) -> FigureResult:
+              show_tree: bool = True, ax: Axes | None = None, replans=None) -> FigureResult:
     """Fig. 5: ``env`` and optionally ``plan`` (tree light grey, path nodes as red circles) and an
     executed CoM path (blue line).
 
@@ -52,6 +52,8 @@ def plot_plan(env: Environment, plan: Plan | None = None, com: np.ndarray | None
         com: (n, 2) or wider executed CoM path (m), or None.
         show_tree: draw the RRT's nodes.
         ax: draw into these axes instead of a new figure.
+        replans: [(stride, Plan)] of a supervised walk: each new plan as a thin orange line from
+            where it was made (a cross), or None.
     Returns:
         FigureResult.
     """
@@ -69,6 +71,10 @@ def plot_plan(env: Environment, plan: Plan | None = None, com: np.ndarray | None
                 markersize=4, zorder=6, label=f"plan ({plan.strides} strides)")
         ax.set_title(f"{env.name}: {plan.action} plan, " + ("found" if plan.found else
                      f"not found (closest {plan.closest:.2f} m)"))
+    for n, (_, new) in enumerate(replans or ()):
+        ax.plot(new.poses[:, 0], new.poses[:, 1], "-", color="tab:orange", linewidth=0.7, alpha=0.8, zorder=5,
+                label=f"replans ({len(replans)})" if n == 0 else None)
+        ax.plot(new.poses[0, 0], new.poses[0, 1], "x", color="tab:orange", markersize=4, zorder=6)
     if com is not None:
         com = np.asarray(com)
         ax.plot(com[:, 0], com[:, 1], "b-", linewidth=1.0, zorder=7, label="executed CoM")
