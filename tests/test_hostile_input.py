@@ -143,6 +143,9 @@ CONFIG_CASES = [
     ("report_mass_errors_empty", "[report]\nmass_errors = []\n", "mass_errors", "drift"),
     ("report_mass_error_half", "[report]\nmass_errors = [0.5]\n", "mass_errors", "drift"),
     ("report_push_every_0", "[report]\npush_every = 0\n", "push_every", "drift"),
+    ("report_drawn_push_negative", "[report]\ndrawn_push_ns = -1.0\n", "drawn_push_ns", "drift"),
+    ("report_mujoco_not_bool", "[report]\nmujoco = \"yes\"\n", "mujoco", "drift"),
+    ("report_mujoco_strides_0", "[report]\nmujoco_strides = 0\n", "mujoco_strides", "drift"),
 ]
 
 

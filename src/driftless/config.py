@@ -86,6 +86,9 @@ class ReportConfig(Section):
     of ``push_mass_error`` / ``push_length_error`` (fractions). Reach rate against the model error:
     mass error F in ``mass_errors`` with length error ``length_per_mass`` * F, no pushes.
 
+    ``drawn_push_ns``: the push of the one replanned walk drawn (trial 0 of that point, every
+    ``push_every`` strides, on the plants of the push curve).
+
     ``mujoco``: the MuJoCo section (R1 for ``mujoco_strides`` strides against z*_1 and the rigid
     impact map; the plan open loop and replanned in MuJoCo; ``experiments.mujoco_execute``).
     """
@@ -98,6 +101,7 @@ class ReportConfig(Section):
     push_length_error: float = bounded(0.02, 0.0, 0.5, hi_open=True)
     mass_errors: tuple[float, ...] = bounded((0.0, 0.05, 0.10, 0.15), 0.0, 0.5, hi_open=True)
     length_per_mass: float = bounded(0.4, 0.0, 1.0)
+    drawn_push_ns: float = bounded(1.0, 0.0, 1000.0)
     mujoco: bool = True
     mujoco_strides: int = bounded(20, 1, 10_000)
 

@@ -144,3 +144,16 @@ def test_supervisor_stops_when_z_stays_outside_the_box():
     assert walked == ["R1"] * MAX_OUTSIDE_BOX  # only the primitive that brings z back
     assert not walk.trial.fell and not walk.trial.reached and "outside B_R" in walk.trial.failure
     assert len(walk.drift_m) == MAX_OUTSIDE_BOX
+
+
+def test_drawn_walk_is_the_studys_trial(setup):
+    """The report's pushed walk is trial 0 of the study at that push: same plant, same pushes, same
+    outcome, and its record is consistent (drift per stride, stride ends, the replans it counts)."""
+    from driftless.experiments.robustness import pushed_walk
+    pipe, env, plan, replan = setup
+    kw = dict(mass_error=0.05, length_error=0.02, push_ns=1.0, push_every=8)
+    trial = _study(setup, policy="replan", **kw).trials[0]
+    walk, pushes = pushed_walk(pipe.cfg.robot, pipe.library.gaits, pipe.cfg.execute, plan, env, replan, 0, 0, **kw)
+    assert walk.trial == trial
+    assert len(walk.stride_xy) == len(walk.drift_m) + 1 and len(walk.replans) <= trial.replans
+    assert all(abs(np.hypot(*p.impulse) - 1.0) < 1e-12 for p in pushes.values())

@@ -64,7 +64,7 @@ def test_reproduce_writes_every_section(report):
                     "## Wall time of each stage"):
         assert section in md
     assert "| AWAF plan replanned: strides, replans, reached goal, collision, fell |" in md
-    for fig in ("fig3.png", "fig4.png", "fig5.png", "fig5_mujoco.png", "robustness.png"):
+    for fig in ("fig3.png", "fig4.png", "fig5.png", "fig5_mujoco.png", "robustness.png", "fig5_pushed.png"):
         assert (out / fig).is_file() and fig in md
         with Image.open(out / fig) as im:
             assert im.format == "PNG" and im.size[0] > 100

@@ -46,6 +46,8 @@ def test_extrusion_is_a_closed_prism_with_outward_faces(points):
 
 
 def test_format_length_units():
+    assert format_length(2.573) == "2.57 m"
+    assert format_length(0.0859) == "85.9 mm"
     assert format_length(3.9e-4) == "0.39 mm"
     assert format_length(1.33e-7) == "0.133 um"
     assert format_length(5.54e-10) == "0.554 nm"

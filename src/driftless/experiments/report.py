@@ -305,6 +305,16 @@ def write_report(r: Reproduction, out_dir: str | Path) -> Path:
         plot_robustness(c).save(out / "robustness.png")
         rep.img("robustness.png", "Reach rate against the push impulse (left) and the model error (right), "
                 "open loop against replanning")
+        if c.drawn is not None:
+            walk, pushes, pl = c.drawn
+            t = walk.trial
+            outcome = "reached the goal" if t.reached else (f"fell ({t.failure})" if t.fell else f"stopped ({t.failure})")
+            plot_plan(env, pl, walk.path, replans=walk.replans).save(out / "fig5_pushed.png")
+            rep.img("fig5_pushed.png", f"One replanned walk on a perturbed plant (mass +-{100 * s['push_mass_error']:.0f} %, "
+                    f"length +-{100 * s['push_length_error']:.0f} %) pushed with {s['drawn_push_ns']:g} N s every "
+                    f"{s['push_every']} strides ({sum(k < len(walk.drift_m) for k in pushes)} pushes in the walk; trial 0 of "
+                    f"seed {s['seed']}): "
+                    f"{len(walk.drift_m)} strides, {t.replans} replans (orange), {outcome}")
 
     if r.mujoco is not None:
         _mujoco_section(rep, r, out)

@@ -90,26 +90,47 @@ def draw_pushes(rng, strides: int, push_ns: float, push_every: int) -> dict:
     return out
 
 
-def _trial_task(robot, gaits, exec_config, plan, env, mass_error, length_error, push_ns, push_every, replan,
-                seed, trial) -> RobustnessTrial:
-    """One trial (a sweep task); ``replan`` is None (open loop) or (awaf, planning_env, planner_config)."""
+def _trial_setup(robot, exec_config, plan, mass_error, length_error, push_ns, push_every, seed, trial):
+    """Trial ``trial``'s closed loop (its plant drawn from (seed, trial)) and its pushes."""
     from ..artifacts import content_hash
     from ..control.full_order import FullOrderModel
     from ..model.params import perturbed
     from ..model.robot import BipedModel
     from ..sweep import memo
-    from .execute import execute_full
     rng = np.random.default_rng([seed, trial])
     nominal = memo(("model", content_hash(robot.to_dict())), lambda: BipedModel(robot))
     plant_params = perturbed(robot, mass_error, length_error, rng) if mass_error or length_error else robot
     plant = nominal if plant_params == robot else BipedModel(plant_params)
     fo = FullOrderModel.from_config(plant, exec_config, controller=nominal)
-    pushes = draw_pushes(rng, MAX_STRIDES_FACTOR * len(plan.primitives), push_ns, push_every)
+    return fo, draw_pushes(rng, MAX_STRIDES_FACTOR * len(plan.primitives), push_ns, push_every)
+
+
+def _trial_task(robot, gaits, exec_config, plan, env, mass_error, length_error, push_ns, push_every, replan,
+                seed, trial) -> RobustnessTrial:
+    """One trial (a sweep task); ``replan`` is None (open loop) or (awaf, planning_env, planner_config)."""
+    from .execute import execute_full
+    fo, pushes = _trial_setup(robot, exec_config, plan, mass_error, length_error, push_ns, push_every, seed, trial)
     if replan is None:
         ex = execute_full(plan, env, fo, gaits, pushes)
         err = float("nan") if ex.fell else float(np.linalg.norm(ex.executed_xy[-1] - plan.poses[-1, :2]))
         return RobustnessTrial(bool(ex.reached_goal), bool(ex.collision), bool(ex.fell), ex.failure, err, 0)
     return supervise(plan, env, fo, gaits, pushes, exec_config, *replan).trial
+
+
+def pushed_walk(robot, gaits, exec_config, plan, env, replan, seed: int, trial: int, mass_error: float,
+                length_error: float, push_ns: float, push_every: int):
+    """Trial ``trial`` of ``robustness_study`` with the replanning supervisor, in full: the same plant
+    and pushes (drawn from (seed, trial)), with its path and the plans it made, for drawing.
+
+    Args:
+        robot, gaits, exec_config, plan, env: as ``robustness_study``; replan: the supervisor's
+            (awaf, planning_env, planner_config); seed, trial: the draw; mass_error, length_error,
+            push_ns, push_every: the disturbances.
+    Returns:
+        (SupervisedWalk, {stride: Push}).
+    """
+    fo, pushes = _trial_setup(robot, exec_config, plan, mass_error, length_error, push_ns, push_every, seed, trial)
+    return supervise(plan, env, fo, gaits, pushes, exec_config, *replan), pushes
 
 
 @dataclass(frozen=True)
@@ -290,10 +311,12 @@ class RobustnessCurves:
     falls_error: dict
     settings: dict
     wall_s: float
+    drawn: object = None  # (SupervisedWalk, pushes, its first plan) of one pushed, replanned walk, or None
 
     def to_dict(self) -> dict:
-        """The curves as JSON-friendly data."""
-        return dataclasses.asdict(self) | {"push_ns": list(self.push_ns), "mass_errors": list(self.mass_errors)}
+        """The curves as JSON-friendly data (without the drawn walk)."""
+        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.name != "drawn"} | {
+            "push_ns": list(self.push_ns), "mass_errors": list(self.mass_errors)}
 
 
 def robustness_curves(robot, gaits, exec_config, runs: dict, env, report_config, engine=None,
@@ -321,5 +344,10 @@ def robustness_curves(robot, gaits, exec_config, runs: dict, env, report_config,
         erred = [study(f, c.length_per_mass * f, 0.0) for f in c.mass_errors]
         reach_push[policy], falls_push[policy] = [s["reach_rate"] for s in pushed], [s["falls"] for s in pushed]
         reach_error[policy], falls_error[policy] = [s["reach_rate"] for s in erred], [s["falls"] for s in erred]
+    drawn = None
+    if "replan" in runs:
+        plan, replan = runs["replan"]
+        drawn = (*pushed_walk(robot, gaits, exec_config, plan, env, replan, c.seed, 0, c.push_mass_error,
+                              c.push_length_error, c.drawn_push_ns, c.push_every), plan)
     return RobustnessCurves(tuple(c.push_ns), tuple(c.mass_errors), reach_push, reach_error, falls_push,
-                            falls_error, c.to_dict(), time.perf_counter() - t0)
+                            falls_error, c.to_dict(), time.perf_counter() - t0, drawn)

@@ -14,13 +14,16 @@ FIGURE_SUFFIXES = (".png", ".pdf", ".svg", ".jpg", ".jpeg")
 
 
 def format_length(m: float) -> str:
-    """A distance for figures and pages: mm, um below 0.01 mm, nm below 0.01 um; 3 significant digits.
+    """A distance for figures and pages: m from 1 m, mm, um below 0.01 mm, nm below 0.01 um; 3
+    significant digits.
 
     Args:
         m: the distance (m).
     Returns:
-        e.g. "0.39 mm", "0.133 um" or "0.392 nm".
+        e.g. "2.57 m", "0.39 mm", "0.133 um" or "0.392 nm".
     """
+    if abs(m) >= 1.0:
+        return f"{m:.3g} m"
     if abs(m) >= 1e-5:
         return f"{m * 1e3:.3g} mm"
     return f"{m * 1e6:.3g} um" if abs(m) >= 1e-8 else f"{m * 1e9:.3g} nm"
