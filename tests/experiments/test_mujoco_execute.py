@@ -66,7 +66,7 @@ def test_torque_map_does_the_models_work(walker, mirrored):
     w.plant.set_state(q, qd, frame, stance, w.model, 0.0)
     u = rng.uniform(-20, 20, 7)
     u[0] = 0.0  # u3 is saturated by the plate's load (tested below)
-    w.plant.apply(u, stance, 0.0)
+    w.plant.apply(u, stance)
     pl = w.plant
     model_joints = [f"{stance}_ankle_roll", f"{stance}_knee", f"{stance}_hip_pitch", f"{stance}_hip_roll",
                     f"{swing}_hip_roll", f"{swing}_hip_pitch", f"{swing}_knee"]
@@ -107,7 +107,7 @@ def test_stance_roll_torque_keeps_the_centre_of_pressure_on_the_plate(walker):
     force = pl.plate_force(w.stance)
     assert force > 100
     for u3 in (-500.0, -5.0, 5.0, 500.0):
-        pl.apply(np.array([u3, 0, 0, 0, 0, 0, 0]), w.stance, 0.0)
+        pl.apply(np.array([u3, 0, 0, 0, 0, 0, 0]), w.stance)
         tau = abs(pl.d.ctrl[pl.act[f"{w.stance}_ankle_roll"]])
         assert tau <= COP_MARGIN * PLATE_HALF_M * force + 1e-9
         assert np.isclose(tau, min(abs(u3), COP_MARGIN * PLATE_HALF_M * force))

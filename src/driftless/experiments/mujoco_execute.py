@@ -215,8 +215,9 @@ class MujocoBiped:
 
     # --- torques ---------------------------------------------------------------------------------
 
-    def apply(self, u, stance: str, heading: float):
-        """Motor commands from the model's u (7,: u3..u9) for ``stance``, and the swing foot's hold."""
+    def apply(self, u, stance: str):
+        """Motor commands from the model's u (7,: u3..u9) for ``stance`` (u3 saturated to keep the
+        centre of pressure on the plate), and the swing foot's hold (level, yawed with its tibia)."""
         d, act = self.d, self.act
         mir = stance == "right"
         swing = "left" if mir else "right"
@@ -283,8 +284,8 @@ class MujocoWalker:
         self.frame = Frame(st.frame.point(imp.swing_toe), not st.frame.mirrored)
         self.q, self.qd = imp.q, imp.qd
         self.stance = "right" if self.frame.mirrored else "left"
-        self.heading = self.frame.yaw(self.model.heading(self.q))
-        self.plant.set_state(self.q, self.qd, self.frame, self.stance, self.model, self.heading)
+        self.plant.set_state(self.q, self.qd, self.frame, self.stance, self.model,
+                             self.frame.yaw(self.model.heading(self.q)))
         self._com_start = st.frame.point(self.model.com(st.q))
         self._last = st
         return st
@@ -321,7 +322,7 @@ class MujocoWalker:
                 f(np.zeros(18), out.path_params(), hc, self.kp, self.kd)
             if th >= earliest and pl.plate_force(swing) > TOUCHDOWN_N:
                 return q, qd, settled
-            pl.apply(f(np.concatenate([q, qd]))[2], self.stance, self.heading)
+            pl.apply(f(np.concatenate([q, qd]))[2], self.stance)
             t_before = pl.d.time
             mj.mj_step(pl.m, pl.d)
             if pl.d.warning[mj.mjtWarning.mjWARN_BADQACC].number:
@@ -379,7 +380,6 @@ class MujocoWalker:
             self.frame = Frame(pre_frame.point(imp.swing_toe), not pre_frame.mirrored)
             self.stance = "right" if self.frame.mirrored else "left"
             self.q, self.qd = imp.q, imp.qd
-            self.heading = self.frame.yaw(self.model.heading(self.q))  # the swing plate lands yawed so
         end = WalkState(q_pre, qd_pre, pre_frame)
         self._com_start = pre_frame.point(self.model.com(q_pre))
         self._last = end
