@@ -181,8 +181,8 @@ def _mujoco_section(rep: Report, r: Reproduction, out: Path):
 
 
 def write_report(r: Reproduction, out_dir: str | Path) -> Path:
-    """Write out_dir/report.md, report.html and the figures (Figs. 3-5, the robustness curves),
-    each figure as a PNG file; the 3D replay (walk.html) is already there.
+    """Write out_dir/report.md, report.html and the figures (Figs. 3-5, the robustness curves and
+    the pushed walk, Fig. 5 in MuJoCo), each as a PNG file; the 3D replay (walk.html) is already there.
 
     Args:
         r: the results.
