@@ -415,9 +415,14 @@ class Pipeline:
         Returns:
             (awaf, planning_env, planner_config) for ``experiments.robustness.supervise``.
         """
-        plan_env = env.inflated_by(self.cfg.execute.replan_position_m, "the supervisor's replanning threshold")
         pc = self.cfg.planner
-        return self.awaf, self.planning_environment(plan_env), dataclasses.replace(pc, dwell=max(pc.dwell, self.dwell))
+        return (self.awaf, self.planning_environment(self._replanning_env(env)),
+                dataclasses.replace(pc, dwell=max(pc.dwell, self.dwell)))
+
+    def _replanning_env(self, env):
+        """``env`` with its obstacles inflated by ``[execute] replan_position_m``, the deviation the
+        supervisor tolerates before it replans."""
+        return env.inflated_by(self.cfg.execute.replan_position_m, "the supervisor's replanning threshold")
 
     def execute_supervised(self, plan, env, engine: str = "model"):
         """Run a plan under the stride-level replanning supervisor (``execute --replan``).
@@ -457,8 +462,7 @@ class Pipeline:
         """
         replan, plan_env = None, env
         if policy == "replan":
-            plan_env = env.inflated_by(self.cfg.execute.replan_position_m, "the supervisor's replanning threshold")
-            replan = self.supervisor_inputs(env)
+            plan_env, replan = self._replanning_env(env), self.supervisor_inputs(env)
         plan = self.plan(plan_env, actions)
         if not plan.found:
             raise DriftlessError(f"no {actions} plan found in '{env.name}' within {plan.iterations} iterations; "

@@ -45,7 +45,7 @@ def test_state_map_round_trip_and_plates(walker, mirrored):
     stance = "right" if mirrored else "left"
     for _ in range(5):
         q, qd, frame = _random_state(walker, rng, mirrored)
-        w.plant.set_state(q, qd, frame, stance, w.model, 0.4)
+        w.plant.set_state(q, qd, frame, w.model, 0.4)
         q2, qd2 = w.plant.model_state(stance)
         assert np.allclose(q2, q, atol=1e-10) and np.allclose(qd2, qd, atol=1e-6)
         d, b = w.plant.d, w.plant.body
@@ -63,7 +63,7 @@ def test_torque_map_does_the_models_work(walker, mirrored):
     stance = "right" if mirrored else "left"
     swing = "left" if mirrored else "right"
     q, qd, frame = _random_state(walker, rng, mirrored)
-    w.plant.set_state(q, qd, frame, stance, w.model, 0.0)
+    w.plant.set_state(q, qd, frame, w.model, 0.0)
     u = rng.uniform(-20, 20, 7)
     u[0] = 0.0  # u3 is saturated by the plate's load (tested below)
     w.plant.apply(u, stance)

@@ -12,7 +12,7 @@ from PIL import Image
 
 from tests.chromium import browser_page, image
 
-from .test_plan_execute import SMALL
+from .test_plan_execute import SMALL, small_env  # noqa: F401  (small_env: a fixture)
 
 REDUCED = """
 [certificate]
@@ -176,15 +176,12 @@ def test_walk_html_plays_and_scrubs_in_chromium(walk, tmp_path):
     assert changed.mean() > 0.01, "the two screenshots are the same"
 
 
-def test_walk_frames_are_the_executed_walk(pipe):
+def test_walk_frames_are_the_executed_walk(pipe, small_env):
     """The frames drawn are the full-order execution: the stance toe on the ground, rigid links,
     no jump at impacts, the stance side switching at each step, and the execution's drift."""
     from driftless.control.full_order import FullOrderModel
     from driftless.viz.walk import walk_frames
-    from driftless.planning import Environment, PolygonObstacle
-    env = Environment(name="small", bounds=(-2.0, 8.0, -4.0, 4.0), robot_radius=0.3, start=(0.0, 0.0),
-                      heading_deg=0.0, goal=(5.0, 1.5), tolerance=0.5,
-                      obstacles=(PolygonObstacle(((2.0, -0.6), (2.6, -0.6), (2.6, 0.8), (2.0, 0.8))),))
+    env = small_env
     plan = pipe.plan(env, "awaf", seed=1)
     fo = FullOrderModel.from_config(pipe.model, pipe.cfg.execute, n_samples=10)
     w = walk_frames(fo, pipe.library.gaits, plan, max_strides=3)

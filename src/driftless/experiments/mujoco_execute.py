@@ -4,7 +4,7 @@ The plant is MuJoCo's: the free-floating biped of ``model.mjcf.floating_mjcf`` w
 between its foot plates and the ground. Only the controller uses our model. At every simulation
 step (``mjcf.TIMESTEP_S``) the controller:
 
-1. reads the stance-pinned model coordinates (q, qd) of (1) from MuJoCo's state (``Coordinates``):
+1. reads the stance-pinned model coordinates (q, qd) of (1) from MuJoCo's state (``MujocoBiped``):
    q1..q3 from the stance tibia's world orientation, q4..q9 from the joint angles, mirrored for
    right stance; qd by central differences of that map along MuJoCo's velocity;
 2. computes u* plus PD (the compiled closed loop of the nominal model, ``[execute]`` kp, kd) with
@@ -16,8 +16,8 @@ step (``mjcf.TIMESTEP_S``) the controller:
    rigid impact map applied to the measured pre-impact state.
 
 Falls: torso (hip) height below ``FALL_HEIGHT_FRACTION`` of the leg, a stance plate that slides
-more than ``SLIP_M`` from where it rests once the impact has settled (``IMPACT_SETTLE_S``), a stance plate that carries no load for ``LIFT_S``, or
-a step that does not end within ``STEP_TIMEOUT_S``.
+more than ``SLIP_M`` from where it rests once the impact has settled (``IMPACT_SETTLE_S``), a
+stance plate that carries no load for ``LIFT_S``, or a step that does not end within ``STEP_TIMEOUT_S``.
 """
 
 from __future__ import annotations
@@ -42,6 +42,7 @@ STEP_TIMEOUT_S = 2.0
 FD_EPS = 1e-7  # central differences of the coordinate map (the map is smooth; error ~1e-12)
 ENGINES = ("model", "mujoco")
 COP_MARGIN = 0.9  # the stance ankle-roll torque keeps the centre of pressure within 90 % of the plate
+OTHER_LEG = {"left": "right", "right": "left"}
 
 
 def _rz(a):
@@ -107,10 +108,10 @@ class MujocoBiped:
 
     # --- the coordinate map ----------------------------------------------------------------------
 
-    def _angles(self, qpos, leg):
+    def _leg_angles(self, qpos, leg):
+        """(hip roll, hip pitch, knee) of a leg in a MuJoCo qpos."""
         a = self.qadr
-        return tuple(qpos[a[f"{leg}_{j}"]] for j in ("hip_roll", "hip_pitch", "knee", "ankle_roll", "ankle_pitch",
-                                                     "ankle_yaw"))
+        return tuple(qpos[a[f"{leg}_{j}"]] for j in ("hip_roll", "hip_pitch", "knee"))
 
     def model_q(self, qpos, stance: str) -> np.ndarray:
         """The model's q (left-stance convention; mirrored for right stance) of a MuJoCo qpos.
@@ -124,14 +125,13 @@ class MujocoBiped:
         sd.qpos[:] = qpos
         mj.mj_kinematics(self.m, sd)
         mir = stance == "right"
-        swing = "left" if mir else "right"
         R = sd.xmat[self.body[f"{stance}_tibia"]].reshape(3, 3)
         if mir:
             R = S_MIRROR @ R @ S_MIRROR
         q1, q2, q3 = zyx_angles(R)
         r = -1.0 if mir else 1.0  # rolls flip in the mirror
-        aS, bS, kS = self._angles(qpos, stance)[:3]
-        aW, bW, kW = self._angles(qpos, swing)[:3]
+        aS, bS, kS = self._leg_angles(qpos, stance)
+        aW, bW, kW = self._leg_angles(qpos, OTHER_LEG[stance])
         return np.array([q1, q2, q3, -kS, -bS, -r * aS, r * aW, bW, kW])
 
     def model_state(self, stance: str) -> tuple[np.ndarray, np.ndarray]:
@@ -151,19 +151,19 @@ class MujocoBiped:
         dq[0] = (dq[0] + np.pi) % (2 * np.pi) - np.pi
         return q, dq / (2 * FD_EPS)
 
-    def _qpos_of(self, q, frame: Frame, stance: str, model, heading: float) -> np.ndarray:
+    def _qpos_of(self, q, frame: Frame, model, heading: float) -> np.ndarray:
         """MuJoCo positions that put the robot at the model's q in ``frame``, plates level with yaw
-        ``heading`` (the stance plate on the ground under the toe)."""
+        ``heading`` (the stance plate, right for a mirrored frame, on the ground under the toe)."""
         mj = self.mj
         mir = frame.mirrored
-        swing = "left" if stance == "right" else "right"
+        stance = "right" if mir else "left"
         r = -1.0 if mir else 1.0
         qpos = np.zeros(self.m.nq)
         a = self.qadr
 
         def world(Rm):
             return S_MIRROR @ Rm @ S_MIRROR if mir else Rm
-        angles = {stance: (-r * q[5], -q[4], -q[3]), swing: (r * q[6], q[7], q[8])}
+        angles = {stance: (-r * q[5], -q[4], -q[3]), OTHER_LEG[stance]: (r * q[6], q[7], q[8])}
         for leg, (roll, pitch, knee) in angles.items():
             qpos[a[f"{leg}_hip_roll"]], qpos[a[f"{leg}_hip_pitch"]], qpos[a[f"{leg}_knee"]] = roll, pitch, knee
         R_torso = world(model.body_rotation(q, "torso"))
@@ -182,18 +182,18 @@ class MujocoBiped:
             qpos[a[f"{leg}_ankle_roll"]], qpos[a[f"{leg}_ankle_pitch"]], qpos[a[f"{leg}_ankle_yaw"]] = c, dd, e
         return qpos
 
-    def set_state(self, q, qd, frame: Frame, stance: str, model, heading: float):
+    def set_state(self, q, qd, frame: Frame, model, heading: float):
         """Put MuJoCo in the model's state (q, qd) in ``frame`` (velocities by central differences
         of the same map, so the plates keep still).
 
         Args:
-            q, qd: the model's state; frame: its world frame; stance: "left" or "right";
+            q, qd: the model's state; frame: its world frame (mirrored: right stance);
             model: the BipedModel; heading: the plates' yaw (rad).
         """
         mj, m, d = self.mj, self.m, self.d
-        qpos = self._qpos_of(q, frame, stance, model, heading)
-        plus = self._qpos_of(q + FD_EPS * qd, frame, stance, model, heading)
-        minus = self._qpos_of(q - FD_EPS * qd, frame, stance, model, heading)
+        qpos = self._qpos_of(q, frame, model, heading)
+        plus = self._qpos_of(q + FD_EPS * qd, frame, model, heading)
+        minus = self._qpos_of(q - FD_EPS * qd, frame, model, heading)
         qvel = np.zeros(m.nv)
         mj.mj_differentiatePos(m, qvel, 2 * FD_EPS, minus, plus)
         d.qpos[:], d.qvel[:] = qpos, qvel
@@ -215,13 +215,25 @@ class MujocoBiped:
 
     # --- torques ---------------------------------------------------------------------------------
 
+    def hold_swing_foot(self, stance: str):
+        """Give the swing foot's joints the holding PD's D term, as joint damping (MuJoCo integrates
+        it implicitly; the plate is light), and the stance foot's joints none. Called when the
+        stance changes.
+
+        Args:
+            stance: "left" or "right".
+        """
+        for j in ("ankle_roll", "ankle_pitch", "ankle_yaw"):
+            self.m.dof_damping[self.vadr[f"{OTHER_LEG[stance]}_{j}"]] = FOOT_HOLD_KD
+            self.m.dof_damping[self.vadr[f"{stance}_{j}"]] = 0.0
+
     def apply(self, u, stance: str):
         """Motor commands from the model's u (7,: u3..u9) for ``stance`` (u3 saturated to keep the
-        centre of pressure on the plate), and the swing foot's hold (level, yawed with its tibia)."""
+        centre of pressure on the plate), and the swing foot's hold (level, yawed with its tibia;
+        its D term is ``hold_swing_foot``'s damping)."""
         d, act = self.d, self.act
-        mir = stance == "right"
-        swing = "left" if mir else "right"
-        r = -1.0 if mir else 1.0
+        swing = OTHER_LEG[stance]
+        r = -1.0 if stance == "right" else 1.0
         d.ctrl[:] = 0.0
         # the plate carries a roll torque only while the centre of pressure stays on it: saturate u3
         # there (COP_MARGIN of the half-width), as a real ankle controller keeps the ZMP in the foot
@@ -239,9 +251,6 @@ class MujocoBiped:
         for j, tgt in zip(("ankle_roll", "ankle_pitch", "ankle_yaw"), target):
             err = (tgt - d.qpos[self.qadr[f"{swing}_{j}"]] + np.pi) % (2 * np.pi) - np.pi
             d.ctrl[act[f"{swing}_{j}"]] = FOOT_HOLD_KP * err
-            # the D term as joint damping, which MuJoCo integrates implicitly (the plate is light)
-            self.m.dof_damping[self.vadr[f"{swing}_{j}"]] = FOOT_HOLD_KD
-            self.m.dof_damping[self.vadr[f"{stance}_{j}"]] = 0.0
 
 
 IMPACT_SETTLE_S = 0.005
@@ -271,6 +280,11 @@ class MujocoWalker:
         self.impacts: list[tuple[np.ndarray, np.ndarray]] = []  # (measured qd, rigid map's qd+) per stride
         self._last = None
 
+    @property
+    def stance(self) -> str:
+        """The current stance leg: "right" when the step's frame is mirrored."""
+        return "right" if self.frame.mirrored else "left"
+
     def initial_state(self, gait, z, pose=(0.0, 0.0, 0.0)):
         """Start MuJoCo at the post-impact state that begins a plan (z, pose as a plan's root).
 
@@ -283,9 +297,7 @@ class MujocoWalker:
         imp = impact(self.model, st.q, st.qd)
         self.frame = Frame(st.frame.point(imp.swing_toe), not st.frame.mirrored)
         self.q, self.qd = imp.q, imp.qd
-        self.stance = "right" if self.frame.mirrored else "left"
-        self.plant.set_state(self.q, self.qd, self.frame, self.stance, self.model,
-                             self.frame.yaw(self.model.heading(self.q)))
+        self.plant.set_state(self.q, self.qd, self.frame, self.model, self.frame.yaw(self.model.heading(self.q)))
         self._com_start = st.frame.point(self.model.com(st.q))
         self._last = st
         return st
@@ -307,7 +319,8 @@ class MujocoWalker:
         f(np.zeros(18), out.path_params(), hc, self.kp, self.kd)
         earliest = surf.theta_plus + self.min_progress * (surf.theta_minus - surf.theta_plus)
         toe0 = None  # where the stance plate rests once the impact has settled
-        swing = "left" if self.stance == "right" else "right"
+        swing = OTHER_LEG[self.stance]
+        pl.hold_swing_foot(self.stance)
         dt = pl.m.opt.timestep
         settle = max(1, int(round(IMPACT_SETTLE_S / dt)))
         unloaded, n, settled = 0.0, 0, None
@@ -378,7 +391,6 @@ class MujocoWalker:
                                                   float(self.plant.d.time), q_pre, qd_pre, True, None)))
             imp = impact(self.model, q_pre, qd_pre)
             self.frame = Frame(pre_frame.point(imp.swing_toe), not pre_frame.mirrored)
-            self.stance = "right" if self.frame.mirrored else "left"
             self.q, self.qd = imp.q, imp.qd
         end = WalkState(q_pre, qd_pre, pre_frame)
         self._com_start = pre_frame.point(self.model.com(q_pre))

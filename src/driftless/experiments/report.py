@@ -283,13 +283,13 @@ def write_report(r: Reproduction, out_dir: str | Path) -> Path:
                    "slider and speed in the Animations panel; drag to orbit; the heads-up line gives the stride, "
                    "its primitive and its drift")
 
-    if r.curves_skipped:
+    if r.curves_skipped or r.curves is not None:
         rep.h("Robustness: plants that are not the model, and pushes")
+    if r.curves_skipped:
         rep.p(r.curves_skipped[0].upper() + r.curves_skipped[1:] + ".")
     if r.curves is not None:
         c = r.curves
         s = c.settings
-        rep.h("Robustness: plants that are not the model, and pushes")
         rep.p(f"The plan above executed on perturbed plants (every body's mass and every link length scaled by "
               f"U[1-F, 1+F], inertias consistently; the controller keeps the model's u*), {s['trials']} trials a "
               f"point, seed {s['seed']}. Open loop runs the plan's primitives; replanning runs a stride-level "
@@ -297,10 +297,10 @@ def write_report(r: Reproduction, out_dir: str | Path) -> Path:
               "[execute] replan_* thresholds.")
         rows = []
         for policy in c.reach_push:
-            rows += [[policy, f"push {f:g} N s every {s['push_every']}", f"{100 * r:.0f} %", n]
-                     for f, r, n in zip(c.push_ns, c.reach_push[policy], c.falls_push[policy])]
-            rows += [[policy, f"mass error {100 * f:.0f} %", f"{100 * r:.0f} %", n]
-                     for f, r, n in zip(c.mass_errors, c.reach_error[policy], c.falls_error[policy])]
+            rows += [[policy, f"push {f:g} N s every {s['push_every']}", f"{100 * rate:.0f} %", n]
+                     for f, rate, n in zip(c.push_ns, c.reach_push[policy], c.falls_push[policy])]
+            rows += [[policy, f"mass error {100 * f:.0f} %", f"{100 * rate:.0f} %", n]
+                     for f, rate, n in zip(c.mass_errors, c.reach_error[policy], c.falls_error[policy])]
         rep.table(["policy", "disturbance", "reached goal", "falls"], rows)
         plot_robustness(c).save(out / "robustness.png")
         rep.img("robustness.png", "Reach rate against the push impulse (left) and the model error (right), "

@@ -210,7 +210,7 @@ def supervise(plan, env, fo, gaits, pushes, exec_config, awaf, planning_env, pla
         pose = np.array([xy[0], xy[1], o.heading_end])
         zp = cur.z[min(i, len(cur.z) - 1)]
         dh = (pose[2] - pred[2] + np.pi) % (2 * np.pi) - np.pi
-        off = (np.hypot(*(xy - pred[:2])) > exec_config.replan_position_m or abs(dh) > exec_config.replan_heading_rad
+        off = (drift[-1] > exec_config.replan_position_m or abs(dh) > exec_config.replan_heading_rad
                or np.max(np.abs(o.z_next - zp)) > exec_config.replan_z or i >= len(cur.primitives))
         if not off or not awaf.box.contains(o.z_next[None, :])[0]:
             continue  # on track, or z first has to come back into B_R (walking R1)

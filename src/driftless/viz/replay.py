@@ -246,7 +246,6 @@ def replay_page(w: WalkFrames, plan, env, names, title: str = "driftless walk") 
         The page (str), self-contained.
     """
     import html
-    mc = _meshcat()
     s = _Scene()
     _static_scene(s, env, plan, w)
     _robot(s, w)
@@ -255,7 +254,7 @@ def replay_page(w: WalkFrames, plan, env, names, title: str = "driftless walk") 
                for k in range(w.strides)]
     info = {"strides": strides, "planned": int(plan.strides), "failure": w.failure,
             "final_drift": format_length(float(w.drift_m[-1])), "max_drift": format_length(float(w.drift_m.max()))}
-    viewer_js = (Path(mc.viewer_assets_path()) / "dist" / "main.min.js").read_text()
+    viewer_js = (Path(s.mc.viewer_assets_path()) / "dist" / "main.min.js").read_text()
     return (_PAGE.replace("%TITLE%", html.escape(title))
             .replace("%INFO%", json.dumps(info).replace("</", "<\\/"))
             .replace("%SCENE%", s.payload())
