@@ -146,6 +146,13 @@ CONFIG_CASES = [
     ("report_drawn_push_negative", "[report]\ndrawn_push_ns = -1.0\n", "drawn_push_ns", "drift"),
     ("report_mujoco_not_bool", "[report]\nmujoco = \"yes\"\n", "mujoco", "drift"),
     ("report_mujoco_strides_0", "[report]\nmujoco_strides = 0\n", "mujoco_strides", "drift"),
+    ("report_polar_directions_negative", "[report]\npolar_directions = -1\n", "polar_directions", "drift"),
+    ("report_polar_phases_0", "[report]\npolar_phases = 0\n", "polar_phases", "drift"),
+    ("report_polar_max_nan", "[report]\npolar_max_ns = nan\n", "polar_max_ns", "drift"),
+    ("report_polar_tol_0", "[report]\npolar_tol_ns = 0.0\n", "polar_tol_ns", "drift"),
+    ("execute_feedback_not_bool", "[execute]\nevent_feedback = 1\n", "event_feedback", "drift"),
+    ("execute_feedback_r_0", "[execute]\nfeedback_r = 0.0\n", "feedback_r", "drift"),
+    ("execute_feedback_max_negative", "[execute]\nfeedback_max_rad = -0.1\n", "feedback_max_rad", "drift"),
 ]
 
 

@@ -259,12 +259,13 @@ def cmd_animate(args) -> int:
     lib = pipe.library
     if out.suffix.lower() == ".html":
         from .viz.replay import write_replay
-        page = write_replay(pipe.model, lib.gaits, lib.names, pipe.cfg.execute, plan, env, out, args.max_strides)
+        page = write_replay(pipe.model, lib.gaits, lib.names, pipe.cfg.execute, plan, env, out, args.max_strides,
+                            pipe.event_feedback)
         print(f"wrote {page.path} ({page.strides} strides, {page.duration_s:.1f} s of walking, "
               f"{page.bytes / 1e6:.1f} MB)")
         return 0
     a = animate(pipe.model, lib.gaits, lib.names, pipe.cfg.execute, plan, env, args.out, args.fps,
-                args.max_frames, args.max_strides)
+                args.max_frames, args.max_strides, pipe.event_feedback)
     wrote = " and ".join(str(x) for x in (a.gif, a.mp4) if x is not None)
     print(f"wrote {wrote} ({a.frames} frames, {a.strides} strides)")
     return 0
@@ -281,7 +282,8 @@ def cmd_push(args) -> int:
                           args.primitive)
     p = list(lib.names).index(args.primitive)
     res = push_study(pipe.cfg.robot, lib.gaits[p], pipe.cfg.execute, pipe.fixed_points[p], args.primitive,
-                     args.impulse_ns, args.phases, args.directions, args.strides, pipe.engine, pipe.progress)
+                     args.impulse_ns, args.phases, args.directions, args.strides, pipe.engine, pipe.progress,
+                     feedback=pipe.event_feedback)
     s = res.summary()
     falls = [{"direction_deg": t.direction_deg, "phase": t.phase, "failure": t.failure} for t in res.trials if t.fell]
     worst = "none walked on" if s["worst_dz"] is None else f"worst |dz| after the pushed stride {s['worst_dz']:.3g} rad/s"
@@ -304,7 +306,7 @@ def cmd_robustness(args) -> int:
     plan, replan = pipe.robustness_run(env, args.policy, args.actions)
     res = robustness_study(pipe.cfg.robot, pipe.library.gaits, pipe.cfg.execute, plan, env, args.trials, args.seed,
                            args.mass_error, args.length_error, args.push_ns, args.push_every, args.policy,
-                           pipe.engine, pipe.progress, replan)
+                           pipe.engine, pipe.progress, replan, pipe.event_feedback)
     s = res.summary() | {"actions": args.actions}
     e = s["final_error_m"]
     err = "all fell" if e["mean"] is None else f"final error mean {e['mean'] * 1e3:.3g} mm, max {e['max'] * 1e3:.3g} mm"

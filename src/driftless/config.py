@@ -63,7 +63,9 @@ class ExecConfig(Section):
     theta (fraction of the step) at which a swing-toe touchdown is an impact (a shorter step), not
     a fall. The replanning supervisor (``experiments.robustness``) replans after a stride whose
     measured CoM, heading or z is farther than replan_position_m, replan_heading_rad or replan_z
-    from the plan's prediction."""
+    from the plan's prediction. event_feedback turns on the event-based stride law
+    (``control.event_feedback``, LQR with R = feedback_r I, bumps clipped to feedback_max_rad);
+    off by default, so that executions run the library's primitives as the paper does."""
 
     kp: float = bounded(100.0, 0.0, 1e4)
     kd: float = bounded(20.0, 0.0, 1e3)
@@ -75,6 +77,9 @@ class ExecConfig(Section):
     replan_position_m: float = bounded(0.05, 0.0, 100.0, lo_open=True)  # supervisor: CoM off its prediction
     replan_heading_rad: float = bounded(0.05, 0.0, 10.0, lo_open=True)  # supervisor: heading off its prediction
     replan_z: float = bounded(0.02, 0.0, 10.0, lo_open=True)  # supervisor: |z - predicted z| (rad/s)
+    event_feedback: bool = False  # event-based stride law (control.event_feedback), off: the paper's primitives
+    feedback_r: float = bounded(1.0, 0.0, 1e6, lo_open=True)  # LQR: R = feedback_r I against Q = I
+    feedback_max_rad: float = bounded(0.1, 0.0, 1.0, lo_open=True)  # clip of each bump (rad)
 
 
 @dataclass(frozen=True)
@@ -91,6 +96,11 @@ class ReportConfig(Section):
 
     ``mujoco``: the MuJoCo section (R1 for ``mujoco_strides`` strides against z*_1 and the rigid
     impact map; the plan open loop and replanned in MuJoCo; ``experiments.mujoco_execute``).
+
+    ``polar_directions``: the polar plot of the largest push each primitive survives in each of
+    that many directions (0 leaves it out), at ``polar_phases`` phases of a step, walking
+    ``polar_strides`` strides after the push, searched by bisection on [0, ``polar_max_ns``] to
+    ``polar_tol_ns`` (N s; ``experiments.push.survivable_push``).
     """
 
     trials: int = bounded(2, 0, 10_000)
@@ -104,6 +114,11 @@ class ReportConfig(Section):
     drawn_push_ns: float = bounded(1.0, 0.0, 1000.0)
     mujoco: bool = True
     mujoco_strides: int = bounded(20, 1, 10_000)
+    polar_directions: int = bounded(8, 0, 360)
+    polar_phases: int = bounded(4, 1, 360)
+    polar_strides: int = bounded(3, 1, 1000)
+    polar_max_ns: float = bounded(10.0, 0.0, 1000.0, lo_open=True)
+    polar_tol_ns: float = bounded(0.5, 0.0, 1000.0, lo_open=True)
 
     def check(self, prefix: str = ""):
         """Each curve has at least one point.

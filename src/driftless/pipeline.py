@@ -258,6 +258,19 @@ class Pipeline:
         return np.array([sm.fixed_point(z) for sm, z in zip(self.stride_maps, self.library.fixed_points)])
 
     @cached_property
+    def event_feedback(self):
+        """The event-based stride law of the library (``control.event_feedback``), designed by LQR
+        on these stride maps with ``[execute]`` feedback_r and feedback_max_rad; None when
+        ``[execute] event_feedback`` is off."""
+        e = self.cfg.execute
+        if not e.event_feedback:
+            return None
+        from .control.event_feedback import design_event_feedback
+        r = self.cfg.reduced
+        return design_event_feedback(self.model, self.library.gaits, self.fixed_points, e.feedback_r,
+                                     e.feedback_max_rad, r.steps_per_step, r.method)
+
+    @cached_property
     def waf(self):
         """WAF (17): the exact map of the stride maps as an action model."""
         from .arcs import WAF
@@ -342,7 +355,7 @@ class Pipeline:
             FullOrderModel.
         """
         from .control.full_order import FullOrderModel
-        return FullOrderModel.from_config(self.model, self.cfg.execute, n_samples)
+        return FullOrderModel.from_config(self.model, self.cfg.execute, n_samples, feedback=self.event_feedback)
 
     @cached_property
     def sway_margin(self) -> float:
@@ -399,7 +412,8 @@ class Pipeline:
             out = execute_reduced(plan, env, self.waf.batch)
         elif mode == "mujoco":
             from .experiments.mujoco_execute import MujocoWalker, execute_mujoco
-            out = execute_mujoco(plan, env, MujocoWalker(self.model, self.cfg.execute), self.library.gaits)
+            out = execute_mujoco(plan, env, MujocoWalker(self.model, self.cfg.execute, feedback=self.event_feedback),
+                                 self.library.gaits)
         else:
             raise ConfigError(f"execute: mode must be 'full', 'reduced' or 'mujoco', got {mode!r}", "mode", mode)
         self.timings[f"execute_{mode}_{plan.action}"] = time.perf_counter() - t0
@@ -437,7 +451,7 @@ class Pipeline:
         t0 = time.perf_counter()
         if engine == "mujoco":
             from .experiments.mujoco_execute import MujocoWalker
-            fo = MujocoWalker(self.model, self.cfg.execute)
+            fo = MujocoWalker(self.model, self.cfg.execute, feedback=self.event_feedback)
         else:
             fo = self.full_order()
         walk = supervise(plan, env, fo, self.library.gaits, {}, self.cfg.execute, *self.supervisor_inputs(env))
@@ -502,18 +516,18 @@ class Pipeline:
         from .experiments.robustness import POLICIES, robustness_curves
         from .viz.replay import write_replay
         t_all = time.perf_counter()
-        log("[1/8] gait library")
+        log("[1/9] gait library")
         lib = self.library
-        log("[2/8] certificate (Lyapunov, SOS, Theorem 1)")
+        log("[2/9] certificate (Lyapunov, SOS, Theorem 1)")
         cert = self.certificate
-        log("[3/8] AWAF fits on the mesh of B_R")
+        log("[3/9] AWAF fits on the mesh of B_R")
         build = self.awaf_build
-        log("[4/8] Table I drift study")
+        log("[4/9] Table I drift study")
         drift = self.drift()
         paper_mode = self.with_config(fit=dict(basis=PAPER_FIT.basis, degrees=PAPER_FIT.degrees))
         drift_paper = paper_mode.drift()
         self.timings["drift_paper_degrees"] = paper_mode.timings.get("drift", 0.0)
-        log(f"[5/8] planning in the '{env.name}' environment (AWAF and NWA)")
+        log(f"[5/9] planning in the '{env.name}' environment (AWAF and NWA)")
         runs = {}
         for name in ("awaf", "nwa"):
             pl = self.plan(env, name)
@@ -529,11 +543,11 @@ class Pipeline:
             log("      writing the 3D replay of the AWAF plan (walk.html)")
             t0 = time.perf_counter()
             replay = write_replay(self.model, lib.gaits, lib.names, self.cfg.execute, runs["awaf"][0], env,
-                                  out / "walk.html")
+                                  out / "walk.html", feedback=self.event_feedback)
             self.timings["replay"] = time.perf_counter() - t0
-        curves, skipped = None, ""
-        if self.cfg.report.trials:
-            log(f"[6/8] robustness curves ({self.cfg.report.trials} trials a point; [report] trials = 0 skips them)")
+        curves, skipped, rc = None, "", self.cfg.report
+        if rc.trials:
+            log(f"[6/9] robustness curves ({self.cfg.report.trials} trials a point; [report] trials = 0 skips them)")
             try:
                 runs_by_policy = {p: self.robustness_run(env, p) for p in POLICIES}
             except DriftlessError as exc:  # no plan to execute: the rest of the report stands
@@ -541,18 +555,29 @@ class Pipeline:
                 log(f"      {skipped}")
             else:
                 curves = robustness_curves(self.cfg.robot, lib.gaits, self.cfg.execute, runs_by_policy, env,
-                                           self.cfg.report, self.engine, self.progress)
+                                           self.cfg.report, self.engine, self.progress, self.event_feedback)
                 self.timings["robustness"] = curves.wall_s
+        polar = None
+        if rc.polar_directions:
+            from .experiments.push import survivable_push
+            log(f"[7/9] largest survivable push of each primitive in {rc.polar_directions} directions "
+                "([report] polar_directions = 0 skips it)")
+            t0 = time.perf_counter()
+            polar = [survivable_push(self.cfg.robot, g, self.cfg.execute, z, g.name, rc.polar_directions,
+                                     rc.polar_phases, rc.polar_strides, rc.polar_max_ns, rc.polar_tol_ns, self.engine,
+                                     self.progress, self.event_feedback)
+                     for g, z in zip(lib.gaits, self.fixed_points)]
+            self.timings["survivable_push"] = time.perf_counter() - t0
         mujoco = None
         if self.cfg.report.mujoco and runs["awaf"][1] is not None:
             from .experiments.mujoco_execute import mujoco_study
-            log(f"[7/8] MuJoCo: R1 for {self.cfg.report.mujoco_strides} strides, the AWAF plan open loop and "
+            log(f"[8/9] MuJoCo: R1 for {self.cfg.report.mujoco_strides} strides, the AWAF plan open loop and "
                 "replanned ([report] mujoco = false skips it)")
             mujoco = mujoco_study(self.model, lib.gaits, lib.reports[0].z_star, self.cfg.execute, runs["awaf"][0],
-                                  env, self.supervisor_inputs(env), self.cfg.report.mujoco_strides)
+                                  env, self.supervisor_inputs(env), self.cfg.report.mujoco_strides, self.event_feedback)
             self.timings["mujoco"] = mujoco.wall_s
-        log("[8/8] report")
+        log("[9/9] report")
         self.timings["total"] = time.perf_counter() - t_all
         rep = Reproduction(self.cfg.robot, lib, cert, build, self.cfg.fit, drift, drift_paper, env, runs,
-                           dict(self.timings), replay, curves, skipped, mujoco)
+                           dict(self.timings), replay, curves, skipped, mujoco, polar)
         return write_report(rep, out)

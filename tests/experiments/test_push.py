@@ -94,3 +94,93 @@ def test_cli_push_bad_input_exits_2(argv):
     r = subprocess.run([sys.executable, "-m", "driftless.cli", "push", "--quiet", *argv], capture_output=True, text=True,
                        timeout=300)
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1, r.stderr
+
+
+class _DownPush(Push):
+    """A downward impulse on the pelvis (impulse[0] N s), to make the swing toe land early."""
+
+    def velocity_jump(self, model, q, frame):
+        J = model.frame_jacobian(q, "pelvis")[:3, 3:]
+        return np.linalg.solve(model.mass_matrix(q), J.T @ np.array([0.0, 0.0, -self.impulse[0]]))
+
+
+def test_an_early_touchdown_is_an_impact_and_the_robot_walks_on(model, lib):
+    """Pressed down late in the step, the swing toe lands before theta- (past the least progress,
+    moving down, inside the friction cone): that is an impact, the next step starts from it with
+    h_c matched, and the walk returns to z*."""
+    from driftless.control.hzd import theta_of
+    fo = FullOrderModel(model)
+    g, z = lib.gaits[0], lib.fixed_points[0]
+    o = fo.stride(g, fo.initial_state(g, z), _DownPush(0, 0.8, (10.0, 0.0)))
+    touch = [theta_of(r.q_end) for _, r in o.records if r.touchdown]
+    th_minus = fo.surface(g).theta_minus
+    assert len(touch) == 2 and touch[0] < th_minus - 1e-3 and touch[1] == pytest.approx(th_minus, abs=2e-5)
+    state = o.state
+    for _ in range(4):
+        state = fo.stride(g, state).state
+    assert np.linalg.norm(state.z - z) < 1e-3
+
+
+def test_touchdowns_without_the_impact_conditions_are_falls(model, lib, monkeypatch):
+    """The same early touchdown before the least progress is a fall ("clearance"), and a toe that
+    reaches the ground without moving down is a scuff."""
+    from driftless.errors import GaitFailure
+    g, z = lib.gaits[0], lib.fixed_points[0]
+    strict = FullOrderModel(model, min_touchdown_progress=0.999)
+    with pytest.raises(GaitFailure, match="early") as e:
+        strict.stride(g, strict.initial_state(g, z), _DownPush(0, 0.8, (10.0, 0.0)))
+    assert e.value.kind == "clearance"
+    fo = FullOrderModel(model)
+    monkeypatch.setattr(type(model), "swing_toe_velocity", lambda self, q, qd: np.zeros(3))
+    with pytest.raises(GaitFailure, match="grazed") as e:
+        fo.stride(g, fo.initial_state(g, z))
+    assert e.value.kind == "scuff"
+
+
+def test_the_survivable_push_is_survived_and_a_little_more_is_not(model, lib):
+    """The bisection's answer, in each direction: the walks at that impulse all stand, and one
+    resolution step more makes one fall (or the answer is the search's top)."""
+    from driftless.experiments.push import _push_task, survivable_push
+    g, z = lib.gaits[0], lib.reports[0].z_star
+    res = survivable_push(model.params, g, ExecConfig(), z, "R1", directions=2, phases=1, strides=1, max_ns=8.0,
+                          tol=1.0, progress=False)
+    assert res.directions_deg == (0.0, 180.0) and len(res.survivable_ns) == 2
+    for d, s in zip(res.directions_deg, res.survivable_ns):
+        assert not _push_task(model.params, g, ExecConfig(), z, None, d, 0.0, s, 1).fell
+        if s < res.max_ns:
+            assert _push_task(model.params, g, ExecConfig(), z, None, d, 0.0, min(s + res.tol, res.max_ns), 1).fell
+    assert res.survivable_ns[1] < res.max_ns  # a backward push at the step's start topples R1 within 8 N s
+
+
+@pytest.mark.parametrize("kw", [dict(directions=0), dict(phases=0), dict(max_ns=float("nan")), dict(tol=0.0),
+                                dict(max_ns=-1.0), dict(strides=1.5)])
+def test_bad_survivable_push_settings_are_config_errors(model, lib, kw):
+    from driftless.experiments.push import survivable_push
+    with pytest.raises(ConfigError):
+        survivable_push(model.params, lib.gaits[0], ExecConfig(), lib.reports[0].z_star, "R1", progress=False, **kw)
+
+
+def test_the_event_feedback_brings_a_pushed_walk_back_sooner(model, lib):
+    """With the LQR stride law on, the same pushes leave a smaller deviation two strides later
+    and return to |z - z*| < 1e-3 no later than open loop."""
+    from driftless.control.event_feedback import design_event_feedback
+    law = design_event_feedback(model, lib.gaits[:1], lib.fixed_points[:1], r_weight=0.1)
+    args = (model.params, lib.gaits[0])
+    z = lib.reports[0].z_star
+    off = push_study(*args, ExecConfig(), z, "R1", 1.0, phases=2, directions=2, strides=6, progress=False)
+    on = push_study(*args, ExecConfig(event_feedback=True), z, "R1", 1.0, phases=2, directions=2, strides=6,
+                    progress=False, feedback=law)
+    a, b = off.summary(), on.summary()
+    assert a["falls"] == b["falls"] == 0 and b["recovered_strides"] < a["recovered_strides"]
+    for t_off, t_on in zip(off.trials, on.trials):
+        assert t_on.recovered <= t_off.recovered
+
+
+def test_cli_push_with_event_feedback(tmp_path):
+    cfg = tmp_path / "fb.toml"
+    cfg.write_text("[execute]\nevent_feedback = true\nfeedback_r = 0.1\n")
+    r = subprocess.run([sys.executable, "-m", "driftless.cli", "push", "--primitive", "R1", "--impulse-ns", "1",
+                        "--phases", "1", "--directions", "1", "--strides", "4", "--json", "--quiet", "--config",
+                        str(cfg)], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert json.loads(r.stdout)["falls"] == 0

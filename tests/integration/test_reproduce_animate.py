@@ -30,6 +30,10 @@ length = 12
 trials = 1
 push_ns = [0, 6]
 mass_errors = [0, 0.1]
+polar_directions = 2
+polar_phases = 1
+polar_strides = 1
+polar_tol_ns = 2.0
 """
 BACKGROUND = np.array([0xcf, 0xe3, 0xf5]) / 255.0  # the replay's sky
 
@@ -60,11 +64,13 @@ def test_reproduce_writes_every_section(report):
     out = report
     md = (out / "report.md").read_text()
     for section in ("## Model", "## Gait primitives", "## Certificate (Theorem 1)", "## AWAF fits (18)",
-                    "## Table I", "## Planning and execution", "## Robustness", "## Execution in MuJoCo",
+                    "## Table I", "## Planning and execution", "## Robustness", "## Push recovery",
+                    "## Execution in MuJoCo",
                     "## Wall time of each stage"):
         assert section in md
     assert "| AWAF plan replanned: strides, replans, reached goal, collision, fell |" in md
-    for fig in ("fig3.png", "fig4.png", "fig5.png", "fig5_mujoco.png", "robustness.png", "fig5_pushed.png"):
+    for fig in ("fig3.png", "fig4.png", "fig5.png", "fig5_mujoco.png", "robustness.png", "fig5_pushed.png",
+                "push_polar.png"):
         assert (out / fig).is_file() and fig in md
         with Image.open(out / fig) as im:
             assert im.format == "PNG" and im.size[0] > 100
@@ -77,6 +83,13 @@ def test_reproduce_writes_every_section(report):
     # every reach rate in the robustness table is a percentage of the one trial
     rates = re.findall(r"<td>(\d+) %</td>", html)
     assert len(rates) == 2 * (2 + 2) and set(rates) <= {"0", "100"}
+    # the push-recovery table: a row per primitive, impulses within the search's [0, 10] N s
+    push = md.split("## Push recovery")[1].split("##")[0]
+    rows = [ln for ln in push.splitlines() if re.match(r"\| R\d \|", ln)]
+    assert len(rows) == 3
+    for ln in rows:
+        vals = [float(x) for x in ln.strip("|").split("|")[1:]]
+        assert all(0 <= v <= 10 for v in vals) and vals[-1] == min(vals[:-1])
 
 
 def test_report_opens_in_chromium(report, tmp_path):

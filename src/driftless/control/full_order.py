@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ..errors import ConfigError
 from ..model.chain import THETA_GRAD
 from ..model.impact import impact
 from ..model.mirror import S_MIRROR
@@ -25,6 +26,7 @@ from .surface import Surface, build_surface, to_heading_frame
 
 if TYPE_CHECKING:
     from ..config import ExecConfig
+    from .event_feedback import EventFeedback
 
 
 @dataclass(frozen=True)
@@ -124,7 +126,8 @@ class FullOrderModel:
 
     def __init__(self, model: BipedModel, kp: float = 100.0, kd: float = 20.0, friction: float = 0.7,
                  rtol: float = 5e-10, atol: float = 5e-11, n_samples: int = 0, backend: str = "compiled",
-                 min_touchdown_progress: float = 0.5, controller: BipedModel | None = None):
+                 min_touchdown_progress: float = 0.5, controller: BipedModel | None = None,
+                 feedback: "EventFeedback | None" = None):
         """Args:
             model: the robot simulated (the plant): its dynamics, impacts and kinematics.
             kp, kd: PD gains on the outputs; friction: mu_s; rtol, atol: tolerances.
@@ -135,6 +138,9 @@ class FullOrderModel:
             controller: the model the controller believes in (its gait surfaces and u*), when it
                 is not the plant; the plant then runs on Pinocchio's dynamics under the compiled
                 u* of ``controller``.
+            feedback: an event-based stride law (``control.event_feedback``): each stride runs its
+                primitive with the bumps the law gives for the measured pre-impact z; None: the
+                open-loop primitives.
         """
         if backend not in ("compiled", "pinocchio"):
             raise ValueError("backend must be 'compiled' or 'pinocchio'")
@@ -144,11 +150,12 @@ class FullOrderModel:
         self.kp, self.kd, self.friction = kp, kd, friction
         self.rtol, self.atol, self.n_samples = rtol, atol, n_samples
         self.min_touchdown_progress = min_touchdown_progress
+        self.feedback = feedback
         self._surfaces: dict = {}
 
     @classmethod
     def from_config(cls, model: BipedModel, config: "ExecConfig", n_samples: int | None = None,
-                    controller: BipedModel | None = None) -> "FullOrderModel":
+                    controller: BipedModel | None = None, feedback: "EventFeedback | None" = None) -> "FullOrderModel":
         """The closed loop with the gains, tolerances and friction of an execution config.
 
         Args:
@@ -157,12 +164,18 @@ class FullOrderModel:
                 min_touchdown_progress).
             n_samples: samples recorded per phase (default: config.samples_per_phase).
             controller: the controller's model when it is not the plant (default: the plant).
+            feedback: the event-based stride law, used when ``config.event_feedback`` is on.
         Returns:
             FullOrderModel.
+        Raises:
+            ConfigError: ``config.event_feedback`` is on and no law is given.
         """
         n = config.samples_per_phase if n_samples is None else n_samples
+        if config.event_feedback and feedback is None:
+            raise ConfigError("[execute] event_feedback is on but no feedback law was designed", "event_feedback")
         return cls(model, config.kp, config.kd, config.friction, config.rtol, config.atol, n,
-                   min_touchdown_progress=config.min_touchdown_progress, controller=controller)
+                   min_touchdown_progress=config.min_touchdown_progress, controller=controller,
+                   feedback=feedback if config.event_feedback else None)
 
     def surface(self, gait: GaitParams) -> Surface:
         """The gait's surface S cap Z, as the controller knows it."""
@@ -250,6 +263,8 @@ class FullOrderModel:
             GaitFailure: a fall, named.
         """
         surf = self.surface(gait)
+        if self.feedback is not None:  # same S cap Z: the law moves interior coefficients only
+            gait = self.feedback.adjust(gait, state.z)
         m = self.model
         records: list = []
         q, qd, frame = state.q, state.qd, state.frame

@@ -268,11 +268,13 @@ class MujocoWalker:
         model: the controller's BipedModel (MuJoCo's plant is built from its parameters).
         exec_config: the ``ExecConfig`` (kp, kd, min_touchdown_progress).
         sample_every: simulation steps between CoM samples of the path.
+        feedback: the event-based stride law (``control.event_feedback``) when
+            ``exec_config.event_feedback`` is on: each stride's gait is adjusted from the measured z.
     """
 
-    def __init__(self, model, exec_config, sample_every: int = 20):
+    def __init__(self, model, exec_config, sample_every: int = 20, feedback=None):
         self.model = model
-        self.fo = FullOrderModel.from_config(model, exec_config)
+        self.fo = FullOrderModel.from_config(model, exec_config, feedback=feedback)
         self.kp, self.kd = exec_config.kp, exec_config.kd
         self.min_progress = exec_config.min_touchdown_progress
         self.plant = MujocoBiped(model.params)
@@ -302,8 +304,9 @@ class MujocoWalker:
         self._last = st
         return st
 
-    def _step(self, gait, sign, path):
-        """One step from the current post-impact state until touchdown.
+    def _step(self, gait, sign, path, run=None):
+        """One step from the current post-impact state until touchdown, on ``gait``'s surface with
+        the outputs of ``run`` (the gait the event-based law adjusted; default ``gait``).
 
         Returns:
             (q, qd) pre-impact, in the step's coordinates, and the qd measured IMPACT_SETTLE_S
@@ -313,7 +316,7 @@ class MujocoWalker:
         from ..control.codegen import FastCall
         mj, pl = self.plant.mj, self.plant
         surf = self.fo.surface(gait)
-        out = StepOutputs.after_impact(gait, surf, self.q, self.qd, sign)
+        out = StepOutputs.after_impact(run or gait, surf, self.q, self.qd, sign)
         f = FastCall(compiled_closed_loop(self.model, gait.degree)["closed_loop"])
         hc = 1.0
         f(np.zeros(18), out.path_params(), hc, self.kp, self.kd)
@@ -379,9 +382,10 @@ class MujocoWalker:
         t0, com_start = float(self.plant.d.time), self._com_start
         heading_start = self.frame.yaw(self.model.heading(self.q))
         predicted, records = self.qd.copy(), []
+        run = self.fo.feedback.adjust(gait, state.z) if self.fo.feedback is not None else gait
         for k, sign in enumerate((1.0, -1.0)):
             path = []
-            q_pre, qd_pre, settled = self._step(gait, sign, path)
+            q_pre, qd_pre, settled = self._step(gait, sign, path, run)
             if k == 0:
                 self.impacts.append((settled if settled is not None else np.full(9, np.nan), predicted))
             pre_frame = self.frame
@@ -434,7 +438,8 @@ class MujocoStudy:
     wall_s: float
 
 
-def mujoco_study(model, gaits, z_star, exec_config, plan, env, supervisor_inputs, strides: int = 20) -> MujocoStudy:
+def mujoco_study(model, gaits, z_star, exec_config, plan, env, supervisor_inputs, strides: int = 20,
+                 feedback=None) -> MujocoStudy:
     """R1 in MuJoCo against its fixed point and the rigid impact map, and the plan open loop and
     under the replanning supervisor.
 
@@ -443,13 +448,14 @@ def mujoco_study(model, gaits, z_star, exec_config, plan, env, supervisor_inputs
         exec_config: the ``ExecConfig``; plan: a found Plan; env: its Environment.
         supervisor_inputs: (awaf, planning_env, planner_config) of the supervisor.
         strides: how many strides of R1.
+        feedback: the event-based stride law, when ``exec_config.event_feedback`` is on.
     Returns:
         MujocoStudy (a fall of R1 ends its walk early; the z and impacts before it are kept).
     """
     import time
     from .robustness import supervise
     t0 = time.perf_counter()
-    w = MujocoWalker(model, exec_config)
+    w = MujocoWalker(model, exec_config, feedback=feedback)
     state = w.initial_state(gaits[0], np.asarray(z_star, float), (0.0, 0.0, 0.0))
     z, durations = [], []
     for _ in range(strides):
@@ -461,8 +467,9 @@ def mujoco_study(model, gaits, z_star, exec_config, plan, env, supervisor_inputs
         z.append(o.z_next)
         durations.append(o.duration)
     impact_error = np.array([np.max(np.abs(a - b)) for a, b in w.impacts[:len(z)]])
-    open_loop = execute_mujoco(plan, env, MujocoWalker(model, exec_config), gaits)
-    walk = supervise(plan, env, MujocoWalker(model, exec_config), gaits, {}, exec_config, *supervisor_inputs)
+    open_loop = execute_mujoco(plan, env, MujocoWalker(model, exec_config, feedback=feedback), gaits)
+    walk = supervise(plan, env, MujocoWalker(model, exec_config, feedback=feedback), gaits, {}, exec_config,
+                     *supervisor_inputs)
     replanned = walk.execution(plan, "mujoco+replan")
     return MujocoStudy(np.asarray(z_star, float), np.array(z).reshape(-1, 2),
                        float(np.mean(durations)) if durations else float("nan"), impact_error, open_loop,

@@ -56,7 +56,7 @@ class PushResult:
                 "not_recovered": sum(t.recovered is None for t in up)}
 
 
-def _push_task(robot, gait, exec_config, z_star, direction_deg: float, phase: float, impulse_ns: float,
+def _push_task(robot, gait, exec_config, z_star, feedback, direction_deg: float, phase: float, impulse_ns: float,
                strides: int) -> PushTrial:
     """One trial (a sweep task): plain parameters in, the full-order model built per worker."""
     from ..artifacts import content_hash
@@ -64,8 +64,8 @@ def _push_task(robot, gait, exec_config, z_star, direction_deg: float, phase: fl
     from ..model.robot import BipedModel
     from ..sweep import memo
     model = memo(("model", content_hash(robot.to_dict())), lambda: BipedModel(robot))
-    fo = memo(("full_order", content_hash(robot.to_dict()), repr(exec_config)),
-              lambda: FullOrderModel.from_config(model, exec_config, 0))
+    fo = memo(("full_order", content_hash(robot.to_dict()), repr(exec_config), repr(feedback)),
+              lambda: FullOrderModel.from_config(model, exec_config, 0, feedback=feedback))
     a = math.radians(direction_deg)
     push = Push(0, phase, (impulse_ns * math.cos(a), impulse_ns * math.sin(a)))
     z_star = np.asarray(z_star, float)
@@ -86,7 +86,8 @@ def _push_task(robot, gait, exec_config, z_star, direction_deg: float, phase: fl
 
 
 def push_study(robot, gait, exec_config, z_star, primitive: str, impulse_ns: float, phases: int = 8,
-               directions: int = 8, strides: int = 10, engine=None, progress: bool = True) -> PushResult:
+               directions: int = 8, strides: int = 10, engine=None, progress: bool = True,
+               feedback=None) -> PushResult:
     """Push primitive ``gait`` at ``phases`` phases and in ``directions`` directions.
 
     Args:
@@ -100,6 +101,8 @@ def push_study(robot, gait, exec_config, z_star, primitive: str, impulse_ns: flo
         strides: strides walked after the pushed one.
         engine: where the trials run (``sweep.Engine``; default: this process).
         progress: show a progress bar.
+        feedback: the event-based stride law (``control.event_feedback``) when
+            ``exec_config.event_feedback`` is on.
     Returns:
         PushResult.
     Raises:
@@ -115,6 +118,72 @@ def push_study(robot, gait, exec_config, z_star, primitive: str, impulse_ns: flo
                           impulse_ns)
     tasks = [(360.0 * d / directions, k / phases) for d in range(directions) for k in range(phases)]
     trials = (engine or Engine()).map(_push_task, [(d, ph, float(impulse_ns), strides) for d, ph in tasks],
-                                      shared=(robot, gait, exec_config, tuple(map(float, z_star))),
+                                      shared=(robot, gait, exec_config, tuple(map(float, z_star)), feedback),
                                       desc=f"push {primitive}", progress=progress, unit="trial")
     return PushResult(primitive, float(impulse_ns), strides, tuple(trials))
+
+
+@dataclass(frozen=True)
+class SurvivablePush:
+    """The largest push a primitive survives, by direction: in each direction, the largest impulse
+    (to ``tol``) at which none of the ``phases`` pushed walks falls, by bisection on [0, max_ns]
+    (the search assumes that a walk which survives an impulse survives every smaller one in that
+    direction; ``max_ns`` itself survived reads as "at least max_ns")."""
+
+    primitive: str
+    directions_deg: tuple[float, ...]
+    survivable_ns: tuple[float, ...]
+    phases: int
+    strides: int
+    max_ns: float
+    tol: float
+
+    def to_dict(self) -> dict:
+        return dict(self.__dict__)
+
+
+def survivable_push(robot, gait, exec_config, z_star, primitive: str, directions: int = 8, phases: int = 4,
+                    strides: int = 3, max_ns: float = 10.0, tol: float = 0.25, engine=None, progress: bool = True,
+                    feedback=None) -> SurvivablePush:
+    """The largest survivable push of one primitive in each of ``directions`` directions (the
+    report's polar plot): bisection on the impulse, all directions' trials of a round as one sweep.
+
+    Args:
+        robot, gait, exec_config, z_star, primitive, feedback: as for ``push_study``.
+        directions: D directions, 360 k / D deg from the heading (>= 1).
+        phases: K phases of the first step, k / K (>= 1).
+        strides: strides walked after the pushed one (a fall after a push shows within two).
+        max_ns: the top of the search (N s, > 0).
+        tol: the search's resolution (N s, > 0).
+        engine, progress: where the trials run; a progress bar.
+    Returns:
+        SurvivablePush.
+    Raises:
+        ConfigError: a bad count or bound.
+    """
+    from ..sweep import Engine
+    for name, v, lo, hi in (("phases", phases, 1, 360), ("directions", directions, 1, 360), ("strides", strides, 1, 1000)):
+        if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= hi:
+            raise ConfigError(f"{name}: expected an integer in {lo}..{hi}, got {v!r}", name, v)
+    for name, v in (("max_ns", max_ns), ("tol", tol)):
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or not 0 < v <= 1000:
+            raise ConfigError(f"{name}: expected a number of N s in (0, 1000], got {v!r}", name, v)
+    engine = engine or Engine()
+    dirs = [360.0 * d / directions for d in range(directions)]
+    lo, hi = [0.0] * directions, [float(max_ns)] * directions
+    probe = list(hi)  # first round: does the top survive?
+    shared = (robot, gait, exec_config, tuple(map(float, z_star)), feedback)
+    active, r = list(range(directions)), 0
+    while active:
+        r += 1
+        tasks = [(dirs[d], k / phases, probe[d], strides) for d in active for k in range(phases)]
+        trials = engine.map(_push_task, tasks, shared=shared, desc=f"survivable push {primitive} (round {r})",
+                            progress=progress, unit="trial")
+        for i, d in enumerate(active):
+            if any(t.fell for t in trials[i * phases:(i + 1) * phases]):
+                hi[d] = probe[d]
+            else:
+                lo[d] = probe[d]
+        active = [d for d in active if hi[d] - lo[d] > tol]
+        probe = [(a + b) / 2 for a, b in zip(lo, hi)]
+    return SurvivablePush(primitive, tuple(dirs), tuple(lo), phases, strides, float(max_ns), float(tol))

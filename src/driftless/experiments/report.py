@@ -132,7 +132,8 @@ class Reproduction:
     None)}; timings: stage name -> wall time (s); replay: the ``viz.replay.ReplayPage`` of the AWAF
     plan (None without one); curves: the ``RobustnessCurves`` (None when ``[report] trials = 0``
     or no plan was found); curves_skipped: why the curves are missing when they were asked for;
-    mujoco: the ``MujocoStudy`` (None when ``[report] mujoco = false`` or no plan was found).
+    mujoco: the ``MujocoStudy`` (None when ``[report] mujoco = false`` or no plan was found);
+    polar: the ``SurvivablePush`` of each primitive (None when ``[report] polar_directions = 0``).
     """
 
     robot: object
@@ -149,6 +150,22 @@ class Reproduction:
     curves: object = None
     curves_skipped: str = ""
     mujoco: object = None
+    polar: object = None
+
+
+def _push_section(rep: Report, r: Reproduction, out: Path):
+    """The push-recovery section: the largest push each primitive survives, by direction."""
+    from ..viz.robustness import plot_survivable_push
+    first = r.polar[0]
+    rep.h("Push recovery: the largest push each primitive survives")
+    rep.p(f"An impulse on the pelvis at {first.phases} phases of a step (k / {first.phases} of its theta range), "
+          f"then {first.strides} strides of the same primitive on the full-order model; the largest impulse with no "
+          f"fall at any phase, by bisection on [0, {first.max_ns:g}] N s to {first.tol:g} N s "
+          "(driftless push runs one impulse at K phases and D directions).")
+    rep.table(["primitive"] + [f"{d:.0f} deg" for d in first.directions_deg] + ["least [N s]"],
+              [[s.primitive] + [f"{x:g}" for x in s.survivable_ns] + [f"{min(s.survivable_ns):g}"] for s in r.polar])
+    plot_survivable_push(r.polar).save(out / "push_polar.png")
+    rep.img("push_polar.png", "Largest survivable push by direction (0 deg: forward, 90 deg: the robot's left)")
 
 
 def _mujoco_section(rep: Report, r: Reproduction, out: Path):
@@ -182,7 +199,8 @@ def _mujoco_section(rep: Report, r: Reproduction, out: Path):
 
 def write_report(r: Reproduction, out_dir: str | Path) -> Path:
     """Write out_dir/report.md, report.html and the figures (Figs. 3-5, the robustness curves and
-    the pushed walk, Fig. 5 in MuJoCo), each as a PNG file; the 3D replay (walk.html) is already there.
+    the pushed walk, the survivable pushes, Fig. 5 in MuJoCo), each as a PNG file; the 3D replay
+    (walk.html) is already there.
 
     Args:
         r: the results.
@@ -316,6 +334,8 @@ def write_report(r: Reproduction, out_dir: str | Path) -> Path:
                     f"seed {s['seed']}): "
                     f"{len(walk.drift_m)} strides, {t.replans} replans (orange), {outcome}")
 
+    if r.polar is not None:
+        _push_section(rep, r, out)
     if r.mujoco is not None:
         _mujoco_section(rep, r, out)
 

@@ -90,8 +90,10 @@ def draw_pushes(rng, strides: int, push_ns: float, push_every: int) -> dict:
     return out
 
 
-def _trial_setup(robot, exec_config, plan, mass_error, length_error, push_ns, push_every, seed, trial):
-    """Trial ``trial``'s closed loop (its plant drawn from (seed, trial)) and its pushes."""
+def _trial_setup(robot, exec_config, plan, mass_error, length_error, push_ns, push_every, seed, trial,
+                 feedback=None):
+    """Trial ``trial``'s closed loop (its plant drawn from (seed, trial); the event-based law
+    ``feedback`` when ``exec_config.event_feedback`` is on) and its pushes."""
     from ..artifacts import content_hash
     from ..control.full_order import FullOrderModel
     from ..model.params import perturbed
@@ -101,15 +103,16 @@ def _trial_setup(robot, exec_config, plan, mass_error, length_error, push_ns, pu
     nominal = memo(("model", content_hash(robot.to_dict())), lambda: BipedModel(robot))
     plant_params = perturbed(robot, mass_error, length_error, rng) if mass_error or length_error else robot
     plant = nominal if plant_params == robot else BipedModel(plant_params)
-    fo = FullOrderModel.from_config(plant, exec_config, controller=nominal)
+    fo = FullOrderModel.from_config(plant, exec_config, controller=nominal, feedback=feedback)
     return fo, draw_pushes(rng, MAX_STRIDES_FACTOR * len(plan.primitives), push_ns, push_every)
 
 
 def _trial_task(robot, gaits, exec_config, plan, env, mass_error, length_error, push_ns, push_every, replan,
-                seed, trial) -> RobustnessTrial:
+                seed, feedback, trial) -> RobustnessTrial:
     """One trial (a sweep task); ``replan`` is None (open loop) or (awaf, planning_env, planner_config)."""
     from .execute import execute_full
-    fo, pushes = _trial_setup(robot, exec_config, plan, mass_error, length_error, push_ns, push_every, seed, trial)
+    fo, pushes = _trial_setup(robot, exec_config, plan, mass_error, length_error, push_ns, push_every, seed, trial,
+                              feedback)
     if replan is None:
         ex = execute_full(plan, env, fo, gaits, pushes)
         err = float("nan") if ex.fell else float(np.linalg.norm(ex.executed_xy[-1] - plan.poses[-1, :2]))
@@ -118,18 +121,19 @@ def _trial_task(robot, gaits, exec_config, plan, env, mass_error, length_error, 
 
 
 def pushed_walk(robot, gaits, exec_config, plan, env, replan, seed: int, trial: int, mass_error: float,
-                length_error: float, push_ns: float, push_every: int):
+                length_error: float, push_ns: float, push_every: int, feedback=None):
     """Trial ``trial`` of ``robustness_study`` with the replanning supervisor, in full: the same plant
     and pushes (drawn from (seed, trial)), with its path and the plans it made, for drawing.
 
     Args:
         robot, gaits, exec_config, plan, env: as ``robustness_study``; replan: the supervisor's
             (awaf, planning_env, planner_config); seed, trial: the draw; mass_error, length_error,
-            push_ns, push_every: the disturbances.
+            push_ns, push_every: the disturbances; feedback: the event-based stride law, if on.
     Returns:
         (SupervisedWalk, {stride: Push}).
     """
-    fo, pushes = _trial_setup(robot, exec_config, plan, mass_error, length_error, push_ns, push_every, seed, trial)
+    fo, pushes = _trial_setup(robot, exec_config, plan, mass_error, length_error, push_ns, push_every, seed, trial,
+                              feedback)
     return supervise(plan, env, fo, gaits, pushes, exec_config, *replan), pushes
 
 
@@ -235,7 +239,7 @@ def supervise(plan, env, fo, gaits, pushes, exec_config, awaf, planning_env, pla
 def robustness_study(robot, gaits, exec_config, plan, env, trials: int, seed: int, mass_error: float = 0.0,
                      length_error: float = 0.0, push_ns: float = 0.0, push_every: int = 8,
                      policy: str = "open-loop", engine=None, progress: bool = True,
-                     replan: tuple | None = None) -> RobustnessResult:
+                     replan: tuple | None = None, feedback=None) -> RobustnessResult:
     """Execute ``plan`` on ``trials`` perturbed, pushed plants.
 
     Args:
@@ -250,6 +254,8 @@ def robustness_study(robot, gaits, exec_config, plan, env, trials: int, seed: in
         engine: where the trials run (``sweep.Engine``; default: this process).
         progress: show a progress bar.
         replan: for "replan", (awaf, planning_env, planner_config) of ``supervise``.
+        feedback: the event-based stride law (``control.event_feedback``) when
+            ``exec_config.event_feedback`` is on.
     Returns:
         RobustnessResult.
     Raises:
@@ -288,7 +294,7 @@ def robustness_study(robot, gaits, exec_config, plan, env, trials: int, seed: in
     out = (engine or Engine()).map(
         _trial_task, [(i,) for i in range(trials)],
         shared=(robot, gaits, exec_config, plan, env, float(mass_error), float(length_error), float(push_ns),
-                int(push_every), replan, int(seed)), desc=f"robustness ({policy})", progress=progress, unit="trial")
+                int(push_every), replan, int(seed), feedback), desc=f"robustness ({policy})", progress=progress, unit="trial")
     settings = {"seed": int(seed), "mass_error": float(mass_error), "length_error": float(length_error),
                 "push_ns": float(push_ns), "push_every": int(push_every), "strides": len(plan.primitives)}
     return RobustnessResult(tuple(out), policy, settings, time.perf_counter() - t0)
@@ -320,7 +326,7 @@ class RobustnessCurves:
 
 
 def robustness_curves(robot, gaits, exec_config, runs: dict, env, report_config, engine=None,
-                      progress: bool = True) -> RobustnessCurves:
+                      progress: bool = True, feedback=None) -> RobustnessCurves:
     """Reach rate against the push impulse and against the model error, for each policy.
 
     Args:
@@ -330,6 +336,7 @@ def robustness_curves(robot, gaits, exec_config, runs: dict, env, report_config,
         env: the Environment (collisions and the goal are judged in it).
         report_config: the ``ReportConfig`` (points, trials, seed).
         engine: where the trials run (``sweep.Engine``); progress: show progress bars.
+        feedback: the event-based stride law, when ``exec_config.event_feedback`` is on.
     Returns:
         RobustnessCurves.
     """
@@ -339,7 +346,7 @@ def robustness_curves(robot, gaits, exec_config, runs: dict, env, report_config,
     for policy, (plan, replan) in runs.items():
         def study(mass, length, push):
             return robustness_study(robot, gaits, exec_config, plan, env, c.trials, c.seed, mass, length, push,
-                                    c.push_every, policy, engine, progress, replan).summary()
+                                    c.push_every, policy, engine, progress, replan, feedback).summary()
         pushed = [study(c.push_mass_error, c.push_length_error, f) for f in c.push_ns]
         erred = [study(f, c.length_per_mass * f, 0.0) for f in c.mass_errors]
         reach_push[policy], falls_push[policy] = [s["reach_rate"] for s in pushed], [s["falls"] for s in pushed]
@@ -348,6 +355,6 @@ def robustness_curves(robot, gaits, exec_config, runs: dict, env, report_config,
     if "replan" in runs:
         plan, replan = runs["replan"]
         drawn = (*pushed_walk(robot, gaits, exec_config, plan, env, replan, c.seed, 0, c.push_mass_error,
-                              c.push_length_error, c.drawn_push_ns, c.push_every), plan)
+                              c.push_length_error, c.drawn_push_ns, c.push_every, feedback), plan)
     return RobustnessCurves(tuple(c.push_ns), tuple(c.mass_errors), reach_push, reach_error, falls_push,
                             falls_error, c.to_dict(), time.perf_counter() - t0, drawn)

@@ -28,7 +28,7 @@ class Animation:
 
 
 def animate(model, gaits, names, exec_config, plan, env, out: str | Path, fps: int = 20, max_frames: int = 400,
-            max_strides: int | None = None) -> Animation:
+            max_strides: int | None = None, feedback=None) -> Animation:
     """A 3D stick-figure animation of the plan executed on the full-order model.
 
     Args:
@@ -39,6 +39,7 @@ def animate(model, gaits, names, exec_config, plan, env, out: str | Path, fps: i
         out: the output file, .gif (an MP4 beside it too when ffmpeg exists) or .mp4.
         fps: frames per second (>= 1); max_frames: the most frames (>= 1).
         max_strides: animate only the first strides (>= 1, None: all).
+        feedback: the event-based stride law, when ``exec_config.event_feedback`` is on.
     Returns:
         Animation.
     Raises:
@@ -55,7 +56,7 @@ def animate(model, gaits, names, exec_config, plan, env, out: str | Path, fps: i
     out = check_output_path(out, (".gif", ".mp4"))
     if out.suffix.lower() == ".mp4" and not shutil.which("ffmpeg"):
         raise ConfigError(f"{out}: writing MP4 needs ffmpeg, which is not installed; write a .gif", str(out))
-    fo = FullOrderModel.from_config(model, exec_config, n_samples=5)
+    fo = FullOrderModel.from_config(model, exec_config, n_samples=5, feedback=feedback)
     w = walk_frames(fo, gaits, plan, max_strides)
     sk, torso, com = w.skeleton, w.torso, w.com
     labels = [f"stride {k + 1}/{w.strides}: {names[plan.primitives[k]]}" for k in w.stride]

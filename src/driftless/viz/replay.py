@@ -262,7 +262,7 @@ def replay_page(w: WalkFrames, plan, env, names, title: str = "driftless walk") 
 
 
 def write_replay(model, gaits, names, exec_config, plan, env, out: str | Path,
-                 max_strides: int | None = None) -> ReplayPage:
+                 max_strides: int | None = None, feedback=None) -> ReplayPage:
     """Simulate the plan on the full-order model and write its 3D replay page.
 
     Args:
@@ -272,12 +272,13 @@ def write_replay(model, gaits, names, exec_config, plan, env, out: str | Path,
         plan: the Plan; env: its Environment, or None.
         out: the .html file (its folder must exist; written atomically).
         max_strides: replay only the first strides (None: all).
+        feedback: the event-based stride law, when ``exec_config.event_feedback`` is on.
     Returns:
         ReplayPage (path, strides, animation keys, duration in s, size in bytes).
     Raises:
         DriftlessError: nothing to replay (no stride, or a fall in the first).
     """
-    fo = FullOrderModel.from_config(model, exec_config, n_samples=N_SAMPLES_PER_PHASE)
+    fo = FullOrderModel.from_config(model, exec_config, n_samples=N_SAMPLES_PER_PHASE, feedback=feedback)
     w = walk_frames(fo, gaits, plan, max_strides)
     page = replay_page(w, plan, env, names, f"driftless: {plan.strides}-stride plan"
                        + (f" in '{env.name}'" if env is not None else ""))

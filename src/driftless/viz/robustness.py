@@ -1,10 +1,12 @@
-"""The robustness figure: reach rate against the push impulse and against the model error, open
-loop against replanning (``experiments.robustness.robustness_curves``)."""
+"""The robustness figures: reach rate against the push impulse and against the model error, open
+loop against replanning (``experiments.robustness.robustness_curves``), and the largest survivable
+push by direction (``experiments.push.survivable_push``)."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 from matplotlib.figure import Figure
 
 from .figure import FigureResult
@@ -43,6 +45,35 @@ def plot_robustness(curves, path: str | Path | None = None) -> FigureResult:
         ax.grid(True, alpha=0.3)
     ax_push.legend(loc="lower left")
     out = FigureResult(fig, ax_push)
+    if path is not None:
+        out.save(path)
+    return out
+
+
+def plot_survivable_push(results, path: str | Path | None = None) -> FigureResult:
+    """Polar plot of the largest survivable push by direction (``experiments.push.survivable_push``),
+    one closed curve per primitive; 0 deg is the robot's heading, 90 deg its left. Built without pyplot.
+
+    Args:
+        results: SurvivablePush per primitive (same directions).
+        path: write the figure there if given.
+    Returns:
+        FigureResult.
+    """
+    fig = Figure(figsize=(4.6, 4.4), layout="constrained")
+    ax = fig.add_subplot(projection="polar")
+    top = 0.0
+    for res in results:
+        a = np.radians(list(res.directions_deg) + [res.directions_deg[0]])
+        r = list(res.survivable_ns) + [res.survivable_ns[0]]
+        ax.plot(a, r, marker="o", ms=3, label=res.primitive)
+        top = max(top, res.max_ns)
+    ax.set_ylim(0, top)
+    ax.set_theta_zero_location("N")  # forward up
+    ax.set_title(f"largest push survived at all {results[0].phases} phases [N s]" if results else "no results",
+                 fontsize=9)
+    ax.legend(loc="lower left", bbox_to_anchor=(-0.1, -0.1), fontsize=8)
+    out = FigureResult(fig, ax)
     if path is not None:
         out.save(path)
     return out
