@@ -184,6 +184,31 @@ def bench_mujoco():
             "mujoco_fig5_open_loop_final_drift_m": ex.final_drift_m}
 
 
+def bench_robustness():
+    """The replanning supervisor on fig5 (issue 15's benchmarks): the wall time of one replan
+    (repair, else a new RRT search over AWAF; median and max over the replans of 4 trials), how
+    many were repairs, and a trial's wall time, on plants +-5 % mass / +-2 % length pushed with
+    1 N s every 8 strides (the first seeds of the study)."""
+    from driftless.experiments.robustness import pushed_walk
+    from driftless.planning import load_environment
+    pipe = _pipe()
+    env = load_environment(Path(__file__).resolve().parents[1] / "environments" / "fig5.toml")
+    plan, replan = pipe.robustness_run(env, "replan")
+    times, walls, repaired, replans, reached = [], [], 0, 0, 0
+    for trial in range(4):
+        t0 = time.perf_counter()
+        walk, _ = pushed_walk(pipe.cfg.robot, pipe.library.gaits, pipe.cfg.execute, plan, env, replan, 0, trial,
+                              0.05, 0.02, 1.0, 8)
+        walls.append(time.perf_counter() - t0)
+        times += list(walk.replan_s)
+        repaired += walk.repaired
+        replans += walk.trial.replans
+        reached += walk.trial.reached
+    return {"replan_median_s": float(np.median(times)), "replan_max_s": float(np.max(times)),
+            "replans": replans, "replans_repaired": repaired, "trial_wall_median_s": float(np.median(walls)),
+            "trials_reached_of_4": reached}
+
+
 def _localhost_cluster(n: int):
     """A scheduler and ``n`` single-threaded ``dask worker`` processes on localhost (the CLI a lab
     runs), as (address, processes)."""
@@ -275,7 +300,7 @@ def bench_sweeps():
 
 
 BENCHES = {"model": bench_model, "strides": bench_strides, "arcs": bench_arcs, "plan": bench_plan,
-           "page": bench_page, "mujoco": bench_mujoco, "sweeps": bench_sweeps}
+           "page": bench_page, "mujoco": bench_mujoco, "sweeps": bench_sweeps, "robustness": bench_robustness}
 
 
 def main(names):

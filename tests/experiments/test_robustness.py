@@ -140,7 +140,8 @@ def test_supervisor_stops_when_z_stays_outside_the_box():
     env = SimpleNamespace(goal=(100.0, 0.0), tolerance=0.5, segments_free=lambda a, b: np.ones(len(a), bool))
     awaf = SimpleNamespace(box=SimpleNamespace(contains=lambda z: np.zeros(len(z), bool)))
     cfg = RunConfig().execute
-    walk = supervise(plan, env, Plant(), ["R1", "R2", "R3"], {}, cfg, awaf, None, None)
+    from driftless.planning.rrt import PlannerConfig
+    walk = supervise(plan, env, Plant(), ["R1", "R2", "R3"], {}, cfg, awaf, None, PlannerConfig())
     assert walked == ["R1"] * MAX_OUTSIDE_BOX  # only the primitive that brings z back
     assert not walk.trial.fell and not walk.trial.reached and "outside B_R" in walk.trial.failure
     assert len(walk.drift_m) == MAX_OUTSIDE_BOX
@@ -157,3 +158,21 @@ def test_drawn_walk_is_the_studys_trial(setup):
     assert walk.trial == trial
     assert len(walk.stride_xy) == len(walk.drift_m) + 1 and len(walk.replans) <= trial.replans
     assert all(abs(np.hypot(*p.impulse) - 1.0) < 1e-12 for p in pushes.values())
+
+
+def test_replanning_respects_the_dwell_time(setup):
+    """With N_d = 3, every primitive the supervised walk switches away from was walked for at least
+    3 strides, across its replans (repairs and searches alike) and the recoveries on R1; each
+    replan is timed."""
+    from driftless.experiments.robustness import pushed_walk
+    pipe, env, plan, (awaf, penv, pc) = setup
+    replan = (awaf, penv, dataclasses.replace(pc, dwell=3))
+    walk, _ = pushed_walk(pipe.cfg.robot, pipe.library.gaits, pipe.cfg.execute, plan, env, replan, 0, 1,
+                          mass_error=0.05, length_error=0.02, push_ns=1.0, push_every=8)
+    assert walk.trial.replans >= 1 and len(walk.replan_s) == walk.trial.replans
+    assert 0 <= walk.repaired <= walk.trial.replans and all(t > 0 for t in walk.replan_s)
+    p = walk.primitives
+    assert len(p) == len(walk.drift_m)
+    cuts = np.flatnonzero(np.diff(p)) + 1
+    runs = np.diff(np.concatenate([[0], cuts, [len(p)]]))
+    assert len(runs) > 1 and runs[:-1].min() >= 3

@@ -8,11 +8,14 @@ the plant's mass matrix). The controller keeps the model's u* and gait surfaces;
 dynamics, impacts and kinematics run. Policy "open-loop": the plan's primitives, stride by stride,
 whatever happens. Policy "replan": a stride-level supervisor (``supervise``) compares the measured
 CoM, heading and z after every stride with the current plan's prediction and, beyond the
-``[execute] replan_*`` thresholds, plans again from the measured state (RRT from scratch over AWAF:
-about 0.05 s on fig5); a z outside the AWAF box B_R is first brought back by walking R1 (after
-``MAX_OUTSIDE_BOX`` strides outside it the supervisor stops the walk: not a fall, not reached; the dwell
-of Theorem 1, N_d = 1 for the shipped library, holds across replans since every switch is allowed
-after one stride; a larger N_d is kept by the planner's dwell and by never switching before it).
+``[execute] replan_*`` thresholds, plans again from the measured state: first by repairing the
+plan (the rest of its primitives replayed through AWAF from the measured pose and z,
+``planning.repair``; adopted when it stays free, keeps the dwell and still ends at the goal), else
+by a new RRT search over AWAF; a z outside the AWAF box B_R is first brought back by walking R1,
+or the next primitive whose predicted stride stays in free space (``recovery_primitive``; after ``MAX_OUTSIDE_BOX`` strides outside it the supervisor stops the walk: not a fall, not
+reached). The dwell N_d of Theorem 1 holds across replans: the walk never switches primitive
+before N_d strides on one (the recovery on R1 included), and a replan's root carries the
+primitive being walked and its run, so neither the repair nor the search switches early.
 Trials are tasks of the sweep engine and depend only on their seed, never on the order they run in.
 """
 
@@ -30,6 +33,7 @@ from ..errors import ConfigError
 POLICIES = ("open-loop", "replan")
 MAX_STRIDES_FACTOR = 3  # a replanning walk gives up after this many times the first plan's strides
 MAX_OUTSIDE_BOX = 6  # ... or after this many strides in a row with z outside B_R (walking R1 did not bring it back)
+RECOVERY_PRIMITIVE = 0  # the primitive (R1, straight) that brings a z outside B_R back, dwell permitting
 
 
 @dataclass(frozen=True)
@@ -143,7 +147,10 @@ class SupervisedWalk:
 
     trial: its RobustnessTrial; path: (n, 2) the executed CoM (m, world); stride_xy: (m+1, 2) the
     CoM at each stride's end (the first row: the start); drift_m: (m,) distance of each stride's end
-    from the prediction of the plan it followed; replans: [(stride index, Plan)] of the plans found.
+    from the prediction of the plan it followed; replans: [(stride index, Plan)] of the plans found;
+    primitives: (m,) the primitive walked on each stride; replan_s: the wall time of each replan (s);
+    repaired: how many replans were answered by repairing the plan (``planning.repair``) rather
+    than by a new search.
     """
 
     trial: RobustnessTrial
@@ -151,6 +158,9 @@ class SupervisedWalk:
     stride_xy: np.ndarray
     drift_m: np.ndarray
     replans: list
+    primitives: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    replan_s: tuple = ()
+    repaired: int = 0
 
     def execution(self, plan, mode: str):
         """The walk as an ``experiments.execute.Execution`` (``execute --replan``'s record).
@@ -181,15 +191,17 @@ def supervise(plan, env, fo, gaits, pushes, exec_config, awaf, planning_env, pla
         SupervisedWalk (its trial's final_error_m against the last plan's predicted final CoM).
     """
     from ..errors import GaitFailure
+    from ..planning.repair import repair_plan
     from ..planning.rrt import plan as rrt_plan
     cur, i, replans, failure, found = plan, 0, 0, "", []
+    dwell, walked, run, replan_s, repaired = planner_config.dwell, [], planner_config.dwell, [], 0
     state = fo.initial_state(gaits[int(plan.primitives[0])], plan.z[0], tuple(plan.poses[0]))
     path = [plan.poses[0, :2].copy()]
     xy = plan.poses[0, :2].copy()
     ends, drift = [xy.copy()], []
     goal = np.array(env.goal)
     budget = MAX_STRIDES_FACTOR * len(plan.primitives)
-    fell, outside = False, 0
+    fell, outside, pose = False, 0, np.array(plan.poses[0], float)
     for k in range(budget):
         back_in_box = awaf.box.contains(state.z[None, :])[0]
         outside = 0 if back_in_box else outside + 1
@@ -197,12 +209,21 @@ def supervise(plan, env, fo, gaits, pushes, exec_config, awaf, planning_env, pla
             failure = (f"supervisor: z = {np.round(state.z, 4).tolist()} stayed outside B_R for {MAX_OUTSIDE_BOX} "
                        "strides of R1; stopped")
             break
-        p = int(cur.primitives[i]) if i < len(cur.primitives) and back_in_box else 0
+        planned = int(cur.primitives[i]) if i < len(cur.primitives) else RECOVERY_PRIMITIVE
+        if walked and run < dwell:
+            p = walked[-1]  # the dwell time: no switch before N_d strides on a primitive
+        elif back_in_box:
+            p = planned
+        else:
+            order = [RECOVERY_PRIMITIVE, planned] + list(range(len(gaits)))
+            p = recovery_primitive(awaf, planning_env, state.z, pose, list(dict.fromkeys(order)))
         try:
             o = fo.stride(gaits[p], state, pushes.get(k))
         except GaitFailure as exc:
             failure, fell = str(exc), True
             break
+        run = run + 1 if walked and p == walked[-1] else 1
+        walked.append(p)
         state, i = o.state, i + 1
         path.extend(o.com_path(fo.model)[:, :2])
         xy = o.com_end[:2].copy()
@@ -218,12 +239,23 @@ def supervise(plan, env, fo, gaits, pushes, exec_config, awaf, planning_env, pla
                or np.max(np.abs(o.z_next - zp)) > exec_config.replan_z or i >= len(cur.primitives))
         if not off or not awaf.box.contains(o.z_next[None, :])[0]:
             continue  # on track, or z first has to come back into B_R (walking R1)
-        try:
-            start = dataclasses.replace(planning_env, start=(float(xy[0]), float(xy[1])),
-                                        heading_deg=float(np.degrees(pose[2])))
-        except ConfigError:
-            continue  # the measured CoM is inside an inflated obstacle: no plan from there; walk on
-        new = rrt_plan(start, awaf, o.z_next, planner_config)
+        start = None
+        for space in (planning_env, env):  # inside the planner's margins already: plan in the free space itself
+            try:
+                start = dataclasses.replace(space, start=(float(xy[0]), float(xy[1])),
+                                            heading_deg=float(np.degrees(pose[2])))
+                break
+            except ConfigError:
+                continue
+        if start is None:
+            continue  # the measured CoM is inside an obstacle: no plan from there; walk on
+        t_re = time.perf_counter()
+        new = repair_plan(start, awaf, o.z_next, cur.primitives[i:], dwell, p, run, planner_config)
+        if new is None:
+            new = rrt_plan(start, awaf, o.z_next, planner_config, root_primitive=p, root_run=run)
+        else:
+            repaired += 1
+        replan_s.append(time.perf_counter() - t_re)
         replans += 1
         if new.found:
             cur, i = new, 0
@@ -233,7 +265,37 @@ def supervise(plan, env, fo, gaits, pushes, exec_config, awaf, planning_env, pla
     reached = bool(not failure and np.hypot(*(xy - goal)) <= env.tolerance)
     err = float("nan") if fell else float(np.linalg.norm(xy - cur.poses[-1, :2]))
     return SupervisedWalk(RobustnessTrial(reached, collision, fell, failure, err, replans), path,
-                          np.array(ends), np.array(drift), found)
+                          np.array(ends), np.array(drift), found, np.array(walked, dtype=np.int64),
+                          tuple(replan_s), repaired)
+
+
+def recovery_primitive(awaf, planning_env, z, pose, candidates) -> int:
+    """The primitive that walks a z outside B_R back: the first of ``candidates`` whose next stride
+    stays in the planner's free space, predicted by AWAF at the point of B_R nearest to z (outside
+    the box there is no fit; the stride's arc changes slowly with z); the first candidate when none
+    does, or without a planning environment.
+
+    Args:
+        awaf: the AWAF action model (its box and batch).
+        planning_env: the planner's Environment (inflated obstacles), or None.
+        z: the measured reduced state (rad/s); pose: the measured (X, Y, Theta).
+        candidates: primitive indices in order of preference.
+    Returns:
+        A primitive index.
+    """
+    from ..arc import advance
+    if planning_env is None:
+        return int(candidates[0])
+    c, R = np.array(awaf.box.center), awaf.box.radius
+    zc = np.clip(np.asarray(z, float), c - R, c + R)[None, :]
+    for p in candidates:
+        arc = awaf.batch(int(p), zc)
+        if not bool(np.asarray(arc.ok)[0]):
+            continue
+        nxt = advance(pose, arc)[0]
+        if planning_env.segments_free(np.asarray(pose, float)[None, :2], nxt[None, :2])[0]:
+            return int(p)
+    return int(candidates[0])
 
 
 def robustness_study(robot, gaits, exec_config, plan, env, trials: int, seed: int, mass_error: float = 0.0,

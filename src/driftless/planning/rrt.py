@@ -4,7 +4,8 @@ Each node holds (X, Y, Theta), the reduced state z, its parent, the primitive ap
 and the number of strides n since the last switch of primitive. Each iteration draws a point in free
 space (with probability ``goal_bias`` the goal itself; 0 is the paper's plain RRT), takes the node
 nearest to it in (X, Y), and expands it by every primitive the dwell time (13) allows: the node's own
-primitive always, another one only if n >= N_d (the root may take any). A child is pruned when its
+primitive always, another one only if n >= N_d (the root may take any, unless it is given the
+primitive it is walking and its run, as a replan is). A child is pruned when its
 action is not ok or the CoM segment from the parent leaves free space. The search stops when a child
 lies within gamma of the goal or after N = ``max_iter`` iterations.
 
@@ -51,7 +52,7 @@ class _Tree:
     """Node arrays grown by doubling; ``open_x``, ``open_y`` hold a node's X, Y until it is expanded,
     then inf (separate arrays: the nearest-node search is the planner's inner loop)."""
 
-    def __init__(self, pose0: np.ndarray, z0: np.ndarray, run0: int, capacity: int = 1024):
+    def __init__(self, pose0: np.ndarray, z0: np.ndarray, run0: int, prim0: int = -1, capacity: int = 1024):
         self.pose = np.empty((capacity, 3))
         self.z = np.empty((capacity, 2))
         self.parent = np.empty(capacity, dtype=np.int64)
@@ -60,7 +61,7 @@ class _Tree:
         self.open_x = np.empty(capacity)
         self.open_y = np.empty(capacity)
         self.n = 0
-        self.add(pose0[None], z0[None], -1, np.array([-1]), np.array([run0]))
+        self.add(pose0[None], z0[None], -1, np.array([prim0]), np.array([run0]))
 
     def add(self, pose, z, parent: int, prim: np.ndarray, run: np.ndarray):
         m = len(pose)
@@ -98,13 +99,33 @@ def _samples(env: Environment, rng: np.random.Generator, goal_bias: float):
         yield from pts
 
 
-def plan(env: Environment, model: ActionModel, z0, config: PlannerConfig = PlannerConfig()) -> Plan:
-    """Plan from ``env``'s start pose with reduced state ``z0`` to within gamma of its goal."""
+def plan(env: Environment, model: ActionModel, z0, config: PlannerConfig = PlannerConfig(),
+         root_primitive: int = -1, root_run: int | None = None) -> Plan:
+    """Plan from ``env``'s start pose with reduced state ``z0`` to within gamma of its goal.
+
+    Args:
+        env: the Environment (start pose, goal, obstacles).
+        model: the action model (NWA, WAF, AWAF).
+        z0: the reduced state at the start (rad/s).
+        config: the PlannerConfig.
+        root_primitive, root_run: the primitive the robot is walking at the start and the strides
+            it has walked on it since its last switch (a replan from a walk in progress): the root
+            then switches only once root_run >= N_d. Default: a robot at rest, free to take any.
+    Returns:
+        Plan.
+    Raises:
+        ConfigError: a root_primitive that is not one of the model's.
+    """
     config.validate()
     t0 = time.perf_counter()
     rng = np.random.default_rng(config.seed)
     goal = np.array(env.goal)
-    tree = _Tree(env.start_pose, np.asarray(z0, dtype=float).reshape(2), config.dwell)
+    if root_run is None or root_primitive < 0:
+        root_primitive, root_run = -1, config.dwell
+    elif not 0 <= root_primitive < len(model.primitives):
+        raise ConfigError(f"root_primitive: expected 0..{len(model.primitives) - 1}, got {root_primitive!r}",
+                          "root_primitive", root_primitive)
+    tree = _Tree(env.start_pose, np.asarray(z0, dtype=float).reshape(2), root_run, root_primitive)
     all_prims = np.arange(len(model.primitives))
     best = 0
     closest = float(np.hypot(*(tree.pose[0, :2] - goal)))
