@@ -78,7 +78,7 @@ class ExecConfig(Section):
     replan_heading_rad: float = bounded(0.05, 0.0, 10.0, lo_open=True)  # supervisor: heading off its prediction
     replan_z: float = bounded(0.02, 0.0, 10.0, lo_open=True)  # supervisor: |z - predicted z| (rad/s)
     event_feedback: bool = False  # event-based stride law (control.event_feedback), off: the paper's primitives
-    feedback_r: float = bounded(1.0, 0.0, 1e6, lo_open=True)  # LQR: R = feedback_r I against Q = I
+    feedback_r: float = bounded(0.1, 0.0, 1e6, lo_open=True)  # LQR: R = feedback_r I against Q = I
     feedback_max_rad: float = bounded(0.1, 0.0, 1.0, lo_open=True)  # clip of each bump (rad)
 
 

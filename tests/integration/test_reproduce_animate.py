@@ -221,7 +221,7 @@ def test_reproduce_without_a_plan_skips_replay_and_curves(pipe, tmp_path):
     env = Environment(name="tiny_budget", bounds=(-2.0, 8.0, -4.0, 4.0), robot_radius=0.3, start=(0.0, 0.0),
                       heading_deg=0.0, goal=(6.0, 3.0), tolerance=0.3)
     p = pipe.with_config(planner=dict(max_iter=1), drift=dict(sequences=2, length=5),
-                         report=dict(trials=1, push_ns=[0.0], mass_errors=[0.0]))
+                         report=dict(trials=1, push_ns=[0.0], mass_errors=[0.0], polar_directions=0))
     md = p.reproduce(tmp_path, env, log=lambda *a: None).read_text()
     assert "Robustness curves skipped: no awaf plan found in 'tiny_budget'" in md
     assert not (tmp_path / "walk.html").exists() and not (tmp_path / "robustness.png").exists()

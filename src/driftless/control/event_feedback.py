@@ -126,7 +126,7 @@ def shifted_alpha(alpha: np.ndarray, delta: np.ndarray) -> np.ndarray:
     return alpha + np.einsum("j,jkm->km", np.asarray(delta, float), bump_directions(alpha.shape[1] - 1))
 
 
-def design_event_feedback(model: BipedModel, gaits: list[GaitParams], fixed_points, r_weight: float = 1.0,
+def design_event_feedback(model: BipedModel, gaits: list[GaitParams], fixed_points, r_weight: float = 0.1,
                           max_delta: float = 0.1, steps_per_step: int = 40, method: str = "rk4") -> EventFeedback:
     """LQR on each primitive's linearised stride map.
 

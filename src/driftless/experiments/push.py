@@ -56,6 +56,13 @@ class PushResult:
                 "not_recovered": sum(t.recovered is None for t in up)}
 
 
+def _check_counts(phases, directions, strides):
+    """K, D and the strides walked after a push are integers in range, else a ConfigError naming them."""
+    for name, v, lo, hi in (("phases", phases, 1, 360), ("directions", directions, 1, 360), ("strides", strides, 1, 1000)):
+        if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= hi:
+            raise ConfigError(f"{name}: expected an integer in {lo}..{hi}, got {v!r}", name, v)
+
+
 def _push_task(robot, gait, exec_config, z_star, feedback, direction_deg: float, phase: float, impulse_ns: float,
                strides: int) -> PushTrial:
     """One trial (a sweep task): plain parameters in, the full-order model built per worker."""
@@ -109,9 +116,7 @@ def push_study(robot, gait, exec_config, z_star, primitive: str, impulse_ns: flo
         ConfigError: a bad count or impulse.
     """
     from ..sweep import Engine
-    for name, v, lo, hi in (("phases", phases, 1, 360), ("directions", directions, 1, 360), ("strides", strides, 1, 1000)):
-        if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= hi:
-            raise ConfigError(f"{name}: expected an integer in {lo}..{hi}, got {v!r}", name, v)
+    _check_counts(phases, directions, strides)
     if isinstance(impulse_ns, bool) or not isinstance(impulse_ns, (int, float)) or not 0 <= impulse_ns <= 1000 \
             or not math.isfinite(impulse_ns):
         raise ConfigError(f"impulse_ns: expected a number of N s in 0..1000, got {impulse_ns!r}", "impulse_ns",
@@ -138,9 +143,6 @@ class SurvivablePush:
     max_ns: float
     tol: float
 
-    def to_dict(self) -> dict:
-        return dict(self.__dict__)
-
 
 def survivable_push(robot, gait, exec_config, z_star, primitive: str, directions: int = 8, phases: int = 4,
                     strides: int = 3, max_ns: float = 10.0, tol: float = 0.25, engine=None, progress: bool = True,
@@ -162,9 +164,7 @@ def survivable_push(robot, gait, exec_config, z_star, primitive: str, directions
         ConfigError: a bad count or bound.
     """
     from ..sweep import Engine
-    for name, v, lo, hi in (("phases", phases, 1, 360), ("directions", directions, 1, 360), ("strides", strides, 1, 1000)):
-        if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= hi:
-            raise ConfigError(f"{name}: expected an integer in {lo}..{hi}, got {v!r}", name, v)
+    _check_counts(phases, directions, strides)
     for name, v in (("max_ns", max_ns), ("tol", tol)):
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or not 0 < v <= 1000:
             raise ConfigError(f"{name}: expected a number of N s in (0, 1000], got {v!r}", name, v)

@@ -163,7 +163,7 @@ def _push_section(rep: Report, r: Reproduction, out: Path):
           f"fall at any phase, by bisection on [0, {first.max_ns:g}] N s to {first.tol:g} N s "
           "(driftless push runs one impulse at K phases and D directions).")
     rep.table(["primitive"] + [f"{d:.0f} deg" for d in first.directions_deg] + ["least [N s]"],
-              [[s.primitive] + [f"{x:g}" for x in s.survivable_ns] + [f"{min(s.survivable_ns):g}"] for s in r.polar])
+              [[s.primitive] + [f"{x:.2f}" for x in s.survivable_ns] + [f"{min(s.survivable_ns):.2f}"] for s in r.polar])
     plot_survivable_push(r.polar).save(out / "push_polar.png")
     rep.img("push_polar.png", "Largest survivable push by direction (0 deg: forward, 90 deg: the robot's left)")
 
