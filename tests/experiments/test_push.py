@@ -184,3 +184,29 @@ def test_cli_push_with_event_feedback(tmp_path):
                         str(cfg)], capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
     assert json.loads(r.stdout)["falls"] == 0
+
+
+def test_a_push_changes_the_com_velocity_by_the_impulse_over_the_mass(model, fo, lib):
+    """Linear momentum. With the toe free (extended coordinates), an impulse P on the pelvis
+    changes the CoM velocity by exactly P / m_total. Pinned (how pushes are applied), the toe's
+    reaction impulse L adds to it: m_total dv_com = P + L, where L is what the pin needs
+    (M_e [0; dqd] = J^T P + [L; 0])."""
+    import pinocchio as pin
+    g = lib.gaits[0]
+    st = fo.initial_state(g, np.array(lib.reports[0].z_star))
+    q, m = st.q, model.total_mass
+    Me, _ = model.extended_terms(q, np.zeros(9))
+    J = model.frame_jacobian(q, "pelvis")[:3]
+    P = np.array([2.0, -1.0, 0.0])
+
+    def dv_com(dve):
+        pin.centerOfMass(model.model, model.data, model.ext(q), dve)
+        return model.data.vcom[0].copy()
+    free = np.linalg.solve(Me, J.T @ P)
+    assert np.allclose(dv_com(free), P / m, atol=1e-12)
+    frame = Frame(st.frame.p, False)  # unmirrored: the world impulse is the model's
+    dqd = Push(0, 0.5, (2.0, -1.0)).velocity_jump(model, q, frame)
+    pinned = np.concatenate([np.zeros(3), dqd])
+    residual = Me @ pinned - J.T @ P
+    assert np.allclose(residual[3:], 0.0, atol=1e-10)  # only the toe's rows carry a reaction
+    assert np.allclose(m * dv_com(pinned), P + residual[:3], atol=1e-10)
