@@ -12,10 +12,11 @@ CoM, heading and z after every stride with the current plan's prediction and, be
 plan (the rest of its primitives replayed through AWAF from the measured pose and z,
 ``planning.repair``; adopted when it stays free, keeps the dwell and still ends at the goal), else
 by a new RRT search over AWAF; a z outside the AWAF box B_R is first brought back by walking R1,
-or the next primitive whose predicted stride stays in free space (``recovery_primitive``; after ``MAX_OUTSIDE_BOX`` strides outside it the supervisor stops the walk: not a fall, not
-reached). The dwell N_d of Theorem 1 holds across replans: the walk never switches primitive
-before N_d strides on one (the recovery on R1 included), and a replan's root carries the
-primitive being walked and its run, so neither the repair nor the search switches early.
+or the next primitive whose predicted stride stays in free space (``recovery_primitive``; after
+``MAX_OUTSIDE_BOX`` strides outside it the supervisor stops the walk: not a fall, not reached).
+The dwell N_d of Theorem 1 holds across replans: the walk never switches primitive before N_d
+strides on one (the recovery on R1 included), and a replan's root carries the primitive being
+walked and its run, so neither the repair nor the search switches early.
 Trials are tasks of the sweep engine and depend only on their seed, never on the order they run in.
 """
 
@@ -194,7 +195,7 @@ def supervise(plan, env, fo, gaits, pushes, exec_config, awaf, planning_env, pla
     from ..planning.repair import repair_plan
     from ..planning.rrt import plan as rrt_plan
     cur, i, replans, failure, found = plan, 0, 0, "", []
-    dwell, walked, run, replan_s, repaired = planner_config.dwell, [], planner_config.dwell, [], 0
+    dwell, walked, run, replan_s, repaired = planner_config.dwell, [], 0, [], 0  # run: strides on walked[-1]
     state = fo.initial_state(gaits[int(plan.primitives[0])], plan.z[0], tuple(plan.poses[0]))
     path = [plan.poses[0, :2].copy()]
     xy = plan.poses[0, :2].copy()
