@@ -304,9 +304,9 @@ class MujocoWalker:
         self._last = st
         return st
 
-    def _step(self, gait, sign, path, run=None):
+    def _step(self, gait, outputs_gait, sign, path):
         """One step from the current post-impact state until touchdown, on ``gait``'s surface with
-        the outputs of ``run`` (the gait the event-based law adjusted; default ``gait``).
+        the outputs of ``outputs_gait`` (``gait`` as the event-based law adjusted it, or ``gait``).
 
         Returns:
             (q, qd) pre-impact, in the step's coordinates, and the qd measured IMPACT_SETTLE_S
@@ -316,7 +316,7 @@ class MujocoWalker:
         from ..control.codegen import FastCall
         mj, pl = self.plant.mj, self.plant
         surf = self.fo.surface(gait)
-        out = StepOutputs.after_impact(run or gait, surf, self.q, self.qd, sign)
+        out = StepOutputs.after_impact(outputs_gait, surf, self.q, self.qd, sign)
         f = FastCall(compiled_closed_loop(self.model, gait.degree)["closed_loop"])
         hc = 1.0
         f(np.zeros(18), out.path_params(), hc, self.kp, self.kd)
@@ -382,10 +382,10 @@ class MujocoWalker:
         t0, com_start = float(self.plant.d.time), self._com_start
         heading_start = self.frame.yaw(self.model.heading(self.q))
         predicted, records = self.qd.copy(), []
-        run = self.fo.feedback.adjust(gait, state.z) if self.fo.feedback is not None else gait
+        adjusted = self.fo.feedback.adjust(gait, state.z) if self.fo.feedback is not None else gait
         for k, sign in enumerate((1.0, -1.0)):
             path = []
-            q_pre, qd_pre, settled = self._step(gait, sign, path, run)
+            q_pre, qd_pre, settled = self._step(gait, adjusted, sign, path)
             if k == 0:
                 self.impacts.append((settled if settled is not None else np.full(9, np.nan), predicted))
             pre_frame = self.frame
