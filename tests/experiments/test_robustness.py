@@ -118,8 +118,9 @@ def test_cli_robustness_bad_input_exits_2(argv):
 
 
 def test_supervisor_stops_when_z_stays_outside_the_box():
-    """A plant whose z never comes back into B_R: the supervisor walks R1 for MAX_OUTSIDE_BOX strides,
-    then stops (a stated failure, not a fall), instead of walking blind for the whole budget."""
+    """A plant whose z never comes back into B_R and lies far (more than MAX_BOX_DISTANCE R) outside it: the
+    supervisor walks R1 for MAX_OUTSIDE_BOX strides, then stops (a stated failure, not a fall),
+    instead of walking blind for the whole budget."""
     from types import SimpleNamespace
 
     from driftless.experiments.robustness import MAX_OUTSIDE_BOX, supervise
@@ -138,13 +139,89 @@ def test_supervisor_stops_when_z_stays_outside_the_box():
                                    heading_end=0.0, com_path=lambda model: np.array([[0.5 * n, 0.0, 0.8]]))
     plan = SimpleNamespace(primitives=np.array([1, 2, 1] * 10), z=np.zeros((31, 2)), poses=np.zeros((31, 3)))
     env = SimpleNamespace(goal=(100.0, 0.0), tolerance=0.5, segments_free=lambda a, b: np.ones(len(a), bool))
-    awaf = SimpleNamespace(box=SimpleNamespace(contains=lambda z: np.zeros(len(z), bool)))
+    awaf = SimpleNamespace(box=SimpleNamespace(contains=lambda z: np.zeros(len(z), bool), center=(0.0, 0.0),
+                                               radius=0.05))
     cfg = RunConfig().execute
     from driftless.planning.rrt import PlannerConfig
     walk = supervise(plan, env, Plant(), ["R1", "R2", "R3"], {}, cfg, awaf, None, PlannerConfig())
     assert walked == ["R1"] * MAX_OUTSIDE_BOX  # only the primitive that brings z back
     assert not walk.trial.fell and not walk.trial.reached and "outside B_R" in walk.trial.failure
     assert len(walk.drift_m) == MAX_OUTSIDE_BOX
+
+
+def _wall_env():
+    from driftless.planning.environment import Environment
+    return Environment.from_dict({
+        "name": "wall", "bounds": [-10.0, 10.0, -10.0, 10.0], "robot_radius": 0.3,
+        "start": {"x": -8.0, "y": 0.0, "heading_deg": 0.0}, "goal": {"x": 8.0, "y": 0.0, "tolerance": 0.5},
+        "obstacles": [{"type": "polygon", "points": [[-4.1, -5.0], [-3.9, -5.0], [-3.9, 5.0], [-4.1, 5.0]]}]})
+
+
+def test_recovery_takes_the_stride_that_keeps_farthest_when_none_is_free():
+    """0.35 m from a 0.2 m thick wall, heading at it, with 0.5 m strides: straight on ends 0.05 m
+    deep in the wall, 20 deg left 0.08 m deep, 60 deg right passes 0.1 m from it (inside the 0.3 m
+    margin, so no stride is free). The supervisor takes the right turn, not the first candidate."""
+    from types import SimpleNamespace
+
+    from driftless.arc import ArcBatch
+    from driftless.experiments.robustness import recovery_primitive
+    env = _wall_env()
+    heading = {0: 0.0, 1: math.radians(20), 2: math.radians(-60)}
+    awaf = SimpleNamespace(box=SimpleNamespace(center=(0.0, 0.0), radius=0.05),
+                           batch=lambda p, z: ArcBatch(z, np.zeros(1), np.array([0.5]), np.array([heading[p]]),
+                                                       np.array([True])))
+    pose = np.array([-4.45, 0.0, 0.0])
+    assert recovery_primitive(awaf, (env.inflated_by(0.2, "test"), env), np.zeros(2), pose, [0, 1, 2]) == 2
+    assert recovery_primitive(awaf, (), np.zeros(2), pose, [0, 1, 2]) == 0  # no space: no check
+    heading[2] = math.radians(-90)  # now free in the free space itself (0.35 m from the wall)
+    assert recovery_primitive(awaf, (env.inflated_by(0.2, "test"), env), np.zeros(2), pose, [0, 1, 2]) == 2
+
+
+def test_replan_falls_back_to_the_free_space_when_the_margins_leave_no_plan():
+    """A push can leave the robot where every stride the planner's margins allow is blocked: the
+    search then runs in the free space itself; a CoM inside both spaces' margins gives no plan."""
+    from types import SimpleNamespace
+
+    from driftless.experiments.robustness import _replan
+    env = _wall_env()
+    wide = env.inflated_by(0.3, "test")
+    calls = []
+
+    def rrt(start, awaf, z, cfg, root_primitive, root_run):
+        calls.append(start.robot_radius)
+        return SimpleNamespace(found=start.robot_radius < 0.5)
+    new, repaired = _replan(wide, env, (-5.0, 0.0), 0.0, None, np.zeros(2), [0], 1, 0, 1, None,
+                            lambda *a: None, rrt)
+    assert new.found and not repaired and calls == pytest.approx([0.6, 0.3])
+    calls.clear()
+    new, _ = _replan(wide, env, (-4.5, 0.0), 0.0, None, np.zeros(2), [0], 1, 0, 1, None, lambda *a: None, rrt)
+    assert calls == pytest.approx([0.3]) and new.found  # inside the wide margin: the free space only
+    new, _ = _replan(wide, env, (-4.3, 0.0), 0.0, None, np.zeros(2), [0], 1, 0, 1, None, lambda *a: None, rrt)
+    assert new is None  # inside the robot radius itself: nothing to plan from
+    new, repaired = _replan(wide, env, (-5.0, 0.0), 0.0, None, np.zeros(2), [0], 1, 0, 1, None,
+                            lambda *a: SimpleNamespace(found=True), rrt)
+    assert repaired and new.found
+
+
+def test_a_plant_whose_orbit_lies_just_outside_the_box_is_planned_from_the_box(setup):
+    """The model's own z* lies half a radius outside a shifted B_R: after MAX_OUTSIDE_BOX strides
+    the supervisor plans from B_R's nearest point and walks on to the goal, instead of stopping."""
+    from driftless.arcs.box import Box
+    from driftless.experiments.robustness import MAX_OUTSIDE_BOX, supervise
+    pipe, env, plan, (awaf, penv, pc) = setup
+    R = awaf.box.radius
+    z = np.asarray(pipe.fixed_points[0])
+
+    class Shifted:  # the same fits, judged against a box that the walk's z never enters
+        box = Box((float(z[0]) + 1.5 * R, float(z[1])), R)
+
+        def __getattr__(self, name):
+            return getattr(awaf, name)
+    shifted = Shifted()
+    assert not shifted.box.contains(z[None, :])[0] and awaf.box.contains(z[None, :])[0]
+    walk = supervise(plan, env, pipe.full_order(), pipe.library.gaits, {}, pipe.cfg.execute, shifted, penv, pc)
+    assert walk.trial.reached and not walk.trial.fell and walk.trial.replans > 0, walk.trial.failure
+    assert len(walk.primitives) > MAX_OUTSIDE_BOX
 
 
 def test_drawn_walk_is_the_studys_trial(setup):

@@ -70,6 +70,24 @@ def test_segments_free_matches_scalar(env):
     assert env.segments_free(p[0], q).tolist() == [env.segment_free(p[0], b) for b in q]
 
 
+def test_segment_clearance_is_the_distance_beyond_the_robot_radius(env):
+    """Known distances: 0.5 m from the circle (clearance 0.2), inside the margin (< 0), ends
+    inside an obstacle or past a wall rank by their depth; free segments score >= 0 exactly when
+    segments_free says so."""
+    p = np.array([[5.0, 6.5], [5.0, 6.5], [5.0, 6.5], [5.0, 5.5], [9.5, 0.0], [9.5, 0.0]])
+    q = np.array([[7.0, 6.5], [5.0, 6.1], [5.0, 5.8], [5.0, 5.0], [9.9, 0.0], [10.4, 0.0]])
+    c = env.segments_clearance(p, q)
+    # the horizontal segment's nearest point to the circle is (5, 6.5): 0.5 m from its edge
+    assert c[0] == pytest.approx(0.2, abs=1e-3) and c[1] == pytest.approx(-0.2, abs=1e-3)
+    assert c[2] == pytest.approx(-0.3 - 0.2, abs=1e-3)  # its end 0.2 m inside the circle
+    assert c[3] == pytest.approx(-0.3 - 1.0, abs=1e-3)  # its end at the centre: deeper, ranks lower
+    assert c[4] == pytest.approx(0.1 - 0.3, abs=1e-9) and c[5] == pytest.approx(-0.3 - 0.4, abs=1e-9)  # a wall
+    rng = np.random.default_rng(2)
+    a = rng.uniform(-10, 10, (300, 2))
+    b = a + rng.uniform(-2, 2, (300, 2))
+    assert ((env.segments_clearance(a, b) >= 0) == env.segments_free(a, b)).mean() > 0.99  # up to the rounding
+
+
 def test_sample_free_points_are_free(env):
     pts = env.sample_free(np.random.default_rng(0), 500)
     assert pts.shape == (500, 2) and env.points_free(pts).all()

@@ -11,9 +11,16 @@ CoM, heading and z after every stride with the current plan's prediction and, be
 ``[execute] replan_*`` thresholds, plans again from the measured state: first by repairing the
 plan (the rest of its primitives replayed through AWAF from the measured pose and z,
 ``planning.repair``; adopted when it stays free, keeps the dwell and still ends at the goal), else
-by a new RRT search over AWAF; a z outside the AWAF box B_R is first brought back by walking R1,
-or the next primitive whose predicted stride stays in free space (``recovery_primitive``; after
-``MAX_OUTSIDE_BOX`` strides outside it the supervisor stops the walk: not a fall, not reached).
+by a new RRT search over AWAF, in the planner's space and, when that finds nothing (a push can
+leave the robot where every stride the planner's margins allow is blocked), in the free space
+itself. A z outside the AWAF box B_R is first brought back by walking R1, or the next primitive
+whose predicted stride stays in free space (``recovery_primitive``). When it is still outside after
+``MAX_OUTSIDE_BOX`` strides, the plant's own orbit lies outside B_R (a plant that is not the model
+has its own fixed points): the supervisor then plans from the point of B_R nearest to z, where the
+fits hold, and corrects the error stride by stride like any other; it stops the walk (not a fall,
+not reached) only when z is then more than ``MAX_BOX_DISTANCE`` R outside B_R. When no plan is found at all, the robot
+takes the stride that stays clear, or keeps farthest from obstacles, rather than the stale plan's,
+and plans again after it.
 The dwell N_d of Theorem 1 holds across replans: the walk never switches primitive before N_d
 strides on one (the recovery on R1 included), and a replan's root carries the primitive being
 walked and its run, so neither the repair nor the search switches early.
@@ -33,7 +40,8 @@ from ..errors import ConfigError
 
 POLICIES = ("open-loop", "replan")
 MAX_STRIDES_FACTOR = 3  # a replanning walk gives up after this many times the first plan's strides
-MAX_OUTSIDE_BOX = 6  # ... or after this many strides in a row with z outside B_R (walking R1 did not bring it back)
+MAX_OUTSIDE_BOX = 3  # strides in a row with z outside B_R after which its orbit counts as settled outside
+MAX_BOX_DISTANCE = 2.0  # ... and planned from B_R's nearest point, unless it is more than this many R outside
 RECOVERY_PRIMITIVE = 0  # the primitive (R1, straight) that brings a z outside B_R back, dwell permitting
 
 
@@ -203,21 +211,25 @@ def supervise(plan, env, fo, gaits, pushes, exec_config, awaf, planning_env, pla
     goal = np.array(env.goal)
     budget = MAX_STRIDES_FACTOR * len(plan.primitives)
     fell, outside, pose = False, 0, np.array(plan.poses[0], float)
+    stale = False  # the last replan found no plan: the plan followed leads where the robot is not
     for k in range(budget):
         back_in_box = awaf.box.contains(state.z[None, :])[0]
         outside = 0 if back_in_box else outside + 1
-        if outside > MAX_OUTSIDE_BOX:
+        settled = outside > MAX_OUTSIDE_BOX  # z did not come back: the plant's own orbit lies outside B_R
+        if settled and _box_distance(awaf.box, state.z) > MAX_BOX_DISTANCE * awaf.box.radius:
             failure = (f"supervisor: z = {np.round(state.z, 4).tolist()} stayed outside B_R for {MAX_OUTSIDE_BOX} "
-                       "strides of R1; stopped")
+                       f"strides and is more than {MAX_BOX_DISTANCE:g} R = "
+                       f"{MAX_BOX_DISTANCE * awaf.box.radius:g} from it; stopped")
             break
         planned = int(cur.primitives[i]) if i < len(cur.primitives) else RECOVERY_PRIMITIVE
         if walked and run < dwell:
             p = walked[-1]  # the dwell time: no switch before N_d strides on a primitive
-        elif back_in_box:
+        elif (back_in_box or settled) and not stale:
             p = planned
-        else:
+        else:  # z outside B_R, or no plan from here: the stride that stays clear, then plan again
             order = [RECOVERY_PRIMITIVE, planned] + list(range(len(gaits)))
-            p = recovery_primitive(awaf, planning_env, state.z, pose, list(dict.fromkeys(order)))
+            spaces = () if planning_env is None else (planning_env, env)  # None: no collision checks
+            p = recovery_primitive(awaf, spaces, state.z, pose, list(dict.fromkeys(order)))
         try:
             o = fo.stride(gaits[p], state, pushes.get(k))
         except GaitFailure as exc:
@@ -236,28 +248,22 @@ def supervise(plan, env, fo, gaits, pushes, exec_config, awaf, planning_env, pla
         pose = np.array([xy[0], xy[1], o.heading_end])
         zp = cur.z[min(i, len(cur.z) - 1)]
         dh = (pose[2] - pred[2] + np.pi) % (2 * np.pi) - np.pi
-        off = (drift[-1] > exec_config.replan_position_m or abs(dh) > exec_config.replan_heading_rad
+        off = (stale or drift[-1] > exec_config.replan_position_m or abs(dh) > exec_config.replan_heading_rad
                or np.max(np.abs(o.z_next - zp)) > exec_config.replan_z or i >= len(cur.primitives))
-        if not off or not awaf.box.contains(o.z_next[None, :])[0]:
+        plannable = awaf.box.contains(o.z_next[None, :])[0] or (
+            outside + 1 > MAX_OUTSIDE_BOX and _box_distance(awaf.box, o.z_next) <= MAX_BOX_DISTANCE * awaf.box.radius)
+        if not off or not plannable:
             continue  # on track, or z first has to come back into B_R (walking R1)
-        start = None
-        for space in (planning_env, env):  # inside the planner's margins already: plan in the free space itself
-            try:
-                start = dataclasses.replace(space, start=(float(xy[0]), float(xy[1])),
-                                            heading_deg=float(np.degrees(pose[2])))
-                break
-            except ConfigError:
-                continue
-        if start is None:
-            continue  # the measured CoM is inside an obstacle: no plan from there; walk on
-        t_re = time.perf_counter()
-        new = repair_plan(start, awaf, o.z_next, cur.primitives[i:], dwell, p, run, planner_config)
-        if new is None:
-            new = rrt_plan(start, awaf, o.z_next, planner_config, root_primitive=p, root_run=run)
-        else:
-            repaired += 1
+        t_re = time.perf_counter()  # (a z settled outside B_R is planned from B_R's nearest point)
+        new, was_repair = _replan(planning_env, env, xy, pose[2], awaf, _into_box(awaf.box, o.z_next),
+                                  cur.primitives[i:], dwell, p, run, planner_config, repair_plan, rrt_plan)
+        if new is None:  # the CoM is inside an obstacle's clearance: no plan from there
+            stale = True  # the next stride is the one that keeps farthest from obstacles
+            continue
         replan_s.append(time.perf_counter() - t_re)
         replans += 1
+        repaired += was_repair
+        stale = not new.found
         if new.found:
             cur, i = new, 0
             found.append((k + 1, new))
@@ -270,33 +276,78 @@ def supervise(plan, env, fo, gaits, pushes, exec_config, awaf, planning_env, pla
                           tuple(replan_s), repaired)
 
 
-def recovery_primitive(awaf, planning_env, z, pose, candidates) -> int:
-    """The primitive that walks a z outside B_R back: the first of ``candidates`` whose next stride
-    stays in the planner's free space, predicted by AWAF at the point of B_R nearest to z (outside
-    the box there is no fit; the stride's arc changes slowly with z); the first candidate when none
-    does, or without a planning environment.
+def _into_box(box, z) -> np.ndarray:
+    """The point of B_R nearest to z (z itself inside), rad/s."""
+    c, R = np.asarray(box.center, float), box.radius
+    return np.clip(np.asarray(z, float), c - R, c + R)
+
+
+def _box_distance(box, z) -> float:
+    """How far z lies outside B_R (max-norm, rad/s; 0 inside)."""
+    return float(np.max(np.abs(np.asarray(z, float) - _into_box(box, z))))
+
+
+def _replan(planning_env, env, xy, heading, awaf, z, rest, dwell, prim, run, planner_config, repair_plan, rrt_plan):
+    """A plan from the measured CoM ``xy``, heading (rad) and z: the repaired rest of the plan, else
+    an RRT search, first in the planner's space (obstacles inflated by its margins), then, when the
+    CoM is already inside those margins or no plan is found there, in the free space itself (a push
+    can leave the robot where every stride the margins allow is blocked).
+
+    Returns:
+        (plan, repaired): the plan (``found`` False when neither space gives one; None when the
+        CoM is not in free space at all) and whether it is a repair.
+    """
+    new = None
+    for space in (planning_env, env):
+        try:
+            start = dataclasses.replace(space, start=(float(xy[0]), float(xy[1])), heading_deg=math.degrees(heading))
+        except ConfigError:
+            continue
+        rep = repair_plan(start, awaf, z, rest, dwell, prim, run, planner_config)
+        if rep is not None:
+            return rep, True
+        new = rrt_plan(start, awaf, z, planner_config, root_primitive=prim, root_run=run)
+        if new.found:
+            break
+    return new, False
+
+
+def recovery_primitive(awaf, spaces, z, pose, candidates) -> int:
+    """The stride to take when the plan cannot be followed (z outside B_R, or no plan found from
+    here): the first of ``candidates`` whose next stride stays free in the first of ``spaces``
+    where any does, predicted by AWAF at the point of B_R nearest to z (outside the box there is
+    no fit; the stride's arc changes slowly with z); when none does, the one that keeps farthest
+    from the obstacles (``Environment.segments_clearance`` in the last space).
 
     Args:
         awaf: the AWAF action model (its box and batch).
-        planning_env: the planner's Environment (inflated obstacles), or None.
+        spaces: Environments in order of preference (the planner's, with inflated obstacles, then
+            the free space itself); empty: no check.
         z: the measured reduced state (rad/s); pose: the measured (X, Y, Theta).
         candidates: primitive indices in order of preference.
     Returns:
         A primitive index.
     """
     from ..arc import advance
-    if planning_env is None:
+    if not spaces:
         return int(candidates[0])
-    c, R = np.array(awaf.box.center), awaf.box.radius
-    zc = np.clip(np.asarray(z, float), c - R, c + R)[None, :]
+    zc = _into_box(awaf.box, z)[None, :]
+    nxt = {}
     for p in candidates:
         arc = awaf.batch(int(p), zc)
-        if not bool(np.asarray(arc.ok)[0]):
-            continue
-        nxt = advance(pose, arc)[0]
-        if planning_env.segments_free(np.asarray(pose, float)[None, :2], nxt[None, :2])[0]:
-            return int(p)
-    return int(candidates[0])
+        if bool(np.asarray(arc.ok)[0]):
+            nxt[int(p)] = advance(pose, arc)[0]
+    here = np.asarray(pose, float)[None, :2]
+    for space in spaces:
+        for p, end in nxt.items():
+            if space.segments_free(here, end[None, :2])[0]:
+                return p
+    if not nxt:
+        return int(candidates[0])
+    # nothing is free (a push has left the robot heading into an obstacle): the stride that keeps
+    # farthest from obstacles and walls in the last space, the free space itself
+    room = {p: float(spaces[-1].segments_clearance(here, end[None, :2])[0]) for p, end in nxt.items()}
+    return max(room, key=lambda p: room[p])
 
 
 def robustness_study(robot, gaits, exec_config, plan, env, trials: int, seed: int, mass_error: float = 0.0,

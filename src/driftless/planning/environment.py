@@ -299,6 +299,37 @@ class Environment:
         inside = self._in_bounds(ends).all(axis=1)
         return inside & ~shapely.intersects(self.blocked, shapely.linestrings(ends))
 
+    def segments_clearance(self, p: np.ndarray, q: np.ndarray) -> np.ndarray:
+        """How far each straight segment p[i]-q[i] keeps from the obstacles and walls, beyond the
+        robot radius: > 0 in free space with room to spare, < 0 inside the margin. A segment that
+        touches an obstacle or a wall scores its end point's depth inside it, -robot_radius -
+        depth, so that strides that lead out of an obstacle rank above strides that lead in (a
+        measure to choose a stride by when none is free).
+
+        Args:
+            p: segment starts, (n, 2) or (2,), metres.
+            q: segment ends, (n, 2) or (2,), metres.
+
+        Returns:
+            Array (n,), metres.
+        """
+        p, q = np.atleast_2d(np.asarray(p, float)), np.atleast_2d(np.asarray(q, float))
+        n = max(len(p), len(q))
+        ends = np.empty((n, 2, 2))
+        ends[:, 0], ends[:, 1] = p, q
+        xmin, xmax, ymin, ymax = self.bounds
+        x, y = ends[..., 0], ends[..., 1]  # the bounds are convex: the nearest point to a wall is an end
+        wall = np.minimum.reduce([x - xmin, xmax - x, y - ymin, ymax - y])  # < 0 outside the bounds
+        d = np.maximum(wall.min(axis=1), 0.0)
+        depth = np.maximum(-wall[:, 1], 0.0)  # how deep the end point is in a wall or an obstacle
+        if self.obstacles:
+            raw = shapely.union_all([o.shape() for o in self.obstacles])
+            d = np.minimum(d, shapely.distance(raw, shapely.linestrings(ends)))
+            end = shapely.points(ends[:, 1])
+            inside = shapely.contains(raw, end)
+            depth[inside] = np.maximum(depth[inside], shapely.distance(raw.boundary, end[inside]))
+        return np.where(d > 0, d, -depth) - self.robot_radius
+
     def segment_free(self, p, q) -> bool:
         """Whether one straight segment lies wholly in free space.
 
