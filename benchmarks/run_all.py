@@ -209,6 +209,74 @@ def bench_robustness():
             "trials_reached_of_4": reached}
 
 
+def bench_push_trade():
+    """Issue 18's trade, measured: what theta' margin a 3 N s push needs, and what it costs in
+    turning and lateral CoP. From the shipped optimum, the gait optimisation continues with a
+    larger ``min_thetadot`` (the least theta' along a step), for straight walking alone and for the
+    turning pair alone (so that neither constrains the other); each optimum is pushed at 3 N s in
+    8 directions x 8 phases. Also: a 3 N s backward push just after an impact with each output's
+    interior Bezier coefficients shifted by +-0.1 or +-0.2 rad from the push on (what a step-level
+    law could do), and a 2 N s one against the PD gains (it is the gait that decides)."""
+    import dataclasses
+
+    from driftless.control.full_order import Push
+    from driftless.errors import DriftlessError, GaitFailure
+    from driftless.experiments.push import push_study
+    from driftless.gaits.library import build_library, load_library
+    from driftless.gaits.optimize import GaitOptConfig, _turning_beta, optimize_parameters
+    from driftless.model.robot import BipedModel
+    pipe = _pipe()
+    lib, model = load_library(), BipedModel()
+    out = {}
+    turning = (("R2", "R3"), (45.0, -45.0))
+    for tag, names, turns, margin in (("straight", ("R1",), (0.0,), 0.45), ("turning", *turning, 0.42),
+                                      ("turning", *turning, 0.48)):
+        cfg = dataclasses.replace(GaitOptConfig(), names=names, turn_deg=turns, min_thetadot=margin, max_cop_m=0.2,
+                                  cop_weight=5.0, turn_weight=30.0, rounds=(6,)).for_robot(model.params)
+        key = f"{tag}_min_thetadot_{margin}"
+        try:
+            base, betas, zs, _ = optimize_parameters(model, lib.base, cfg, lib.fixed_points[0],
+                                                     _turning_beta(lib.betas, 0.1), False)
+        except DriftlessError as exc:
+            out[key] = f"infeasible: {exc}"
+            continue
+        new = build_library(model, base, names, betas, zs[0], cfg.steps_per_step)
+        rep = new.reports[0]
+        res = push_study(model.params, new.gaits[0], pipe.cfg.execute, new.fixed_points[0], names[0], 3.0,
+                         progress=False)
+        out[key] = (f"turn {rep.dq1_deg:+.1f} deg, speed {rep.speed_mps:.3f} m/s, lateral CoP "
+                    f"{rep.max_cop_offset_m:.3f} m, falls at 3 N s {res.summary()['falls']} of 64")
+    shipped = push_study(model.params, lib.gaits[0], pipe.cfg.execute, lib.fixed_points[0], "R1", 3.0, progress=False)
+    r2 = lib.reports[1]
+    out["shipped_R1"] = (f"turn of R2 {r2.dq1_deg:+.1f} deg, lateral CoP {r2.max_cop_offset_m:.3f} m, "
+                         f"R1 falls at 3 N s {shipped.summary()['falls']} of 64")
+    from driftless.control.event_feedback import shifted_alpha
+    fo, g, z = pipe.full_order(), lib.gaits[0], lib.fixed_points[0]
+    rescued = 0
+    for j in range(7):  # each output's interior coefficients shifted from the push (at the step's start) on
+        for shift in (-0.2, -0.1, 0.1, 0.2):
+            pushed = dataclasses.replace(g, alpha=shifted_alpha(g.alpha, np.eye(7)[j] * shift))
+            state = fo.initial_state(g, z)
+            try:
+                for k in range(3):
+                    push = Push(0, 0.0, (-3.0, 0.0)) if k == 0 else None
+                    state = fo.stride(pushed if k == 0 else g, state, push).state
+                rescued += 1
+            except GaitFailure:
+                pass
+    out["bump_rescues_of_28"] = rescued
+    for kp, kd in ((25.0, 10.0), (100.0, 20.0), (400.0, 40.0), (1600.0, 80.0)):
+        fo = pipe.with_config(execute={"kp": kp, "kd": kd}).full_order()
+        state = fo.initial_state(lib.gaits[0], lib.fixed_points[0])
+        try:
+            for k in range(3):
+                state = fo.stride(lib.gaits[0], state, Push(0, 0.0, (-2.0, 0.0)) if k == 0 else None).state
+            out[f"backward_2ns_kp{kp:g}_kd{kd:g}"] = "walks on"
+        except GaitFailure as exc:
+            out[f"backward_2ns_kp{kp:g}_kd{kd:g}"] = f"falls: {str(exc)[:60]}"
+    return out
+
+
 def _localhost_cluster(n: int):
     """A scheduler and ``n`` single-threaded ``dask worker`` processes on localhost (the CLI a lab
     runs), as (address, processes)."""
@@ -300,7 +368,8 @@ def bench_sweeps():
 
 
 BENCHES = {"model": bench_model, "strides": bench_strides, "arcs": bench_arcs, "plan": bench_plan,
-           "page": bench_page, "mujoco": bench_mujoco, "sweeps": bench_sweeps, "robustness": bench_robustness}
+           "page": bench_page, "mujoco": bench_mujoco, "sweeps": bench_sweeps, "robustness": bench_robustness,
+           "push_trade": bench_push_trade}
 
 
 def main(names):

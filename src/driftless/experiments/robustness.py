@@ -18,9 +18,9 @@ whose predicted stride stays in free space (``recovery_primitive``). When it is 
 ``MAX_OUTSIDE_BOX`` strides, the plant's own orbit lies outside B_R (a plant that is not the model
 has its own fixed points): the supervisor then plans from the point of B_R nearest to z, where the
 fits hold, and corrects the error stride by stride like any other; it stops the walk (not a fall,
-not reached) only when z is then more than ``MAX_BOX_DISTANCE`` R outside B_R. When no plan is found at all, the robot
-takes the stride that stays clear, or keeps farthest from obstacles, rather than the stale plan's,
-and plans again after it.
+not reached) only when z is then more than ``MAX_BOX_DISTANCE`` R outside B_R. When no plan is
+found at all, the robot takes the stride that stays clear, or keeps farthest from obstacles,
+rather than the stale plan's, and plans again after it.
 The dwell N_d of Theorem 1 holds across replans: the walk never switches primitive before N_d
 strides on one (the recovery on R1 included), and a replan's root carries the primitive being
 walked and its run, so neither the repair nor the search switches early.
