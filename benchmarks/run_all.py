@@ -219,6 +219,7 @@ def bench_push_trade():
     law could do), and a 2 N s one against the PD gains (it is the gait that decides)."""
     import dataclasses
 
+    from driftless.control.event_feedback import shifted_alpha
     from driftless.control.full_order import Push
     from driftless.errors import DriftlessError, GaitFailure
     from driftless.experiments.push import push_study
@@ -250,7 +251,6 @@ def bench_push_trade():
     r2 = lib.reports[1]
     out["shipped_R1"] = (f"turn of R2 {r2.dq1_deg:+.1f} deg, lateral CoP {r2.max_cop_offset_m:.3f} m, "
                          f"R1 falls at 3 N s {shipped.summary()['falls']} of 64")
-    from driftless.control.event_feedback import shifted_alpha
     fo, g, z = pipe.full_order(), lib.gaits[0], lib.fixed_points[0]
     rescued = 0
     for j in range(7):  # each output's interior coefficients shifted from the push (at the step's start) on
@@ -267,10 +267,10 @@ def bench_push_trade():
     out["bump_rescues_of_28"] = rescued
     for kp, kd in ((25.0, 10.0), (100.0, 20.0), (400.0, 40.0), (1600.0, 80.0)):
         fo = pipe.with_config(execute={"kp": kp, "kd": kd}).full_order()
-        state = fo.initial_state(lib.gaits[0], lib.fixed_points[0])
+        state = fo.initial_state(g, z)
         try:
             for k in range(3):
-                state = fo.stride(lib.gaits[0], state, Push(0, 0.0, (-2.0, 0.0)) if k == 0 else None).state
+                state = fo.stride(g, state, Push(0, 0.0, (-2.0, 0.0)) if k == 0 else None).state
             out[f"backward_2ns_kp{kp:g}_kd{kd:g}"] = "walks on"
         except GaitFailure as exc:
             out[f"backward_2ns_kp{kp:g}_kd{kd:g}"] = f"falls: {str(exc)[:60]}"
