@@ -178,8 +178,9 @@ class Environment:
     """A validated planning environment (paper Section V-B); lengths in metres, world frame.
 
     The free space is the set of CoM positions at least ``robot_radius`` inside the bounds and
-    outside every obstacle inflated by ``robot_radius``. ``inflated`` (the inflated obstacles) and
-    ``blocked`` (their union) are derived at construction.
+    outside every obstacle inflated by ``robot_radius``. ``inflated`` (the inflated obstacles),
+    ``blocked`` (their union) and ``solid`` (the union of the obstacles themselves) are derived at
+    construction.
 
     Args:
         name: a non-empty name.
@@ -206,6 +207,7 @@ class Environment:
     obstacles: tuple[Obstacle, ...] = ()
     inflated: tuple[shapely.Geometry, ...] = field(init=False, repr=False, compare=False)
     blocked: shapely.Geometry = field(init=False, repr=False, compare=False)
+    solid: shapely.Geometry = field(init=False, repr=False, compare=False)  # the obstacles, not inflated
 
     def __post_init__(self):
         xmin, xmax, ymin, ymax = self.bounds
@@ -217,12 +219,13 @@ class Environment:
             raise ConfigError(f"robot_radius: {self.robot_radius} leaves no room inside the bounds "
                               f"{list(self.bounds)}", "robot_radius", self.robot_radius)
         _positive(self.tolerance, "goal.tolerance")
-        inflated = tuple(o.shape(f"obstacles[{i}]").buffer(self.robot_radius, quad_segs=16)
-                         for i, o in enumerate(self.obstacles))
+        shapes = [o.shape(f"obstacles[{i}]") for i, o in enumerate(self.obstacles)]
+        inflated = tuple(g.buffer(self.robot_radius, quad_segs=16) for g in shapes)
         blocked = shapely.union_all(inflated)
         shapely.prepare(blocked)
         object.__setattr__(self, "inflated", inflated)
         object.__setattr__(self, "blocked", blocked)
+        object.__setattr__(self, "solid", shapely.union_all(shapes))
         for what, (x, y) in (("start", self.start), ("goal", self.goal)):
             if not self._in_bounds(np.array([x, y])):
                 raise ConfigError(f"{what}: ({x}, {y}) lies outside the bounds {list(self.bounds)} "
@@ -323,11 +326,10 @@ class Environment:
         d = np.maximum(wall.min(axis=1), 0.0)
         depth = np.maximum(-wall[:, 1], 0.0)  # how deep the end point is in a wall or an obstacle
         if self.obstacles:
-            raw = shapely.union_all([o.shape() for o in self.obstacles])
-            d = np.minimum(d, shapely.distance(raw, shapely.linestrings(ends)))
+            d = np.minimum(d, shapely.distance(self.solid, shapely.linestrings(ends)))
             end = shapely.points(ends[:, 1])
-            inside = shapely.contains(raw, end)
-            depth[inside] = np.maximum(depth[inside], shapely.distance(raw.boundary, end[inside]))
+            inside = shapely.contains(self.solid, end)
+            depth[inside] = np.maximum(depth[inside], shapely.distance(self.solid.boundary, end[inside]))
         return np.where(d > 0, d, -depth) - self.robot_radius
 
     def segment_free(self, p, q) -> bool:
