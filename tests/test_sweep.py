@@ -200,14 +200,11 @@ def test_push_study_on_two_workers_is_bit_identical(cluster, pipe):
 
 def test_robustness_on_two_workers_is_bit_identical(cluster, pipe):
     """Perturbed, pushed plants, replanning: the same trials whichever engine runs them."""
-    import dataclasses as dc
     from driftless.experiments.robustness import robustness_study
     from driftless.planning import load_environment
     env = load_environment(ROOT / "environments" / "fig5.toml")
     plan = pipe.plan(env, "awaf")
-    pc = pipe.cfg.planner
-    wide = env.inflated_by(pipe.cfg.execute.replan_position_m, "the supervisor's threshold")
-    replan = (pipe.awaf, pipe.planning_environment(wide), dc.replace(pc, dwell=max(pc.dwell, pipe.dwell)))
+    replan = pipe.supervisor_inputs(env)
     args = (pipe.cfg.robot, pipe.library.gaits, pipe.cfg.execute, plan, env, 2, 7)
     kw = dict(mass_error=0.02, length_error=0.01, push_ns=1.0, push_every=12, policy="replan", replan=replan,
               progress=False)

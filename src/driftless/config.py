@@ -63,7 +63,9 @@ class ExecConfig(Section):
     theta (fraction of the step) at which a swing-toe touchdown is an impact (a shorter step), not
     a fall. The replanning supervisor (``experiments.robustness``) replans after a stride whose
     measured CoM, heading or z is farther than replan_position_m, replan_heading_rad or replan_z
-    from the plan's prediction. event_feedback turns on the event-based stride law
+    from the plan's prediction; its plans keep replan_position_m + replan_clearance_m farther from
+    obstacles than the nominal plan (the deviation it tolerates, plus what a disturbance adds
+    within one stride, before the next replan can act). event_feedback turns on the event-based stride law
     (``control.event_feedback``, LQR with R = feedback_r I, bumps clipped to feedback_max_rad);
     off by default, so that executions run the library's primitives as the paper does."""
 
@@ -77,6 +79,7 @@ class ExecConfig(Section):
     replan_position_m: float = bounded(0.05, 0.0, 100.0, lo_open=True)  # supervisor: CoM off its prediction
     replan_heading_rad: float = bounded(0.05, 0.0, 10.0, lo_open=True)  # supervisor: heading off its prediction
     replan_z: float = bounded(0.02, 0.0, 10.0, lo_open=True)  # supervisor: |z - predicted z| (rad/s)
+    replan_clearance_m: float = bounded(0.0, 0.0, 100.0)  # supervisor's plans: extra room beyond replan_position_m
     event_feedback: bool = False  # event-based stride law (control.event_feedback), off: the paper's primitives
     feedback_r: float = bounded(0.1, 0.0, 1e6, lo_open=True)  # LQR: R = feedback_r I against Q = I
     feedback_max_rad: float = bounded(0.1, 0.0, 1.0, lo_open=True)  # clip of each bump (rad)

@@ -420,23 +420,28 @@ class Pipeline:
         return out
 
     def supervisor_inputs(self, env):
-        """What the replanning supervisor plans with: AWAF, the environment inflated for planning
-        (by the sway margin and by ``[execute] replan_position_m``, the deviation it tolerates)
-        and the planner's config with the certificate's dwell.
+        """What the replanning supervisor plans with: AWAF, the spaces it checks its strides in
+        and the planner's config with the certificate's dwell. The spaces, in order of preference:
+        ``env`` inflated by the sway margin, by ``[execute] replan_position_m`` (the deviation it
+        tolerates) and by ``replan_clearance_m`` (what a disturbance adds within a stride before
+        it can act); by the sway margin alone (the nominal planner's space); ``env`` itself.
 
         Args:
             env: the Environment.
         Returns:
-            (awaf, planning_env, planner_config) for ``experiments.robustness.supervise``.
+            (awaf, spaces, planner_config) for ``experiments.robustness.supervise``.
         """
         pc = self.cfg.planner
-        return (self.awaf, self.planning_environment(self._replanning_env(env)),
-                dataclasses.replace(pc, dwell=max(pc.dwell, self.dwell)))
+        spaces = (self.planning_environment(self._replanning_env(env)), self.planning_environment(env), env)
+        return self.awaf, spaces, dataclasses.replace(pc, dwell=max(pc.dwell, self.dwell))
 
     def _replanning_env(self, env):
         """``env`` with its obstacles inflated by ``[execute] replan_position_m``, the deviation the
-        supervisor tolerates before it replans."""
-        return env.inflated_by(self.cfg.execute.replan_position_m, "the supervisor's replanning threshold")
+        supervisor tolerates before it replans, plus ``replan_clearance_m``, the room it keeps for
+        what a disturbance adds within one stride."""
+        ex = self.cfg.execute
+        return env.inflated_by(ex.replan_position_m + ex.replan_clearance_m,
+                               "the supervisor's replanning threshold and clearance")
 
     def execute_supervised(self, plan, env, engine: str = "model"):
         """Run a plan under the stride-level replanning supervisor (``execute --replan``).
@@ -464,12 +469,13 @@ class Pipeline:
         """The plan a robustness policy executes, and the supervisor's inputs.
 
         For "replan" the supervisor lets the CoM stray up to ``[execute] replan_position_m`` from
-        its prediction, so the plan (and every replan) keeps that much more clear of obstacles.
+        its prediction, so the plan (and every replan) keeps that much, plus ``replan_clearance_m``,
+        more clear of obstacles.
 
         Args:
             env: the Environment; policy: "open-loop" or "replan"; actions: the plan's actions.
         Returns:
-            (plan, replan): replan is None for "open-loop", else (awaf, planning_env,
+            (plan, replan): replan is None for "open-loop", else (awaf, spaces,
             planner_config) for ``experiments.robustness.supervise``.
         Raises:
             DriftlessError: no plan found.

@@ -26,10 +26,7 @@ def setup():
     pipe = Pipeline(RunConfig(), progress=False)
     env = load_environment(ROOT / "environments" / "fig5.toml")
     plan = pipe.plan(env, "awaf")
-    wide = env.inflated_by(pipe.cfg.execute.replan_position_m, "the supervisor's threshold")  # as the CLI does
-    pc = pipe.cfg.planner
-    replan = (pipe.awaf, pipe.planning_environment(wide), dataclasses.replace(pc, dwell=max(pc.dwell, pipe.dwell)))
-    return pipe, env, plan, replan
+    return pipe, env, plan, pipe.supervisor_inputs(env)
 
 
 def _study(setup, **kw):
@@ -143,10 +140,43 @@ def test_supervisor_stops_when_z_stays_outside_the_box():
                                                radius=0.05))
     cfg = RunConfig().execute
     from driftless.planning.rrt import PlannerConfig
-    walk = supervise(plan, env, Plant(), ["R1", "R2", "R3"], {}, cfg, awaf, None, PlannerConfig())
+    walk = supervise(plan, env, Plant(), ["R1", "R2", "R3"], {}, cfg, awaf, (), PlannerConfig())
     assert walked == ["R1"] * MAX_OUTSIDE_BOX  # only the primitive that brings z back
     assert not walk.trial.fell and not walk.trial.reached and "outside B_R" in walk.trial.failure
     assert len(walk.drift_m) == MAX_OUTSIDE_BOX
+
+
+def test_supervisor_walks_on_when_a_push_kicks_z_far_out_for_a_few_strides():
+    """A plant whose orbit lies just outside B_R (0.4 R), kicked 180 R away by a push for
+    MAX_OUTSIDE_BOX strides: the kick is transient, so the supervisor walks on (R1 meanwhile)
+    rather than stopping as for an orbit that settles far outside."""
+    from types import SimpleNamespace
+
+    from driftless.experiments.robustness import MAX_OUTSIDE_BOX, MAX_STRIDES_FACTOR, supervise
+    walked = []
+
+    class Plant:
+        model = None
+
+        def initial_state(self, gait, z, pose):
+            return SimpleNamespace(z=np.array([0.07, 0.0]))
+
+        def stride(self, gait, state, push):
+            walked.append(gait)
+            n = len(walked)
+            z = np.array([9.0, 9.0]) if 8 <= n < 8 + MAX_OUTSIDE_BOX else np.array([0.07, 0.0])  # the kick
+            return SimpleNamespace(state=SimpleNamespace(z=z), z_next=z, com_end=np.array([0.5 * n, 0.0, 0.8]),
+                                   heading_end=0.0, com_path=lambda model: np.array([[0.5 * n, 0.0, 0.8]]))
+    plan = SimpleNamespace(primitives=np.array([1, 2] * 10), z=np.zeros((21, 2)),
+                           poses=np.column_stack([0.5 * np.arange(21), np.zeros(21), np.zeros(21)]))
+    env = SimpleNamespace(goal=(100.0, 0.0), tolerance=0.5, segments_free=lambda a, b: np.ones(len(a), bool))
+    awaf = SimpleNamespace(box=SimpleNamespace(contains=lambda z: np.max(np.abs(z), axis=1) <= 0.05,
+                                               center=(0.0, 0.0), radius=0.05))
+    from driftless.planning.rrt import PlannerConfig
+    walk = supervise(plan, env, Plant(), ["R1", "R2", "R3"], {}, RunConfig().execute, awaf, (), PlannerConfig())
+    assert walk.trial.failure == "" and not walk.trial.fell
+    assert walked[8:8 + MAX_OUTSIDE_BOX] == ["R1"] * MAX_OUTSIDE_BOX  # kicked out: R1 brings it back
+    assert len(walked) == MAX_STRIDES_FACTOR * len(plan.primitives)  # walked on (the goal is out of reach)
 
 
 def _wall_env():
@@ -157,23 +187,47 @@ def _wall_env():
         "obstacles": [{"type": "polygon", "points": [[-4.1, -5.0], [-3.9, -5.0], [-3.9, 5.0], [-4.1, 5.0]]}]})
 
 
-def test_recovery_takes_the_stride_that_keeps_farthest_when_none_is_free():
-    """0.35 m from a 0.2 m thick wall, heading at it, with 0.5 m strides: straight on ends 0.05 m
-    deep in the wall, 20 deg left 0.08 m deep, 60 deg right passes 0.1 m from it (inside the 0.3 m
-    margin, so no stride is free). The supervisor takes the right turn, not the first candidate."""
+def _arcs(step_m, turn_deg):
+    """A stand-in AWAF: primitive p walks a circular arc of chord ``step_m`` that turns the heading
+    by turn_deg[p] (the chord leaves at half that angle), whatever z."""
     from types import SimpleNamespace
 
     from driftless.arc import ArcBatch
+
+    def batch(p, z):
+        n = len(z)
+        turn = math.radians(turn_deg[p])
+        return ArcBatch(np.asarray(z, float), np.full(n, turn), np.full(n, step_m), np.full(n, turn / 2),
+                        np.ones(n, bool))
+    return SimpleNamespace(box=SimpleNamespace(center=(0.0, 0.0), radius=0.05), batch=batch)
+
+
+def test_recovery_looks_ahead_past_a_stride_that_leads_into_a_corner():
+    """1.2 m from a wall, heading at it, 0.5 m strides: straight on is free for one stride but then
+    nothing turns away in time; turning left now keeps 0.55 m clear (free with a 0.2 m margin).
+    The supervisor turns now; with no space to check it takes the first candidate."""
+    from driftless.experiments.robustness import RECOVERY_HORIZON, recovery_primitive
+    env = _wall_env()
+    spaces = (env.inflated_by(0.2, "test"), env)
+    awaf = _arcs(0.5, {0: 0.0, 1: 45.0, 2: -45.0})
+    pose = np.array([-5.3, 0.0, 0.0])
+    assert RECOVERY_HORIZON >= 2
+    assert env.segments_free(pose[None, :2], np.array([[-4.8, 0.0]]))[0]  # straight on: free for one stride
+    assert recovery_primitive(awaf, spaces, np.zeros(2), pose, [0, 1, 2]) == 1
+    assert recovery_primitive(awaf, spaces, np.zeros(2), pose, [0, 2, 1]) == 2  # right is as good: preference
+    assert recovery_primitive(awaf, (), np.zeros(2), pose, [0, 1, 2]) == 0  # no space: no check
+
+
+def test_recovery_takes_the_stride_that_keeps_farthest_when_none_is_free():
+    """0.35 m from the wall, heading at it, 0.3 m strides: no sequence stays outside the 0.3 m
+    robot radius. A sharp left turn gets least close (0.09 m from the wall), closer than straight
+    on (0.05 m) or a gentle right turn; the supervisor takes it, not the first candidate."""
     from driftless.experiments.robustness import recovery_primitive
     env = _wall_env()
-    heading = {0: 0.0, 1: math.radians(20), 2: math.radians(-60)}
-    awaf = SimpleNamespace(box=SimpleNamespace(center=(0.0, 0.0), radius=0.05),
-                           batch=lambda p, z: ArcBatch(z, np.zeros(1), np.array([0.5]), np.array([heading[p]]),
-                                                       np.array([True])))
+    awaf = _arcs(0.3, {0: 0.0, 1: 60.0, 2: -20.0})
     pose = np.array([-4.45, 0.0, 0.0])
-    assert recovery_primitive(awaf, (env.inflated_by(0.2, "test"), env), np.zeros(2), pose, [0, 1, 2]) == 2
-    assert recovery_primitive(awaf, (), np.zeros(2), pose, [0, 1, 2]) == 0  # no space: no check
-    heading[2] = math.radians(-90)  # now free in the free space itself (0.35 m from the wall)
+    assert recovery_primitive(awaf, (env.inflated_by(0.2, "test"), env), np.zeros(2), pose, [0, 1, 2]) == 1
+    awaf = _arcs(0.3, {0: 0.0, 1: 20.0, 2: -60.0})  # mirrored: the sharp turn is now the right one
     assert recovery_primitive(awaf, (env.inflated_by(0.2, "test"), env), np.zeros(2), pose, [0, 1, 2]) == 2
 
 
@@ -190,15 +244,15 @@ def test_replan_falls_back_to_the_free_space_when_the_margins_leave_no_plan():
     def rrt(start, awaf, z, cfg, root_primitive, root_run):
         calls.append(start.robot_radius)
         return SimpleNamespace(found=start.robot_radius < 0.5)
-    new, repaired = _replan(wide, env, (-5.0, 0.0), 0.0, None, np.zeros(2), [0], 1, 0, 1, None,
+    new, repaired = _replan((wide, env), (-5.0, 0.0), 0.0, None, np.zeros(2), [0], 1, 0, 1, None,
                             lambda *a: None, rrt)
     assert new.found and not repaired and calls == pytest.approx([0.6, 0.3])
     calls.clear()
-    new, _ = _replan(wide, env, (-4.5, 0.0), 0.0, None, np.zeros(2), [0], 1, 0, 1, None, lambda *a: None, rrt)
+    new, _ = _replan((wide, env), (-4.5, 0.0), 0.0, None, np.zeros(2), [0], 1, 0, 1, None, lambda *a: None, rrt)
     assert calls == pytest.approx([0.3]) and new.found  # inside the wide margin: the free space only
-    new, _ = _replan(wide, env, (-4.3, 0.0), 0.0, None, np.zeros(2), [0], 1, 0, 1, None, lambda *a: None, rrt)
+    new, _ = _replan((wide, env), (-4.3, 0.0), 0.0, None, np.zeros(2), [0], 1, 0, 1, None, lambda *a: None, rrt)
     assert new is None  # inside the robot radius itself: nothing to plan from
-    new, repaired = _replan(wide, env, (-5.0, 0.0), 0.0, None, np.zeros(2), [0], 1, 0, 1, None,
+    new, repaired = _replan((wide, env), (-5.0, 0.0), 0.0, None, np.zeros(2), [0], 1, 0, 1, None,
                             lambda *a: SimpleNamespace(found=True), rrt)
     assert repaired and new.found
 
@@ -208,7 +262,7 @@ def test_a_plant_whose_orbit_lies_just_outside_the_box_is_planned_from_the_box(s
     the supervisor plans from B_R's nearest point and walks on to the goal, instead of stopping."""
     from driftless.arcs.box import Box
     from driftless.experiments.robustness import MAX_OUTSIDE_BOX, supervise
-    pipe, env, plan, (awaf, penv, pc) = setup
+    pipe, env, plan, (awaf, spaces, pc) = setup
     R = awaf.box.radius
     z = np.asarray(pipe.fixed_points[0])
 
@@ -219,7 +273,7 @@ def test_a_plant_whose_orbit_lies_just_outside_the_box_is_planned_from_the_box(s
             return getattr(awaf, name)
     shifted = Shifted()
     assert not shifted.box.contains(z[None, :])[0] and awaf.box.contains(z[None, :])[0]
-    walk = supervise(plan, env, pipe.full_order(), pipe.library.gaits, {}, pipe.cfg.execute, shifted, penv, pc)
+    walk = supervise(plan, env, pipe.full_order(), pipe.library.gaits, {}, pipe.cfg.execute, shifted, spaces, pc)
     assert walk.trial.reached and not walk.trial.fell and walk.trial.replans > 0, walk.trial.failure
     assert len(walk.primitives) > MAX_OUTSIDE_BOX
 
@@ -242,8 +296,8 @@ def test_replanning_respects_the_dwell_time(setup):
     3 strides, across its replans (repairs and searches alike) and the recoveries on R1; each
     replan is timed."""
     from driftless.experiments.robustness import pushed_walk
-    pipe, env, plan, (awaf, penv, pc) = setup
-    replan = (awaf, penv, dataclasses.replace(pc, dwell=3))
+    pipe, env, plan, (awaf, spaces, pc) = setup
+    replan = (awaf, spaces, dataclasses.replace(pc, dwell=3))
     walk, _ = pushed_walk(pipe.cfg.robot, pipe.library.gaits, pipe.cfg.execute, plan, env, replan, 0, 1,
                           mass_error=0.05, length_error=0.02, push_ns=1.0, push_every=8)
     assert walk.trial.replans >= 1 and len(walk.replan_s) == walk.trial.replans

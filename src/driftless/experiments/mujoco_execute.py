@@ -446,7 +446,7 @@ def mujoco_study(model, gaits, z_star, exec_config, plan, env, supervisor_inputs
     Args:
         model: the controller's BipedModel; gaits: the library's gaits (R1 first); z_star: z*_1.
         exec_config: the ``ExecConfig``; plan: a found Plan; env: its Environment.
-        supervisor_inputs: (awaf, planning_env, planner_config) of the supervisor.
+        supervisor_inputs: (awaf, spaces, planner_config) of the supervisor.
         strides: how many strides of R1.
         feedback: the event-based stride law, when ``exec_config.event_feedback`` is on.
     Returns:

@@ -14,13 +14,15 @@ plan (the rest of its primitives replayed through AWAF from the measured pose an
 by a new RRT search over AWAF, in the planner's space and, when that finds nothing (a push can
 leave the robot where every stride the planner's margins allow is blocked), in the free space
 itself. A z outside the AWAF box B_R is first brought back by walking R1, or the next primitive
-whose predicted stride stays in free space (``recovery_primitive``). When it is still outside after
+whose predicted strides, ``RECOVERY_HORIZON`` of them ahead, can stay in free space
+(``recovery_primitive``). When it is still outside after
 ``MAX_OUTSIDE_BOX`` strides, the plant's own orbit lies outside B_R (a plant that is not the model
 has its own fixed points): the supervisor then plans from the point of B_R nearest to z, where the
 fits hold, and corrects the error stride by stride like any other; it stops the walk (not a fall,
-not reached) only when z is then more than ``MAX_BOX_DISTANCE`` R outside B_R. When no plan is
-found at all, the robot takes the stride that stays clear, or keeps farthest from obstacles,
-rather than the stale plan's, and plans again after it.
+not reached) only when z stays more than ``MAX_BOX_DISTANCE`` R outside B_R for ``MAX_OUTSIDE_BOX``
+strides in a row (a push kicks z that far, but for a stride or two). When no plan is
+found at all, the robot takes the stride that can stay clear over that horizon, or keeps
+farthest from obstacles, rather than the stale plan's, and plans again after it.
 The dwell N_d of Theorem 1 holds across replans: the walk never switches primitive before N_d
 strides on one (the recovery on R1 included), and a replan's root carries the primitive being
 walked and its run, so neither the repair nor the search switches early.
@@ -43,6 +45,7 @@ MAX_STRIDES_FACTOR = 3  # a replanning walk gives up after this many times the f
 MAX_OUTSIDE_BOX = 3  # strides in a row with z outside B_R after which its orbit counts as settled outside
 MAX_BOX_DISTANCE = 2.0  # ... and planned from B_R's nearest point, unless it is more than this many R outside
 RECOVERY_PRIMITIVE = 0  # the primitive (R1, straight) that brings a z outside B_R back, dwell permitting
+RECOVERY_HORIZON = 3  # strides the recovery stride looks ahead (it, then one primitive held)
 
 
 @dataclass(frozen=True)
@@ -122,7 +125,7 @@ def _trial_setup(robot, exec_config, plan, mass_error, length_error, push_ns, pu
 
 def _trial_task(robot, gaits, exec_config, plan, env, mass_error, length_error, push_ns, push_every, replan,
                 seed, feedback, trial) -> RobustnessTrial:
-    """One trial (a sweep task); ``replan`` is None (open loop) or (awaf, planning_env, planner_config)."""
+    """One trial (a sweep task); ``replan`` is None (open loop) or (awaf, spaces, planner_config)."""
     from .execute import execute_full
     fo, pushes = _trial_setup(robot, exec_config, plan, mass_error, length_error, push_ns, push_every, seed, trial,
                               feedback)
@@ -140,7 +143,7 @@ def pushed_walk(robot, gaits, exec_config, plan, env, replan, seed: int, trial: 
 
     Args:
         robot, gaits, exec_config, plan, env: as ``robustness_study``; replan: the supervisor's
-            (awaf, planning_env, planner_config); seed, trial: the draw; mass_error, length_error,
+            (awaf, spaces, planner_config); seed, trial: the draw; mass_error, length_error,
             push_ns, push_every: the disturbances; feedback: the event-based stride law, if on.
     Returns:
         (SupervisedWalk, {stride: Push}).
@@ -185,7 +188,7 @@ class SupervisedWalk:
                          t.collision, t.reached, t.fell, t.failure)
 
 
-def supervise(plan, env, fo, gaits, pushes, exec_config, awaf, planning_env, planner_config) -> SupervisedWalk:
+def supervise(plan, env, fo, gaits, pushes, exec_config, awaf, spaces, planner_config) -> SupervisedWalk:
     """Walk ``plan`` on ``fo`` with the stride-level replanning supervisor.
 
     Args:
@@ -194,7 +197,11 @@ def supervise(plan, env, fo, gaits, pushes, exec_config, awaf, planning_env, pla
             such as ``experiments.mujoco_execute.MujocoWalker``).
         gaits: the library's gaits; pushes: {stride: Push} over the whole walk.
         exec_config: the thresholds ``replan_position_m``, ``replan_heading_rad``, ``replan_z``.
-        awaf: the AWAF action model; planning_env: ``env`` with inflated obstacles (the planner's).
+        awaf: the AWAF action model.
+        spaces: where replans and recoveries are checked, in order of preference: ``env`` with
+            its obstacles inflated by less and less (the supervisor's margins, then the gaits'
+            sway alone, then the robot radius alone, ``env`` itself); empty: no stride is checked
+            and no replan searched.
         planner_config: the PlannerConfig of the replans (with the certificate's dwell).
     Returns:
         SupervisedWalk (its trial's final_error_m against the last plan's predicted final CoM).
@@ -210,16 +217,17 @@ def supervise(plan, env, fo, gaits, pushes, exec_config, awaf, planning_env, pla
     ends, drift = [xy.copy()], []
     goal = np.array(env.goal)
     budget = MAX_STRIDES_FACTOR * len(plan.primitives)
-    fell, outside, pose = False, 0, np.array(plan.poses[0], float)
+    fell, outside, far, pose = False, 0, 0, np.array(plan.poses[0], float)
     stale = False  # the last replan found no plan: the plan followed leads where the robot is not
+    far_r = MAX_BOX_DISTANCE * awaf.box.radius
     for k in range(budget):
         back_in_box = awaf.box.contains(state.z[None, :])[0]
         outside = 0 if back_in_box else outside + 1
+        far = far + 1 if _box_distance(awaf.box, state.z) > far_r else 0  # a push's kick is transient
         settled = outside > MAX_OUTSIDE_BOX  # z did not come back: the plant's own orbit lies outside B_R
-        if settled and _box_distance(awaf.box, state.z) > MAX_BOX_DISTANCE * awaf.box.radius:
-            failure = (f"supervisor: z = {np.round(state.z, 4).tolist()} stayed outside B_R for {MAX_OUTSIDE_BOX} "
-                       f"strides and is more than {MAX_BOX_DISTANCE:g} R = "
-                       f"{MAX_BOX_DISTANCE * awaf.box.radius:g} from it; stopped")
+        if far > MAX_OUTSIDE_BOX:
+            failure = (f"supervisor: z = {np.round(state.z, 4).tolist()} stayed more than {MAX_BOX_DISTANCE:g} R = "
+                       f"{far_r:g} outside B_R for {MAX_OUTSIDE_BOX} strides; stopped")
             break
         planned = int(cur.primitives[i]) if i < len(cur.primitives) else RECOVERY_PRIMITIVE
         if walked and run < dwell:
@@ -228,7 +236,6 @@ def supervise(plan, env, fo, gaits, pushes, exec_config, awaf, planning_env, pla
             p = planned
         else:  # z outside B_R, or no plan from here: the stride that stays clear, then plan again
             order = [RECOVERY_PRIMITIVE, planned] + list(range(len(gaits)))
-            spaces = () if planning_env is None else (planning_env, env)  # None: no collision checks
             p = recovery_primitive(awaf, spaces, state.z, pose, list(dict.fromkeys(order)))
         try:
             o = fo.stride(gaits[p], state, pushes.get(k))
@@ -251,11 +258,11 @@ def supervise(plan, env, fo, gaits, pushes, exec_config, awaf, planning_env, pla
         off = (stale or drift[-1] > exec_config.replan_position_m or abs(dh) > exec_config.replan_heading_rad
                or np.max(np.abs(o.z_next - zp)) > exec_config.replan_z or i >= len(cur.primitives))
         plannable = awaf.box.contains(o.z_next[None, :])[0] or (
-            outside + 1 > MAX_OUTSIDE_BOX and _box_distance(awaf.box, o.z_next) <= MAX_BOX_DISTANCE * awaf.box.radius)
+            outside + 1 > MAX_OUTSIDE_BOX and _box_distance(awaf.box, o.z_next) <= far_r)
         if not off or not plannable:
             continue  # on track, or z first has to come back into B_R (walking R1)
         t_re = time.perf_counter()  # (a z settled outside B_R is planned from B_R's nearest point)
-        new, was_repair = _replan(planning_env, env, xy, pose[2], awaf, _into_box(awaf.box, o.z_next),
+        new, was_repair = _replan(spaces, xy, pose[2], awaf, _into_box(awaf.box, o.z_next),
                                   cur.primitives[i:], dwell, p, run, planner_config, repair_plan, rrt_plan)
         if new is None:  # the CoM is inside an obstacle's clearance: no plan from there
             stale = True  # the next stride is the one that keeps farthest from obstacles
@@ -287,18 +294,18 @@ def _box_distance(box, z) -> float:
     return float(np.max(np.abs(np.asarray(z, float) - _into_box(box, z))))
 
 
-def _replan(planning_env, env, xy, heading, awaf, z, rest, dwell, prim, run, planner_config, repair_plan, rrt_plan):
+def _replan(spaces, xy, heading, awaf, z, rest, dwell, prim, run, planner_config, repair_plan, rrt_plan):
     """A plan from the measured CoM ``xy``, heading (rad) and z: the repaired rest of the plan, else
-    an RRT search, first in the planner's space (obstacles inflated by its margins), then, when the
-    CoM is already inside those margins or no plan is found there, in the free space itself (a push
-    can leave the robot where every stride the margins allow is blocked).
+    an RRT search, in the first of ``spaces`` (obstacles inflated by the supervisor's margins) and,
+    when the CoM is already inside its margins or no plan is found there, in the next, down to the
+    free space itself (a push can leave the robot where every stride the margins allow is blocked).
 
     Returns:
-        (plan, repaired): the plan (``found`` False when neither space gives one; None when the
-        CoM is not in free space at all) and whether it is a repair.
+        (plan, repaired): the plan (``found`` False when no space gives one; None when the CoM is
+        not in any of them) and whether it is a repair.
     """
     new = None
-    for space in (planning_env, env):
+    for space in spaces:
         try:
             start = dataclasses.replace(space, start=(float(xy[0]), float(xy[1])), heading_deg=math.degrees(heading))
         except ConfigError:
@@ -314,10 +321,13 @@ def _replan(planning_env, env, xy, heading, awaf, z, rest, dwell, prim, run, pla
 
 def recovery_primitive(awaf, spaces, z, pose, candidates) -> int:
     """The stride to take when the plan cannot be followed (z outside B_R, or no plan found from
-    here): the first of ``candidates`` whose next stride stays free in the first of ``spaces``
-    where any does, predicted by AWAF at the point of B_R nearest to z (outside the box there is
-    no fit; the stride's arc changes slowly with z); when none does, the one that keeps farthest
-    from the obstacles (``Environment.segments_clearance`` in the last space).
+    here), chosen by looking ``RECOVERY_HORIZON`` strides ahead: each candidate p is followed by
+    each candidate q held for the rest of the horizon, predicted by AWAF from the point of B_R
+    nearest to z (outside the box there is no fit; the arcs change slowly with z). The first of
+    ``candidates`` with a sequence that stays free in the first of ``spaces`` where any does; when
+    none does, the one whose best sequence keeps farthest from the obstacles
+    (``Environment.segments_clearance`` in the last space, the least over the sequence's strides).
+    A one-stride look-ahead walks a pushed robot straight into a corner it cannot turn out of.
 
     Args:
         awaf: the AWAF action model (its box and batch).
@@ -331,23 +341,38 @@ def recovery_primitive(awaf, spaces, z, pose, candidates) -> int:
     from ..arc import advance
     if not spaces:
         return int(candidates[0])
-    zc = _into_box(awaf.box, z)[None, :]
-    nxt = {}
-    for p in candidates:
-        arc = awaf.batch(int(p), zc)
-        if bool(np.asarray(arc.ok)[0]):
-            nxt[int(p)] = advance(pose, arc)[0]
-    here = np.asarray(pose, float)[None, :2]
-    for space in spaces:
-        for p, end in nxt.items():
-            if space.segments_free(here, end[None, :2])[0]:
-                return p
-    if not nxt:
+    seqs = [(int(p), int(q)) for p in candidates for q in candidates]
+    pose0 = np.repeat(np.asarray(pose, float)[None, :], len(seqs), axis=0)
+    zs = np.repeat(_into_box(awaf.box, z)[None, :], len(seqs), axis=0)
+    ok = np.ones(len(seqs), bool)
+    poses = [pose0]
+    for h in range(RECOVERY_HORIZON):
+        nxt_pose, nxt_z = poses[-1].copy(), zs.copy()
+        for prim in set(s[min(h, 1)] for s in seqs):
+            rows = np.array([i for i, s in enumerate(seqs) if s[min(h, 1)] == prim])
+            arc = awaf.batch(prim, zs[rows])
+            good = np.asarray(arc.ok, bool)
+            ok[rows] &= good
+            nxt_pose[rows] = advance(poses[-1][rows], arc)
+            nxt_z[rows] = np.where(good[:, None], arc.z_next, zs[rows])
+        nxt_pose[~ok] = poses[-1][~ok]
+        poses.append(nxt_pose)
+        zs = np.array([_into_box(awaf.box, zi) for zi in nxt_z])
+    if not ok.any():
         return int(candidates[0])
-    # nothing is free (a push has left the robot heading into an obstacle): the stride that keeps
-    # farthest from obstacles and walls in the last space, the free space itself
-    room = {p: float(spaces[-1].segments_clearance(here, end[None, :2])[0]) for p, end in nxt.items()}
-    return max(room, key=lambda p: room[p])
+    seg = [(poses[h][:, :2], poses[h + 1][:, :2]) for h in range(RECOVERY_HORIZON)]
+    for space in spaces:
+        free = ok.copy()
+        for a, b in seg:
+            free &= space.segments_free(a, b)
+        for p in candidates:
+            if any(free[i] for i, s in enumerate(seqs) if s[0] == int(p)):
+                return int(p)
+    # nothing stays free (a push has left the robot heading into an obstacle): the stride whose
+    # best continuation keeps farthest from obstacles and walls in the free space itself
+    room = np.min([spaces[-1].segments_clearance(a, b) for a, b in seg], axis=0)
+    room[~ok] = -np.inf
+    return int(seqs[int(np.argmax(room))][0])
 
 
 def robustness_study(robot, gaits, exec_config, plan, env, trials: int, seed: int, mass_error: float = 0.0,
@@ -367,7 +392,7 @@ def robustness_study(robot, gaits, exec_config, plan, env, trials: int, seed: in
         policy: "open-loop" or "replan".
         engine: where the trials run (``sweep.Engine``; default: this process).
         progress: show a progress bar.
-        replan: for "replan", (awaf, planning_env, planner_config) of ``supervise``.
+        replan: for "replan", (awaf, spaces, planner_config) of ``supervise``.
         feedback: the event-based stride law (``control.event_feedback``) when
             ``exec_config.event_feedback`` is on.
     Returns:
@@ -402,8 +427,10 @@ def robustness_study(robot, gaits, exec_config, plan, env, trials: int, seed: in
     if not plan.found:
         raise ConfigError("the plan did not reach the goal; nothing to execute", "plan")
     if (policy == "replan") != (replan is not None):
-        raise ConfigError("policy: 'replan' needs the supervisor's (awaf, planning_env, planner_config), and only "
+        raise ConfigError("policy: 'replan' needs the supervisor's (awaf, spaces, planner_config), and only "
                           "it", "policy", policy)
+    if replan is not None and not replan[1]:
+        raise ConfigError("replan: the supervisor needs at least one space to check its strides in", "replan")
     t0 = time.perf_counter()
     out = (engine or Engine()).map(
         _trial_task, [(i,) for i in range(trials)],
@@ -446,7 +473,7 @@ def robustness_curves(robot, gaits, exec_config, runs: dict, env, report_config,
     Args:
         robot: the model's RobotParams; gaits: the library's gaits; exec_config: the ``ExecConfig``.
         runs: {policy: (plan, replan)}: the plan each policy executes and, for "replan", the
-            supervisor's (awaf, planning_env, planner_config) (None for "open-loop").
+            supervisor's (awaf, spaces, planner_config) (None for "open-loop").
         env: the Environment (collisions and the goal are judged in it).
         report_config: the ``ReportConfig`` (points, trials, seed).
         engine: where the trials run (``sweep.Engine``); progress: show progress bars.
