@@ -153,6 +153,12 @@ CONFIG_CASES = [
     ("execute_feedback_not_bool", "[execute]\nevent_feedback = 1\n", "event_feedback", "drift"),
     ("execute_feedback_r_0", "[execute]\nfeedback_r = 0.0\n", "feedback_r", "drift"),
     ("execute_feedback_max_negative", "[execute]\nfeedback_max_rad = -0.1\n", "feedback_max_rad", "drift"),
+    ("execute_replan_clearance_negative", "[execute]\nreplan_clearance_m = -0.1\n", "replan_clearance_m", "drift"),
+    ("gaits_robot_step_halvings_negative", "[gaits]\nrobot_step_halvings = -1\n", "robot_step_halvings", "drift"),
+    ("execute_replan_goal_bias_1", "[execute]\nreplan_goal_bias = 1.0\n", "replan_goal_bias", "drift"),
+    ("execute_replan_max_iter_0", "[execute]\nreplan_max_iter = 0\n", "replan_max_iter", "drift"),
+    ("execute_replan_restarts_float", "[execute]\nreplan_restarts = 2.5\n", "replan_restarts", "drift"),
+    ("execute_replan_clearance_nan", "[execute]\nreplan_clearance_m = nan\n", "replan_clearance_m", "drift"),
 ]
 
 
@@ -381,7 +387,7 @@ def test_failed_gait_optimisation_is_one_line_and_remembered(cache, warm, tmp_pa
     robot = tmp_path / "long.toml"
     robot.write_text("femur_length = 0.8\ntibia_length = 0.8\n")  # legs twice as long
     short = tmp_path / "short.toml"
-    short.write_text("[gaits]\nrounds = [1]\nrobot_step = 1.0\n")
+    short.write_text("[gaits]\nrounds = [1]\nrobot_step = 1.0\nrobot_step_halvings = 0\n")
     common = ["--robot", robot, "--config", short, "--quiet", "--cache", tmp_path / "artifacts"]
     args = ["gaits", "--out", tmp_path / "lib.json", *common]
     first = run_cli(args, cache)

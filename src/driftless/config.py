@@ -65,9 +65,13 @@ class ExecConfig(Section):
     measured CoM, heading or z is farther than replan_position_m, replan_heading_rad or replan_z
     from the plan's prediction; its plans keep replan_position_m + replan_clearance_m farther from
     obstacles than the nominal plan (the deviation it tolerates, plus what a disturbance adds
-    within one stride, before the next replan can act). event_feedback turns on the event-based stride law
-    (``control.event_feedback``, LQR with R = feedback_r I, bumps clipped to feedback_max_rad);
-    off by default, so that executions run the library's primitives as the paper does."""
+    within one stride, before the next replan can act); its RRT searches draw the goal with
+    probability replan_goal_bias (the first plan keeps ``[planner] goal_bias``, the paper's plain
+    RRT by default), for at most replan_max_iter iterations each, restarted with the next seed,
+    replan_restarts x replan_max_iter iterations in all: a replan has a walk waiting on it. event_feedback turns on the
+    event-based stride law (``control.event_feedback``, LQR with R = feedback_r I, bumps clipped
+    to feedback_max_rad); off by default, so that executions run the library's primitives as the
+    paper does."""
 
     kp: float = bounded(100.0, 0.0, 1e4)
     kd: float = bounded(20.0, 0.0, 1e3)
@@ -80,6 +84,9 @@ class ExecConfig(Section):
     replan_heading_rad: float = bounded(0.05, 0.0, 10.0, lo_open=True)  # supervisor: heading off its prediction
     replan_z: float = bounded(0.02, 0.0, 10.0, lo_open=True)  # supervisor: |z - predicted z| (rad/s)
     replan_clearance_m: float = bounded(0.0, 0.0, 100.0)  # supervisor's plans: extra room beyond replan_position_m
+    replan_goal_bias: float = bounded(0.1, 0.0, 1.0, hi_open=True)  # the supervisor's RRT searches' goal bias
+    replan_max_iter: int = bounded(250, 1, 10_000_000)  # iterations of one replan search (at most [planner] max_iter)
+    replan_restarts: int = bounded(3, 1, 1000)  # a replan's searches run at most this many x replan_max_iter iterations
     event_feedback: bool = False  # event-based stride law (control.event_feedback), off: the paper's primitives
     feedback_r: float = bounded(0.1, 0.0, 1e6, lo_open=True)  # LQR: R = feedback_r I against Q = I
     feedback_max_rad: float = bounded(0.1, 0.0, 1.0, lo_open=True)  # clip of each bump (rad)

@@ -421,19 +421,22 @@ class Pipeline:
 
     def supervisor_inputs(self, env):
         """What the replanning supervisor plans with: AWAF, the spaces it checks its strides in
-        and the planner's config with the certificate's dwell. The spaces, in order of preference:
+        and the planner's config. The spaces, in order of preference:
         ``env`` inflated by the sway margin, by ``[execute] replan_position_m`` (the deviation it
         tolerates) and by ``replan_clearance_m`` (what a disturbance adds within a stride before
-        it can act); by the sway margin alone (the nominal planner's space); ``env`` itself.
+        it can act); by the sway margin alone (the nominal planner's space); ``env`` itself. The
+        planner's config has the certificate's dwell, ``[execute] replan_goal_bias`` and at most
+        ``replan_max_iter`` iterations a search.
 
         Args:
             env: the Environment.
         Returns:
             (awaf, spaces, planner_config) for ``experiments.robustness.supervise``.
         """
-        pc = self.cfg.planner
+        pc, ex = self.cfg.planner, self.cfg.execute
         spaces = (self.planning_environment(self._replanning_env(env)), self.planning_environment(env), env)
-        return self.awaf, spaces, dataclasses.replace(pc, dwell=max(pc.dwell, self.dwell))
+        return self.awaf, spaces, dataclasses.replace(pc, dwell=max(pc.dwell, self.dwell), goal_bias=ex.replan_goal_bias,
+                                                      max_iter=min(pc.max_iter, ex.replan_max_iter))
 
     def _replanning_env(self, env):
         """``env`` with its obstacles inflated by ``[execute] replan_position_m``, the deviation the

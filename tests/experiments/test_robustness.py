@@ -29,6 +29,23 @@ def setup():
     return pipe, env, plan, pipe.supervisor_inputs(env)
 
 
+def test_supervisor_spaces_narrow_down_to_the_free_space(setup):
+    """The supervisor checks its strides first with the obstacles inflated by the sway margin, the
+    replanning threshold and the clearance, then by the sway margin alone, then in ``env`` itself;
+    ``[execute] replan_clearance_m`` widens only the first. Its searches keep the certificate's
+    dwell and draw the goal with ``replan_goal_bias``; the first plan's planner does not."""
+    pipe, env, _, (_, spaces, pc) = setup
+    ex = pipe.cfg.execute
+    assert pc.goal_bias == ex.replan_goal_bias > 0 == pipe.cfg.planner.goal_bias and pc.dwell == pipe.dwell
+    assert pc.max_iter == min(ex.replan_max_iter, pipe.cfg.planner.max_iter)
+    radii = [s.robot_radius for s in spaces]
+    assert radii == pytest.approx([env.robot_radius + pipe.sway_margin + ex.replan_position_m + ex.replan_clearance_m,
+                                   env.robot_radius + pipe.sway_margin, env.robot_radius])
+    assert spaces[-1] is env
+    wider = pipe.with_config(execute={"replan_clearance_m": 0.1}).supervisor_inputs(env)[1]
+    assert [s.robot_radius for s in wider] == pytest.approx([radii[0] + 0.1] + radii[1:])
+
+
 def _study(setup, **kw):
     pipe, env, plan, replan = setup
     args = dict(trials=1, seed=0) | kw
@@ -114,33 +131,44 @@ def test_cli_robustness_bad_input_exits_2(argv):
     assert r.returncode == 2 and r.stderr.strip(), r.stderr
 
 
-def test_supervisor_stops_when_z_stays_outside_the_box():
-    """A plant whose z never comes back into B_R and lies far (more than MAX_BOX_DISTANCE R) outside it: the
-    supervisor walks R1 for MAX_OUTSIDE_BOX strides, then stops (a stated failure, not a fall),
-    instead of walking blind for the whole budget."""
+def _stub_walk(z_after, primitives):
+    """The supervisor on a stand-in plant that walks 0.5 m east per stride whatever the gait, with
+    z_after(n) after its n-th stride, towards a goal out of reach, with no stride checks and
+    B_R = the 0.05 box about 0. Returns (SupervisedWalk, the gaits walked)."""
     from types import SimpleNamespace
 
-    from driftless.experiments.robustness import MAX_OUTSIDE_BOX, supervise
+    from driftless.experiments.robustness import supervise
+    from driftless.planning.rrt import PlannerConfig
     walked = []
 
     class Plant:
         model = None
 
         def initial_state(self, gait, z, pose):
-            return SimpleNamespace(z=np.array([9.0, 9.0]))
+            return SimpleNamespace(z=z_after(0))
 
         def stride(self, gait, state, push):
             walked.append(gait)
             n = len(walked)
-            return SimpleNamespace(state=state, z_next=state.z, com_end=np.array([0.5 * n, 0.0, 0.8]),
-                                   heading_end=0.0, com_path=lambda model: np.array([[0.5 * n, 0.0, 0.8]]))
-    plan = SimpleNamespace(primitives=np.array([1, 2, 1] * 10), z=np.zeros((31, 2)), poses=np.zeros((31, 3)))
-    env = SimpleNamespace(goal=(100.0, 0.0), tolerance=0.5, segments_free=lambda a, b: np.ones(len(a), bool))
-    awaf = SimpleNamespace(box=SimpleNamespace(contains=lambda z: np.zeros(len(z), bool), center=(0.0, 0.0),
-                                               radius=0.05))
-    cfg = RunConfig().execute
-    from driftless.planning.rrt import PlannerConfig
-    walk = supervise(plan, env, Plant(), ["R1", "R2", "R3"], {}, cfg, awaf, (), PlannerConfig())
+            return SimpleNamespace(state=SimpleNamespace(z=z_after(n)), z_next=z_after(n),
+                                   com_end=np.array([0.5 * n, 0.0, 0.8]), heading_end=0.0,
+                                   com_path=lambda model: np.array([[0.5 * n, 0.0, 0.8]]))
+    m = len(primitives)
+    plan = SimpleNamespace(primitives=np.asarray(primitives), z=np.zeros((m + 1, 2)),
+                           poses=np.column_stack([0.5 * np.arange(m + 1), np.zeros(m + 1), np.zeros(m + 1)]))
+    env = SimpleNamespace(goal=(1000.0, 0.0), tolerance=0.5, segments_free=lambda a, b: np.ones(len(a), bool))
+    awaf = SimpleNamespace(box=SimpleNamespace(contains=lambda z: np.max(np.abs(z), axis=1) <= 0.05,
+                                               center=(0.0, 0.0), radius=0.05))
+    walk = supervise(plan, env, Plant(), ["R1", "R2", "R3"], {}, RunConfig().execute, awaf, (), PlannerConfig())
+    return walk, walked
+
+
+def test_supervisor_stops_when_z_stays_outside_the_box():
+    """A plant whose z never comes back into B_R and lies far (more than MAX_BOX_DISTANCE R) outside it: the
+    supervisor walks R1 for MAX_OUTSIDE_BOX strides, then stops (a stated failure, not a fall),
+    instead of walking blind for the whole budget."""
+    from driftless.experiments.robustness import MAX_OUTSIDE_BOX
+    walk, walked = _stub_walk(lambda n: np.array([9.0, 9.0]), [1, 2, 1] * 10)
     assert walked == ["R1"] * MAX_OUTSIDE_BOX  # only the primitive that brings z back
     assert not walk.trial.fell and not walk.trial.reached and "outside B_R" in walk.trial.failure
     assert len(walk.drift_m) == MAX_OUTSIDE_BOX
@@ -150,33 +178,12 @@ def test_supervisor_walks_on_when_a_push_kicks_z_far_out_for_a_few_strides():
     """A plant whose orbit lies just outside B_R (0.4 R), kicked 180 R away by a push for
     MAX_OUTSIDE_BOX strides: the kick is transient, so the supervisor walks on (R1 meanwhile)
     rather than stopping as for an orbit that settles far outside."""
-    from types import SimpleNamespace
-
-    from driftless.experiments.robustness import MAX_OUTSIDE_BOX, MAX_STRIDES_FACTOR, supervise
-    walked = []
-
-    class Plant:
-        model = None
-
-        def initial_state(self, gait, z, pose):
-            return SimpleNamespace(z=np.array([0.07, 0.0]))
-
-        def stride(self, gait, state, push):
-            walked.append(gait)
-            n = len(walked)
-            z = np.array([9.0, 9.0]) if 8 <= n < 8 + MAX_OUTSIDE_BOX else np.array([0.07, 0.0])  # the kick
-            return SimpleNamespace(state=SimpleNamespace(z=z), z_next=z, com_end=np.array([0.5 * n, 0.0, 0.8]),
-                                   heading_end=0.0, com_path=lambda model: np.array([[0.5 * n, 0.0, 0.8]]))
-    plan = SimpleNamespace(primitives=np.array([1, 2] * 10), z=np.zeros((21, 2)),
-                           poses=np.column_stack([0.5 * np.arange(21), np.zeros(21), np.zeros(21)]))
-    env = SimpleNamespace(goal=(100.0, 0.0), tolerance=0.5, segments_free=lambda a, b: np.ones(len(a), bool))
-    awaf = SimpleNamespace(box=SimpleNamespace(contains=lambda z: np.max(np.abs(z), axis=1) <= 0.05,
-                                               center=(0.0, 0.0), radius=0.05))
-    from driftless.planning.rrt import PlannerConfig
-    walk = supervise(plan, env, Plant(), ["R1", "R2", "R3"], {}, RunConfig().execute, awaf, (), PlannerConfig())
+    from driftless.experiments.robustness import MAX_OUTSIDE_BOX, MAX_STRIDES_FACTOR
+    kicked = lambda n: np.array([9.0, 9.0]) if 8 <= n < 8 + MAX_OUTSIDE_BOX else np.array([0.07, 0.0])  # noqa: E731
+    walk, walked = _stub_walk(kicked, [1, 2] * 10)
     assert walk.trial.failure == "" and not walk.trial.fell
     assert walked[8:8 + MAX_OUTSIDE_BOX] == ["R1"] * MAX_OUTSIDE_BOX  # kicked out: R1 brings it back
-    assert len(walked) == MAX_STRIDES_FACTOR * len(plan.primitives)  # walked on (the goal is out of reach)
+    assert len(walked) == MAX_STRIDES_FACTOR * 20  # walked on (the goal is out of reach)
 
 
 def _wall_env():
@@ -232,29 +239,44 @@ def test_recovery_takes_the_stride_that_keeps_farthest_when_none_is_free():
 
 
 def test_replan_falls_back_to_the_free_space_when_the_margins_leave_no_plan():
-    """A push can leave the robot where every stride the planner's margins allow is blocked: the
-    search then runs in the free space itself; a CoM inside both spaces' margins gives no plan."""
+    """A push can leave the robot where every stride the planner's margins allow is blocked (the
+    search's tree runs out of strides): the search then runs in the next space, down to the free
+    space itself. A search that uses up its iterations restarts with the next seed, within one
+    budget of restarts x max_iter iterations for the whole replan. A CoM inside every space's
+    margins gives no plan."""
     from types import SimpleNamespace
 
     from driftless.experiments.robustness import _replan
+    from driftless.planning.rrt import PlannerConfig
     env = _wall_env()
     wide = env.inflated_by(0.3, "test")
-    calls = []
+    calls, pc = [], PlannerConfig(seed=7, max_iter=100)
+    world = {}
 
     def rrt(start, awaf, z, cfg, root_primitive, root_run):
-        calls.append(start.robot_radius)
-        return SimpleNamespace(found=start.robot_radius < 0.5)
-    new, repaired = _replan((wide, env), (-5.0, 0.0), 0.0, None, np.zeros(2), [0], 1, 0, 1, None,
-                            lambda *a: None, rrt)
-    assert new.found and not repaired and calls == pytest.approx([0.6, 0.3])
-    calls.clear()
-    new, _ = _replan((wide, env), (-4.5, 0.0), 0.0, None, np.zeros(2), [0], 1, 0, 1, None, lambda *a: None, rrt)
-    assert calls == pytest.approx([0.3]) and new.found  # inside the wide margin: the free space only
-    new, _ = _replan((wide, env), (-4.3, 0.0), 0.0, None, np.zeros(2), [0], 1, 0, 1, None, lambda *a: None, rrt)
-    assert new is None  # inside the robot radius itself: nothing to plan from
-    new, repaired = _replan((wide, env), (-5.0, 0.0), 0.0, None, np.zeros(2), [0], 1, 0, 1, None,
-                            lambda *a: SimpleNamespace(found=True), rrt)
-    assert repaired and new.found
+        calls.append((round(start.robot_radius, 6), cfg.seed, cfg.max_iter))
+        found, used = world["search"](start, cfg)
+        return SimpleNamespace(found=found, iterations=used)
+
+    def replan(xy, repair=lambda *a: None, restarts=3):
+        calls.clear()
+        return _replan((wide, env), xy, 0.0, None, np.zeros(2), [0], 1, 0, 1, pc, repair, rrt, restarts)
+    world["search"] = lambda start, cfg: (start.robot_radius < 0.5, 5)  # the wide tree dies in 5 iterations
+    new, repaired = replan((-5.0, 0.0))
+    assert new.found and not repaired and calls == [(0.6, 7, 100), (0.3, 8, 100)]
+    world["search"] = lambda start, cfg: (cfg.seed == 9, cfg.max_iter)  # hard: found on the second restart
+    new, _ = replan((-5.0, 0.0))
+    assert new.found and calls == [(0.6, 7, 100), (0.6, 8, 100), (0.6, 9, 100)]
+    world["search"] = lambda start, cfg: (False, min(cfg.max_iter, 60 if start.robot_radius > 0.5 else 1000))
+    new, _ = replan((-5.0, 0.0), restarts=2)  # 60 in the wide space, then the free space gets the 140 left
+    assert not new.found and calls == [(0.6, 7, 100), (0.3, 8, 100), (0.3, 9, 40)]
+    world["search"] = lambda start, cfg: (start.robot_radius < 0.5, 5)
+    new, _ = replan((-4.5, 0.0), restarts=1)
+    assert calls == [(0.3, 7, 100)] and new.found  # inside the wide margin: the free space only
+    new, _ = replan((-4.3, 0.0))
+    assert new is None and calls == []  # inside the robot radius itself: nothing to plan from
+    new, repaired = replan((-5.0, 0.0), repair=lambda *a: SimpleNamespace(found=True))
+    assert repaired and new.found and calls == []
 
 
 def test_a_plant_whose_orbit_lies_just_outside_the_box_is_planned_from_the_box(setup):

@@ -174,6 +174,38 @@ def test_robot_continuation_stages_are_valid_robots():
     assert mid.torso_mass == pytest.approx(13.5) and mid.femur_length == pytest.approx(0.418)
 
 
+def test_a_failed_robot_stage_is_retried_at_half_the_step(monkeypatch):
+    """Continuation to a robot 10 % larger in one stage: a stand-in optimiser that finds nothing
+    when a stage changes the legs by more than 6 % fails the full step, succeeds at half of it and
+    goes on at that step; with no halvings allowed, or a step that stays too long, it fails, naming
+    the stage and the halvings."""
+    import driftless.gaits.optimize as opt
+    from driftless.errors import DriftlessError
+    from driftless.model.params import RobotParams
+    from driftless.model.robot import BipedModel
+    lib = load_library()
+    solved = [RobotParams().femur_length]
+
+    def stand_in(model, template, cfg, z0, beta0, progress, label, engine):
+        if model.params.femur_length / solved[-1] - 1 > 0.06:
+            raise DriftlessError("gait optimisation: infeasible")
+        solved.append(model.params.femur_length)
+        return lib.base, lib.betas, lib.fixed_points, []
+    monkeypatch.setattr(opt, "optimize_parameters", stand_in)
+    monkeypatch.setattr(opt, "build_library", lambda model, base, names, betas, z, steps, prov: prov)
+    big = BipedModel(RobotParams(femur_length=0.44))  # 0.4 m * 1.1
+    prov = opt.optimize_library(big, GaitOptConfig(robot_step=0.1), progress=False)
+    assert [s["fraction"] for s in prov["robot_stages"]] == pytest.approx([0.5, 1.0])
+    assert solved == pytest.approx([0.40, 0.42, 0.44]) and prov["robot_stages"][-1]["robot"] == big.params.to_dict()
+    solved[1:] = []
+    with pytest.raises(DriftlessError, match=r"robot stage 1 \(100 % of the way to this robot\): gait optimisation"):
+        opt.optimize_library(big, GaitOptConfig(robot_step=0.1, robot_step_halvings=0), progress=False)
+    solved[1:] = []
+    far = BipedModel(RobotParams(femur_length=0.6))  # 50 %: the halved step (25 %) still fails
+    with pytest.raises(DriftlessError, match="after 1 halvings of robot_step"):
+        opt.optimize_library(far, GaitOptConfig(robot_step=0.5, robot_step_halvings=1), progress=False)
+
+
 def test_a_library_goes_with_its_robot(tmp_path):
     """Another robot without a stored library gets the one line of the issue; a library used with
     another robot is refused; --library alone takes the library's own robot."""

@@ -196,13 +196,15 @@ def supervise(plan, env, fo, gaits, pushes, exec_config, awaf, spaces, planner_c
             (``FullOrderModel``, or anything with its ``model``, ``initial_state`` and ``stride``,
             such as ``experiments.mujoco_execute.MujocoWalker``).
         gaits: the library's gaits; pushes: {stride: Push} over the whole walk.
-        exec_config: the thresholds ``replan_position_m``, ``replan_heading_rad``, ``replan_z``.
+        exec_config: the thresholds ``replan_position_m``, ``replan_heading_rad``, ``replan_z``,
+            and ``replan_restarts``, how many searches' worth of iterations a replan may run.
         awaf: the AWAF action model.
         spaces: where replans and recoveries are checked, in order of preference: ``env`` with
             its obstacles inflated by less and less (the supervisor's margins, then the gaits'
             sway alone, then the robot radius alone, ``env`` itself); empty: no stride is checked
             and no replan searched.
-        planner_config: the PlannerConfig of the replans (with the certificate's dwell).
+        planner_config: the PlannerConfig of the replans (with the certificate's dwell; its
+            max_iter bounds each search).
     Returns:
         SupervisedWalk (its trial's final_error_m against the last plan's predicted final CoM).
     """
@@ -262,8 +264,8 @@ def supervise(plan, env, fo, gaits, pushes, exec_config, awaf, spaces, planner_c
         if not off or not plannable:
             continue  # on track, or z first has to come back into B_R (walking R1)
         t_re = time.perf_counter()  # (a z settled outside B_R is planned from B_R's nearest point)
-        new, was_repair = _replan(spaces, xy, pose[2], awaf, _into_box(awaf.box, o.z_next),
-                                  cur.primitives[i:], dwell, p, run, planner_config, repair_plan, rrt_plan)
+        new, was_repair = _replan(spaces, xy, pose[2], awaf, _into_box(awaf.box, o.z_next), cur.primitives[i:],
+                                  dwell, p, run, planner_config, repair_plan, rrt_plan, exec_config.replan_restarts)
         if new is None:  # the CoM is inside an obstacle's clearance: no plan from there
             stale = True  # the next stride is the one that keeps farthest from obstacles
             continue
@@ -294,17 +296,23 @@ def _box_distance(box, z) -> float:
     return float(np.max(np.abs(np.asarray(z, float) - _into_box(box, z))))
 
 
-def _replan(spaces, xy, heading, awaf, z, rest, dwell, prim, run, planner_config, repair_plan, rrt_plan):
+def _replan(spaces, xy, heading, awaf, z, rest, dwell, prim, run, planner_config, repair_plan, rrt_plan,
+            restarts: int = 1):
     """A plan from the measured CoM ``xy``, heading (rad) and z: the repaired rest of the plan, else
     an RRT search, in the first of ``spaces`` (obstacles inflated by the supervisor's margins) and,
-    when the CoM is already inside its margins or no plan is found there, in the next, down to the
-    free space itself (a push can leave the robot where every stride the margins allow is blocked).
+    when the CoM is already inside its margins or the search's tree runs out of strides there (a
+    push can leave the robot where every stride the margins allow is blocked), in the next, down to
+    the free space itself. A search that uses up its ``planner_config.max_iter`` iterations is
+    restarted with the next seed (an RRT's iteration count is heavy-tailed, and a fresh short
+    search ends the tail sooner than one long search does); all searches of a replan together run
+    at most ``restarts`` x max_iter iterations, which bounds its wall time.
 
     Returns:
-        (plan, repaired): the plan (``found`` False when no space gives one; None when the CoM is
-        not in any of them) and whether it is a repair.
+        (plan, repaired): the plan (``found`` False when no search finds one; None when the CoM is
+        not in any of the spaces) and whether it is a repair.
     """
-    new = None
+    from ..schema import SEED_MAX
+    new, budget, j = None, restarts * planner_config.max_iter, 0
     for space in spaces:
         try:
             start = dataclasses.replace(space, start=(float(xy[0]), float(xy[1])), heading_deg=math.degrees(heading))
@@ -313,9 +321,15 @@ def _replan(spaces, xy, heading, awaf, z, rest, dwell, prim, run, planner_config
         rep = repair_plan(start, awaf, z, rest, dwell, prim, run, planner_config)
         if rep is not None:
             return rep, True
-        new = rrt_plan(start, awaf, z, planner_config, root_primitive=prim, root_run=run)
-        if new.found:
-            break
+        while budget > 0:
+            cfg = dataclasses.replace(planner_config, seed=(planner_config.seed + j) % (SEED_MAX + 1),
+                                      max_iter=min(planner_config.max_iter, budget))
+            new, j = rrt_plan(start, awaf, z, cfg, root_primitive=prim, root_run=run), j + 1
+            if new.found:
+                return new, False
+            budget -= new.iterations
+            if new.iterations < cfg.max_iter:
+                break  # the tree ran out of strides: none is free here from this state
     return new, False
 
 

@@ -66,6 +66,8 @@ class GaitOptConfig(Section):
         (``for_robot``), so the defaults give today's targets for today's robot.
     robot_step: for another robot, the optimisation continues from the shipped library in stages
         of at most this relative change of any robot parameter, each warm-started from the last.
+    robot_step_halvings: a stage that finds no feasible library is retried from the last feasible
+        robot at half the step (kept for the stages after it), at most this many times in all.
     theorem1_refinements, refine_spread_factor: when M-bar of the optimum is not inside the
         certified domain (Theorem 1 fails), the optimisation continues from the optimum with
         max_fixed_point_spread multiplied by refine_spread_factor, up to theorem1_refinements
@@ -97,6 +99,7 @@ class GaitOptConfig(Section):
     init_jitter: float = bounded(0.0, 0.0, 1.0)
     scale_to_robot: bool = True  # lengths and rates above are for the built-in robot: scale them
     robot_step: float = bounded(0.1, 0.005, 1.0)  # largest relative parameter change per stage
+    robot_step_halvings: int = bounded(2, 0, 10)  # retries of a failed robot stage at half the step
     theorem1_refinements: int = bounded(3, 0, 20)  # re-optimisations with the fixed points closer
     refine_spread_factor: float = bounded(0.8, 0.05, 1.0, hi_open=True)  # spread limit factor per refinement
 
@@ -534,8 +537,9 @@ def optimize_library(model: BipedModel, cfg: GaitOptConfig, progress: bool = Tru
 
     The built-in robot starts from ``initial_guess``. Another robot starts from the shipped library
     and continues in robot parameters: stages from the built-in robot to ``model``'s, each
-    warm-started from the last and each feasible (the progress bar names the stage). The targets
-    are scaled to each stage's robot (``GaitOptConfig.for_robot``).
+    warm-started from the last and each feasible (the progress bar names the stage); a stage that
+    fails is retried at half the step, up to ``robot_step_halvings`` times. The targets are scaled
+    to each stage's robot (``GaitOptConfig.for_robot``).
 
     Args:
         model: the robot.
@@ -556,19 +560,29 @@ def optimize_library(model: BipedModel, cfg: GaitOptConfig, progress: bool = Tru
         template, z0, beta0 = lib.base, lib.fixed_points[0], _turning_beta(lib.betas, 0.1)
         n = robot_stages(ref, model.params, cfg.robot_step)
     history, stages = [], []
-    for k in range(1, n + 1):
-        m_k = model if k == n else BipedModel(interpolate_robot(ref, model.params, k / n))
+    done, step, halvings = 0.0, 1.0 / n, 0  # done: the fraction of the way to this robot solved
+    while done < 1.0:
+        t = 1.0 if done + step > 1.0 - 1e-9 else done + step
+        m_k = model if t == 1.0 else BipedModel(interpolate_robot(ref, model.params, t))
         tcfg = cfg.for_robot(m_k.params)
-        label = f"gait optimisation, robot stage {k}/{n}" if n > 1 else "gait optimisation"
+        label = (f"gait optimisation, robot stage {len(stages) + 1} ({100 * t:.0f} % of the way)"
+                 if model.params != ref else "gait optimisation")
         try:
             base, betas, zs, hist = optimize_parameters(m_k, template, tcfg, z0, beta0, progress, label=label,
                                                         engine=engine)
         except DriftlessError as exc:
-            where = f"robot stage {k}/{n} ({100 * k / n:.0f} % of the way to this robot): " if n > 1 else ""
+            if model.params != ref and halvings < cfg.robot_step_halvings:
+                step, halvings = step / 2, halvings + 1  # retry from the last feasible robot, closer
+                continue
+            where = ""
+            if model.params != ref:
+                where = (f"robot stage {len(stages) + 1} ({100 * t:.0f} % of the way to this robot"
+                         f"{f', after {halvings} halvings of robot_step' if halvings else ''}): ")
             raise DriftlessError(f"{where}{exc}") from None
         history += hist
-        stages.append({"stage": k, "of": n, "robot": m_k.params.to_dict()})
+        stages.append({"stage": len(stages) + 1, "of": n, "fraction": t, "robot": m_k.params.to_dict()})
         template, z0, beta0 = base, np.array(zs[0]), _turning_beta(betas, beta0)
+        done = t
     prov = {"optimiser": "SLSQP in a re-centred box", "config": dataclass_dict(cfg), "targets": tcfg.targets(),
             "robot_stages": stages, "history": history}
     return build_library(model, base, cfg.names, betas, zs[0], cfg.steps_per_step, prov)
