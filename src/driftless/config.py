@@ -68,10 +68,10 @@ class ExecConfig(Section):
     within one stride, before the next replan can act); its RRT searches draw the goal with
     probability replan_goal_bias (the first plan keeps ``[planner] goal_bias``, the paper's plain
     RRT by default), for at most replan_max_iter iterations each, restarted with the next seed,
-    replan_restarts x replan_max_iter iterations in all: a replan has a walk waiting on it. event_feedback turns on the
-    event-based stride law (``control.event_feedback``, LQR with R = feedback_r I, bumps clipped
-    to feedback_max_rad); off by default, so that executions run the library's primitives as the
-    paper does."""
+    replan_restarts x replan_max_iter iterations in all: a replan has a walk waiting on it.
+    event_feedback turns on the event-based stride law (``control.event_feedback``, LQR with
+    R = feedback_r I, bumps clipped to feedback_max_rad); off by default, so that executions run
+    the library's primitives as the paper does."""
 
     kp: float = bounded(100.0, 0.0, 1e4)
     kd: float = bounded(20.0, 0.0, 1e3)

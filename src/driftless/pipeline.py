@@ -435,8 +435,9 @@ class Pipeline:
         """
         pc, ex = self.cfg.planner, self.cfg.execute
         spaces = (self.planning_environment(self._replanning_env(env)), self.planning_environment(env), env)
-        return self.awaf, spaces, dataclasses.replace(pc, dwell=max(pc.dwell, self.dwell), goal_bias=ex.replan_goal_bias,
-                                                      max_iter=min(pc.max_iter, ex.replan_max_iter))
+        replan_config = dataclasses.replace(pc, dwell=max(pc.dwell, self.dwell), goal_bias=ex.replan_goal_bias,
+                                            max_iter=min(pc.max_iter, ex.replan_max_iter))
+        return self.awaf, spaces, replan_config
 
     def _replanning_env(self, env):
         """``env`` with its obstacles inflated by ``[execute] replan_position_m``, the deviation the

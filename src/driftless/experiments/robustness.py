@@ -286,7 +286,7 @@ def supervise(plan, env, fo, gaits, pushes, exec_config, awaf, spaces, planner_c
 
 
 def _into_box(box, z) -> np.ndarray:
-    """The point of B_R nearest to z (z itself inside), rad/s."""
+    """The point of B_R nearest to z, (2,) or (n, 2) (z itself inside), rad/s."""
     c, R = np.asarray(box.center, float), box.radius
     return np.clip(np.asarray(z, float), c - R, c + R)
 
@@ -297,7 +297,7 @@ def _box_distance(box, z) -> float:
 
 
 def _replan(spaces, xy, heading, awaf, z, rest, dwell, prim, run, planner_config, repair_plan, rrt_plan,
-            restarts: int = 1):
+            restarts: int):
     """A plan from the measured CoM ``xy``, heading (rad) and z: the repaired rest of the plan, else
     an RRT search, in the first of ``spaces`` (obstacles inflated by the supervisor's margins) and,
     when the CoM is already inside its margins or the search's tree runs out of strides there (a
@@ -355,23 +355,23 @@ def recovery_primitive(awaf, spaces, z, pose, candidates) -> int:
     from ..arc import advance
     if not spaces:
         return int(candidates[0])
-    seqs = [(int(p), int(q)) for p in candidates for q in candidates]
-    pose0 = np.repeat(np.asarray(pose, float)[None, :], len(seqs), axis=0)
-    zs = np.repeat(_into_box(awaf.box, z)[None, :], len(seqs), axis=0)
-    ok = np.ones(len(seqs), bool)
-    poses = [pose0]
+    cand = np.asarray(candidates, dtype=np.int64)
+    first, held = np.repeat(cand, len(cand)), np.tile(cand, len(cand))  # sequence i: first[i], then held[i]
+    poses = [np.repeat(np.asarray(pose, float)[None, :], len(first), axis=0)]
+    zs = np.repeat(_into_box(awaf.box, z)[None, :], len(first), axis=0)
+    ok = np.ones(len(first), bool)
     for h in range(RECOVERY_HORIZON):
-        nxt_pose, nxt_z = poses[-1].copy(), zs.copy()
-        for prim in set(s[min(h, 1)] for s in seqs):
-            rows = np.array([i for i, s in enumerate(seqs) if s[min(h, 1)] == prim])
-            arc = awaf.batch(prim, zs[rows])
+        walked, nxt_pose, nxt_z = first if h == 0 else held, poses[-1].copy(), zs.copy()
+        for prim in np.unique(walked):
+            rows = np.flatnonzero(walked == prim)
+            arc = awaf.batch(int(prim), zs[rows])
             good = np.asarray(arc.ok, bool)
             ok[rows] &= good
             nxt_pose[rows] = advance(poses[-1][rows], arc)
             nxt_z[rows] = np.where(good[:, None], arc.z_next, zs[rows])
         nxt_pose[~ok] = poses[-1][~ok]
         poses.append(nxt_pose)
-        zs = np.array([_into_box(awaf.box, zi) for zi in nxt_z])
+        zs = _into_box(awaf.box, nxt_z)
     if not ok.any():
         return int(candidates[0])
     seg = [(poses[h][:, :2], poses[h + 1][:, :2]) for h in range(RECOVERY_HORIZON)]
@@ -379,14 +379,14 @@ def recovery_primitive(awaf, spaces, z, pose, candidates) -> int:
         free = ok.copy()
         for a, b in seg:
             free &= space.segments_free(a, b)
-        for p in candidates:
-            if any(free[i] for i, s in enumerate(seqs) if s[0] == int(p)):
+        for p in cand:
+            if free[first == p].any():
                 return int(p)
     # nothing stays free (a push has left the robot heading into an obstacle): the stride whose
     # best continuation keeps farthest from obstacles and walls in the free space itself
     room = np.min([spaces[-1].segments_clearance(a, b) for a, b in seg], axis=0)
     room[~ok] = -np.inf
-    return int(seqs[int(np.argmax(room))][0])
+    return int(first[int(np.argmax(room))])
 
 
 def robustness_study(robot, gaits, exec_config, plan, env, trials: int, seed: int, mass_error: float = 0.0,
