@@ -1,0 +1,79 @@
+"""Results stay the same bits across refactors: the JSON of the commands users' scripts read,
+captured from the code before the walker/policy rework (issue 26) and compared key by key.
+
+Each case runs the CLI in a fresh process. Wall times are left out; every other number must be
+equal to the last bit. Arrays of an execution record (``execute --out``) are compared by the
+SHA-256 of their canonical JSON (floats in JSON round-trip exactly), so a change names the key.
+``DRIFTLESS_GOLDEN_CAPTURE=1`` rewrites ``tests/data/golden/golden.json`` from the code under
+test (do that only when a result is meant to change, and say why in the commit).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+GOLDEN = ROOT / "tests" / "data" / "golden" / "golden.json"
+FIG5 = str(ROOT / "environments" / "fig5.toml")
+VOLATILE = {"wall_s"}
+RECORD_ARRAYS = ("planned_xy", "executed_xy", "path_xy", "drift_m", "z")
+PLAN_ARRAYS = ("poses", "z", "primitives", "tree_xy")
+
+CASES = {
+    "drift": ["drift", "--sequences", "50", "--length", "100", "--seed", "0", "--json"],
+    "plan": ["plan", "--env", FIG5, "--out", "{tmp}/plan.json", "--json"],
+    "execute": ["execute", "{tmp}/plan.json", "--json", "--out", "{tmp}/exec_full.json"],
+    "execute_replan": ["execute", "{tmp}/plan.json", "--replan", "--json", "--out", "{tmp}/exec_replan.json"],
+    "push": ["push", "--primitive", "R1", "--impulse-ns", "2", "--json"],
+    "robustness": ["robustness", "--env", FIG5, "--trials", "4", "--seed", "0", "--mass-error", "0.05",
+                   "--push-ns", "1", "--policy", "replan", "--json"],
+    "execute_mujoco": ["execute", "{tmp}/plan.json", "--engine", "mujoco", "--json", "--out",
+                       "{tmp}/exec_mujoco.json"],
+}
+FILES = {"plan": ("plan.json", PLAN_ARRAYS), "execute": ("exec_full.json", RECORD_ARRAYS),
+         "execute_replan": ("exec_replan.json", RECORD_ARRAYS), "execute_mujoco": ("exec_mujoco.json", RECORD_ARRAYS)}
+
+
+def _digest(value) -> str:
+    return hashlib.sha256(json.dumps(value, sort_keys=True, separators=(",", ":")).encode()).hexdigest()[:16]
+
+
+def _run(name: str, tmp: Path) -> dict:
+    argv = [a.replace("{tmp}", str(tmp)) for a in CASES[name]]
+    r = subprocess.run([sys.executable, "-m", "driftless.cli", *argv, "--quiet"], capture_output=True, text=True,
+                       timeout=1800, cwd=ROOT)
+    assert r.returncode == 0, f"{name}: exit {r.returncode}: {r.stderr[-2000:]}"
+    out = {k: v for k, v in json.loads(r.stdout).items() if k not in VOLATILE}
+    if name in FILES:
+        fname, keys = FILES[name]
+        payload = json.loads((tmp / fname).read_text())["payload"]
+        out["file"] = {k: _digest(payload[k]) for k in keys} | {
+            k: v for k, v in payload.items() if k not in keys and isinstance(v, (bool, int, float, str))}
+    return out
+
+
+@pytest.fixture(scope="module")
+def results(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("golden")
+    got = {}
+    for name in CASES:  # in order: the executions read the plan
+        got[name] = _run(name, tmp)
+    if os.environ.get("DRIFTLESS_GOLDEN_CAPTURE"):
+        GOLDEN.parent.mkdir(parents=True, exist_ok=True)
+        GOLDEN.write_text(json.dumps(got, indent=1, sort_keys=True) + "\n")
+    return got
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_results_are_the_same_bits(results, name):
+    want = json.loads(GOLDEN.read_text())[name]
+    got = results[name]
+    diff = {k: (want.get(k), got.get(k)) for k in set(want) | set(got) if want.get(k) != got.get(k)}
+    assert not diff, f"{name}: changed keys (golden, now): {diff}"
