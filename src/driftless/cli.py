@@ -19,7 +19,8 @@ def _common(p: argparse.ArgumentParser):
     p.add_argument("--robot", help="robot parameters (TOML); default: the built-in robot "
                    "(docs/architecture.md §2)")
     p.add_argument("--config", help="run configuration (TOML) with any of the tables [gaits], [reduced], "
-                   "[certificate], [fit], [drift], [planner], [execute]")
+                   "[certificate], [fit], [drift], [planner], [execute], [feedback], [supervisor], [mujoco], "
+                   "[robustness], [push], [report]")
     p.add_argument("--library", help="gait library JSON (default: the shipped one, or optimised "
                    "for a non-default robot)")
     p.add_argument("--cache", help="artifact cache folder (default: $DRIFTLESS_CACHE or ~/.cache/driftless)")
@@ -100,35 +101,40 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--engine", default="model", help="model: our full-order dynamics (default); mujoco: the "
                    "controller on MuJoCo's free-floating plant with soft contact (docs/mujoco.md)")
     p.add_argument("--replan", action="store_true", help="a stride-level supervisor replans from the measured "
-                   "state when the CoM, heading or z leave the [execute] replan_* thresholds")
+                   "state when the CoM, heading or z leave the [supervisor] replan_* thresholds")
     p.add_argument("--figure", help="write Fig. 5 (plan vs executed CoM) to this PNG")
+    p.add_argument("--replay", help="write the 3D replay page of the walk that was run (.html), replans and "
+                   "pushes marked")
     p.add_argument("--out", help="write the execution record (JSON)")
     p.add_argument("--json", action="store_true")
     _common(p)
 
     p = sub.add_parser("push", help="push test: impulses on the pelvis at K phases of a step and in D "
-                       "directions, then walks of --strides strides (full-order model)")
-    p.add_argument("--primitive", required=True, help="the primitive's name, e.g. R1")
-    p.add_argument("--impulse-ns", type=float, required=True, help="the impulse (N s)")
-    p.add_argument("--phases", type=int, default=8)
-    p.add_argument("--directions", type=int, default=8)
-    p.add_argument("--strides", type=int, default=10, help="strides walked after the pushed one")
+                       "directions, then walks of --strides strides (on our model or in MuJoCo)")
+    p.add_argument("--primitive", help="the primitive's name, e.g. R1 (default [push] primitive)")
+    p.add_argument("--impulse-ns", type=float, help="the impulse (N s; default [push] impulse_ns)")
+    p.add_argument("--phases", type=int, help="K phases of the first step (default [push] phases, 8)")
+    p.add_argument("--directions", type=int, help="D directions (default [push] directions, 8)")
+    p.add_argument("--strides", type=int, help="strides walked after the pushed one (default [push] strides, 10)")
+    p.add_argument("--engine", default="model", help="model: our full-order dynamics (default); mujoco: MuJoCo's "
+                   "plant (the push a force on the pelvis over [mujoco] push_steps steps)")
     p.add_argument("--json", action="store_true")
     _engine_options(p)
     _common(p)
 
-    p = sub.add_parser("robustness", help="execute one plan on many perturbed, pushed plants (full-order model)")
+    p = sub.add_parser("robustness", help="execute one plan on many perturbed, pushed plants (full-order model); "
+                       "every option defaults to its [robustness] key")
     p.add_argument("--env", required=True)
-    p.add_argument("--trials", type=int, required=True)
-    p.add_argument("--seed", type=int, required=True, help="the study's seed (trial i draws from (seed, i))")
-    p.add_argument("--actions", choices=["nwa", "waf", "awaf"], default="awaf")
-    p.add_argument("--mass-error", type=float, default=0.0, help="each body's mass times U[1-F, 1+F]")
-    p.add_argument("--length-error", type=float, default=0.0, help="each link length times U[1-F, 1+F]")
-    p.add_argument("--push-ns", type=float, default=0.0, help="impulse of each push on the pelvis (N s)")
-    p.add_argument("--push-every", type=int, default=8, help="a push every K-th stride")
-    p.add_argument("--policy", choices=["open-loop", "replan"], default="open-loop",
-                   help="open-loop: the plan's primitives whatever happens; replan: a stride-level supervisor "
-                   "replans from the measured state ([execute] replan_* thresholds)")
+    p.add_argument("--trials", type=int, help="how many trials (default 20)")
+    p.add_argument("--seed", type=int, help="the study's seed (trial i draws from (seed, i); default 0)")
+    p.add_argument("--actions", choices=["nwa", "waf", "awaf"], help="the plan's actions (default awaf)")
+    p.add_argument("--mass-error", type=float, help="each body's mass times U[1-F, 1+F] (default 0)")
+    p.add_argument("--length-error", type=float, help="each link length times U[1-F, 1+F] (default 0)")
+    p.add_argument("--push-ns", type=float, help="impulse of each push on the pelvis (N s; default 0)")
+    p.add_argument("--push-every", type=int, help="a push every K-th stride (default 8)")
+    p.add_argument("--policy", choices=["open-loop", "replan"],
+                   help="open-loop (default): the plan's primitives whatever happens; replan: a stride-level "
+                   "supervisor replans from the measured state ([supervisor] replan_* thresholds)")
     p.add_argument("--json", action="store_true")
     _engine_options(p)
     _common(p)
@@ -153,7 +159,7 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
-        from . import commands
+        from . import commands  # the whole library: loaded after parsing, so --help and usage errors are quick
         return getattr(commands, f"cmd_{args.command}")(args)
     except DriftlessError as exc:
         print(f"driftless {args.command}: error: {exc}", file=sys.stderr)

@@ -9,17 +9,35 @@ import json
 import sys
 from pathlib import Path
 
-from .errors import DriftlessError
+from .artifacts import atomic_write_text, check_output_path, save_artifact
+from .cache import stage_key
+from .config import RunConfig
+from .errors import ConfigError, DriftlessError
+from .experiments.push import push_study
+from .experiments.robustness import robustness_study
+from .gaits import load_library
+from .model.mjcf import floating_mjcf, pinned_mjcf
+from .model.params import load_robot
+from .model.urdf import urdf_string
+from .pipeline import Pipeline
+from .planning import load_environment, load_plan, save_plan
+from .sweep import Engine
+from .viz.animate import animate
+from .viz.fig4 import plot_drift
+from .viz.fig5 import plot_plan
+from .viz.figure import FIGURE_SUFFIXES
+from .viz.replay import write_replay
+from .viz.walk import check_max_strides
+from .walk import ENGINES
 
 
 def with_engine(cmd):
-    """Run ``cmd(args)`` with the sweep engine of --workers / --scheduler open as ``args.engine``
+    """Run ``cmd(args)`` with the sweep engine of --workers / --scheduler open as ``args.sweep``
     (closed, and a local cluster stopped, when the command ends)."""
     @functools.wraps(cmd)
     def run(args) -> int:
-        from .sweep import Engine
         with Engine.open(args.workers, args.scheduler) as engine:
-            args.engine = engine
+            args.sweep = engine
             return cmd(args)
     return run
 
@@ -28,15 +46,12 @@ def _pipe(args, **changes):
     """The pipeline of the common options (--config, --robot, --library, --cache, --quiet, and the
     sweep engine of ``with_engine``), with command-line overrides of config sections
     (``RunConfig.replace``; None leaves a value as it is)."""
-    from .config import RunConfig
-    from .pipeline import Pipeline
     robot = args.robot
     cfg = RunConfig.load(args.config, robot)
     if args.library and robot is None:  # the library's own robot
-        from .gaits import load_library
         cfg = dataclasses.replace(cfg, robot=load_library(args.library).robot)
     return Pipeline(cfg.replace(**changes), args.library, args.cache, not args.quiet, robot_file=robot,
-                    engine=getattr(args, "engine", None))
+                    engine=getattr(args, "sweep", None))
 
 
 def _emit(obj, as_json: bool, text: str):
@@ -44,9 +59,6 @@ def _emit(obj, as_json: bool, text: str):
 
 
 def cmd_urdf(args) -> int:
-    from .artifacts import atomic_write_text, check_output_path
-    from .model.params import load_robot
-    from .model.urdf import urdf_string
     params = load_robot(args.robot)
     out = check_output_path(args.out, (".urdf", ".xml"))
     atomic_write_text(out, urdf_string(params, 1 if args.side == "left" else -1))
@@ -55,9 +67,6 @@ def cmd_urdf(args) -> int:
 
 
 def cmd_mjcf(args) -> int:
-    from .artifacts import atomic_write_text, check_output_path
-    from .model.mjcf import floating_mjcf, pinned_mjcf
-    from .model.params import load_robot
     params = load_robot(args.robot)
     out = check_output_path(args.out, (".xml", ".mjcf"))
     atomic_write_text(out, (pinned_mjcf if args.pinned else floating_mjcf)(params))
@@ -87,16 +96,13 @@ def _gait_table(lib) -> str:
 
 @with_engine
 def cmd_gaits(args) -> int:
-    from .gaits import load_library
     if args.action == "show":
         lib = load_library(args.file)
         _emit([r.to_dict() for r in lib.reports], args.json, _gait_table(lib))
         return 0
     if not args.out:
         raise DriftlessError("gaits: give --out FILE to optimise a library, or 'gaits show [FILE]'")
-    from .artifacts import check_output_path
     check_output_path(args.out, (".json",))
-    from .pipeline import Pipeline
     pipe = _pipe(args, gaits={"seed": args.seed})
     lib = pipe.optimize_library()
     cert = Pipeline(pipe.cfg, lib, pipe.cache, pipe.progress, pipe.notice, engine=pipe.engine).certificate
@@ -117,8 +123,6 @@ def cmd_gaits(args) -> int:
 
 def _stage(args, stage: str):
     """The pipeline and one cached stage's result ("certificate" or "awaf"), written to --out too."""
-    from .artifacts import check_output_path, save_artifact
-    from .pipeline import stage_key
     if args.out:
         check_output_path(args.out, (".json",))
     pipe = _pipe(args)
@@ -160,8 +164,6 @@ def cmd_fit(args) -> int:
 @with_engine
 def cmd_drift(args) -> int:
     if args.figure:
-        from .artifacts import check_output_path
-        from .viz.figure import FIGURE_SUFFIXES
         check_output_path(args.figure, FIGURE_SUFFIXES)
     pipe = _pipe(args, drift={"sequences": args.sequences, "length": args.length, "seed": args.seed})
     _warn_theorem1(pipe)
@@ -170,7 +172,6 @@ def cmd_drift(args) -> int:
     out = {"nwa": d["nwa"], "awaf": d["awaf"], "sequences": d["sequences"], "length": d["length"],
            "seed": d["seed"], "dwell": d["dwell"], "wall_s": pipe.timings.get("drift")}
     if args.figure:
-        from .viz.fig4 import plot_drift
         plot_drift(res, 0, args.figure)
     text = "\n".join([f"{'method':>6} {'mean [m]':>10} {'std [m]':>10} {'min [m]':>10} {'max [m]':>10}"] +
                      [f"{m.upper():>6} " + " ".join(f"{d[m][k]:10.4f}" for k in ("mean_m", "std_m", "min_m", "max_m"))
@@ -181,8 +182,6 @@ def cmd_drift(args) -> int:
 
 
 def cmd_plan(args) -> int:
-    from .artifacts import check_output_path
-    from .planning import load_environment, save_plan
     check_output_path(args.out, (".json",))
     env = load_environment(args.env)
     pipe = _pipe(args, planner={"seed": args.seed, "max_iter": args.max_iter, "goal_bias": args.goal_bias})
@@ -203,43 +202,39 @@ def cmd_plan(args) -> int:
 
 
 def _load_plan(args, pipe):
-    from .planning import load_plan
     lib = pipe.library
     return load_plan(args.plan, lib.config(), len(lib.names))
 
 
 def cmd_execute(args) -> int:
-    from .artifacts import check_output_path
-    from .errors import ConfigError
-    from .experiments.mujoco_execute import ENGINES
-    from .viz.figure import FIGURE_SUFFIXES
     if args.engine not in ENGINES:
         raise ConfigError(f"execute: --engine must be one of {', '.join(ENGINES)}, got {args.engine!r}",
                           "--engine", args.engine)
-    if args.reduced and (args.engine == "mujoco" or args.replan):
-        raise ConfigError("execute: --reduced runs the reduced map only; it cannot be combined with "
-                          + ("--engine mujoco" if args.engine == "mujoco" else "--replan"), "--reduced", True)
+    if args.reduced and (args.engine == "mujoco" or args.replan or args.replay):
+        other = "--engine mujoco" if args.engine == "mujoco" else "--replan" if args.replan else "--replay"
+        raise ConfigError(f"execute: --reduced runs the reduced map only; it cannot be combined with {other}",
+                          "--reduced", True)
     if args.out:
         check_output_path(args.out, (".json",))
     if args.figure:
         check_output_path(args.figure, FIGURE_SUFFIXES)
+    if args.replay:
+        check_output_path(args.replay, (".html",))
     pipe = _pipe(args)
     plan, env = _load_plan(args, pipe)
     if not plan.found:
         raise DriftlessError(f"{args.plan}: the plan did not reach the goal; nothing to execute")
-    walk = None
-    if args.replan:
-        ex, walk = pipe.execute_supervised(plan, env, args.engine)
-    else:
-        ex = pipe.execute(plan, env, "mujoco" if args.engine == "mujoco" else "reduced" if args.reduced else "full")
+    mode = "mujoco" if args.engine == "mujoco" else "reduced" if args.reduced else "full"
+    ex = pipe.execute(plan, env, mode, replan=args.replan)
     if args.out:
-        from .artifacts import save_artifact
         save_artifact(args.out, "execution", ex.to_dict(), {"plan": Path(args.plan).name})
     if args.figure:
-        from .viz.fig5 import plot_plan
-        plot_plan(env, plan, ex.path_xy, replans=walk.replans if walk else None).save(args.figure)
+        plot_plan(env, plan, ex.path_xy, replans=list(ex.replans) if args.replan else None).save(args.figure)
+    if args.replay and ex.strides:
+        page = write_replay(ex, plan, env, pipe.library.names, args.replay)
+        print(f"wrote {page.path} ({page.strides} strides, {page.bytes / 1e6:.1f} MB)", file=sys.stderr)
     s = ex.summary() | ({"engine": "mujoco"} if args.engine == "mujoco" else {}) | (
-        {"replans": walk.trial.replans} if walk else {})
+        {"replans": ex.replan_count} if args.replan else {})
     _emit(s, args.json, f"{ex.mode} dynamics: {s['strides']} strides, final drift {s['final_drift_m'] * 1e3:.3f} mm, "
           f"max drift {s['max_drift_m'] * 1e3:.3f} mm, collision {s['collision']}, reached goal "
           f"{s['reached_goal']}, fell {s['fell']}" + (f" ({ex.failure})" if ex.failure else ""))
@@ -251,21 +246,21 @@ def cmd_execute(args) -> int:
 
 
 def cmd_animate(args) -> int:
-    from .artifacts import check_output_path
-    from .viz.animate import animate
     out = check_output_path(args.out, (".gif", ".mp4", ".html"))
+    check_max_strides(args.max_strides)
     pipe = _pipe(args)
     plan, env = _load_plan(args, pipe)
     lib = pipe.library
+    walked = plan if args.max_strides is None else dataclasses.replace(
+        plan, primitives=plan.primitives[:args.max_strides], poses=plan.poses[:args.max_strides + 1],
+        z=plan.z[:args.max_strides + 1])
+    ex = pipe.execute(walked, env, "full")
     if out.suffix.lower() == ".html":
-        from .viz.replay import write_replay
-        page = write_replay(pipe.model, lib.gaits, lib.names, pipe.cfg.execute, plan, env, out, args.max_strides,
-                            pipe.event_feedback)
+        page = write_replay(ex, plan, env, lib.names, out)
         print(f"wrote {page.path} ({page.strides} strides, {page.duration_s:.1f} s of walking, "
               f"{page.bytes / 1e6:.1f} MB)")
         return 0
-    a = animate(pipe.model, lib.gaits, lib.names, pipe.cfg.execute, plan, env, args.out, args.fps,
-                args.max_frames, args.max_strides, pipe.event_feedback)
+    a = animate(ex, plan, env, lib.names, args.out, args.fps, args.max_frames)
     wrote = " and ".join(str(x) for x in (a.gif, a.mp4) if x is not None)
     print(f"wrote {wrote} ({a.frames} frames, {a.strides} strides)")
     return 0
@@ -273,52 +268,54 @@ def cmd_animate(args) -> int:
 
 @with_engine
 def cmd_push(args) -> int:
-    from .errors import ConfigError
-    from .experiments.push import push_study
-    pipe = _pipe(args)
-    lib = pipe.library
-    if args.primitive not in lib.names:
-        raise ConfigError(f"--primitive: expected one of {list(lib.names)}, got {args.primitive!r}", "primitive",
-                          args.primitive)
-    p = list(lib.names).index(args.primitive)
-    res = push_study(pipe.cfg.robot, lib.gaits[p], pipe.cfg.execute, pipe.fixed_points[p], args.primitive,
-                     args.impulse_ns, args.phases, args.directions, args.strides, pipe.engine, pipe.progress,
-                     feedback=pipe.event_feedback)
+    if args.engine not in ENGINES:
+        raise ConfigError(f"push: --engine must be one of {', '.join(ENGINES)}, got {args.engine!r}", "--engine",
+                          args.engine)
+    pipe = _pipe(args, push={"primitive": args.primitive, "impulse_ns": args.impulse_ns, "phases": args.phases,
+                             "directions": args.directions, "strides": args.strides})
+    lib, c = pipe.library, pipe.cfg.push
+    if c.primitive not in lib.names:
+        raise ConfigError(f"--primitive: expected one of {list(lib.names)}, got {c.primitive!r}", "primitive",
+                          c.primitive)
+    p = list(lib.names).index(c.primitive)
+    res = push_study(pipe.walker_spec(args.engine, samples=0), lib.gaits[p], pipe.fixed_points[p], c, pipe.engine,
+                     pipe.progress)
     s = res.summary()
     falls = [{"direction_deg": t.direction_deg, "phase": t.phase, "failure": t.failure} for t in res.trials if t.fell]
     worst = "none walked on" if s["worst_dz"] is None else f"worst |dz| after the pushed stride {s['worst_dz']:.3g} rad/s"
-    rec = "" if s["recovered_strides"] is None else (f"; back within 1e-3 of z* after {s['recovered_strides']:.1f} "
-                                                     f"strides on average ({s['not_recovered']} not within the walk)")
-    lines = [f"{args.primitive}, {args.impulse_ns:g} N s, {s['trials']} trials ({args.directions} directions x "
-             f"{args.phases} phases): {s['falls']} falls; {worst}{rec}"]
+    rec = "" if s["recovered_strides"] is None else (f"; back within {c.recovered_tol:g} of z* after "
+                                                     f"{s['recovered_strides']:.1f} strides on average "
+                                                     f"({s['not_recovered']} not within the walk)")
+    lines = [f"{c.primitive}, {c.impulse_ns:g} N s, {s['trials']} trials ({c.directions} directions x "
+             f"{c.phases} phases): {s['falls']} falls; {worst}{rec}"]
     lines += [f"  fell: {f['direction_deg']:.0f} deg, phase {f['phase']:.3f}: {f['failure']}" for f in falls]
-    _emit(s | {"falls_at": falls}, args.json, "\n".join(lines))
+    _emit(s | {"falls_at": falls} | ({"engine": "mujoco"} if args.engine == "mujoco" else {}), args.json,
+          "\n".join(lines))
     return 0
 
 
 @with_engine
 def cmd_robustness(args) -> int:
-    from .experiments.robustness import robustness_study
-    from .planning import load_environment
     env = load_environment(args.env)
-    pipe = _pipe(args)
+    pipe = _pipe(args, robustness={"trials": args.trials, "seed": args.seed, "mass_error": args.mass_error,
+                                   "length_error": args.length_error, "push_ns": args.push_ns,
+                                   "push_every": args.push_every, "policy": args.policy, "actions": args.actions})
     _warn_theorem1(pipe)
-    plan, replan = pipe.robustness_run(env, args.policy, args.actions)
-    res = robustness_study(pipe.cfg.robot, pipe.library.gaits, pipe.cfg.execute, plan, env, args.trials, args.seed,
-                           args.mass_error, args.length_error, args.push_ns, args.push_every, args.policy,
-                           pipe.engine, pipe.progress, replan, pipe.event_feedback)
-    s = res.summary() | {"actions": args.actions}
+    study = pipe.cfg.robustness
+    plan, supervision = pipe.robustness_run(env, study.policy, study.actions)
+    res = robustness_study(pipe.walker_spec(), pipe.library.gaits, plan, env, study, supervision, pipe.engine,
+                           pipe.progress)
+    s = res.summary() | {"actions": study.actions}
     e = s["final_error_m"]
     err = "all fell" if e["mean"] is None else f"final error mean {e['mean'] * 1e3:.3g} mm, max {e['max'] * 1e3:.3g} mm"
-    _emit(s, args.json, f"{s['trials']} trials of a {s['strides']}-stride {args.actions} plan ({args.policy}): reached "
-          f"{s['reached']} ({100 * s['reach_rate']:.0f} %), collisions {s['collisions']}, falls {s['falls']}; {err}; "
-          f"{s['wall_s']:.1f} s")
+    _emit(s, args.json, f"{s['trials']} trials of a {s['strides']}-stride {study.actions} plan ({study.policy}): "
+          f"reached {s['reached']} ({100 * s['reach_rate']:.0f} %), collisions {s['collisions']}, falls "
+          f"{s['falls']}; {err}; {s['wall_s']:.1f} s")
     return 0
 
 
 @with_engine
 def cmd_reproduce(args) -> int:
-    from .planning import load_environment
     env = load_environment(args.env or _default_env())  # a bad file fails now, not after the stages
     if Path(args.out).exists() and not Path(args.out).is_dir():
         raise DriftlessError(f"{args.out}: exists and is not a folder")

@@ -1,11 +1,18 @@
 """The run configuration: one typed dataclass of typed sections, loaded from one TOML file.
 
 ``RunConfig.load(path, robot)`` reads the tables ``[gaits]``, ``[reduced]``, ``[certificate]``,
-``[fit]``, ``[drift]``, ``[planner]``, ``[execute]``, ``[report]`` (each optional) and the robot parameters, and
-checks every value once (``driftless.schema``). Each stage owns its section's defaults
+``[fit]``, ``[drift]``, ``[planner]``, ``[execute]``, ``[feedback]``, ``[supervisor]``,
+``[mujoco]``, ``[robustness]``, ``[push]``, ``[report]`` (each optional) and the robot parameters,
+and checks every value once (``driftless.schema``). Each stage owns its section's defaults
 (``GaitOptConfig`` in ``gaits``, ``CertificateConfig`` in ``stability``, ``FitConfig`` in ``arcs``,
-``PlannerConfig`` in ``planning``); the sections of no single stage live here. Command-line
-options override a section with ``RunConfig.replace`` (``commands.py``), never by a second route.
+``PlannerConfig`` in ``planning``, ``FeedbackConfig`` in ``control.event_feedback``, ``ExecConfig``
+and ``MujocoConfig`` in ``walk``, ``SupervisorConfig`` in ``policy``, ``RobustnessConfig`` and
+``PushConfig`` in ``experiments``); the sections of no single stage live here. Command-line options
+override a section with ``RunConfig.replace`` (``commands.py``), never by a second route.
+
+The supervisor's ``replan_*`` settings and the event law's settings were once keys of
+``[execute]``; a file that still has them there is read with a one-line notice, as if they were
+in ``[supervisor]`` and ``[feedback]``.
 """
 
 from __future__ import annotations
@@ -14,15 +21,24 @@ import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import sys
+
 from .arcs.fit import FitConfig
+from .control.event_feedback import FeedbackConfig
+from .control.zero_dynamics import METHODS
 from .errors import ConfigError
+from .experiments.push import PushConfig
+from .experiments.robustness import RobustnessConfig
 from .gaits.optimize import GaitOptConfig
 from .model.params import RobotParams, load_robot
 from .planning.rrt import PlannerConfig
+from .policy.settings import SupervisorConfig
 from .schema import SEED_MAX, Section, bounded, read_toml
 from .stability.config import CertificateConfig
+from .walk.settings import ExecConfig, MujocoConfig
 
-__all__ = ["RunConfig", "ReducedConfig", "DriftConfig", "ExecConfig", "ReportConfig", "RobotParams", "load_robot"]
+__all__ = ["RunConfig", "ReducedConfig", "DriftConfig", "ExecConfig", "FeedbackConfig", "SupervisorConfig",
+           "MujocoConfig", "RobustnessConfig", "PushConfig", "ReportConfig", "RobotParams", "load_robot"]
 
 
 @dataclass(frozen=True)
@@ -40,7 +56,6 @@ class ReducedConfig(Section):
         Args:
             prefix: prepended to field names in messages.
         """
-        from .control.zero_dynamics import METHODS
         if self.method not in METHODS:
             raise ConfigError(f"{prefix}method: expected one of {tuple(METHODS)}, got {self.method!r}",
                               prefix + "method", self.method)
@@ -53,43 +68,6 @@ class DriftConfig(Section):
     sequences: int = bounded(50, 1, 1_000_000)
     length: int = bounded(100, 1, 1_000_000)
     seed: int = bounded(0, 0, SEED_MAX)
-
-
-@dataclass(frozen=True)
-class ExecConfig(Section):
-    """Full-order execution: PD gains on the outputs (kp in 1/s^2, kd in 1/s), integrator
-    tolerances (DOP853; the defaults give a stride within 6e-11 in z of an rtol 1e-12 run), the
-    friction coefficient mu_s, the CoM samples per phase for paths, and the least progress in
-    theta (fraction of the step) at which a swing-toe touchdown is an impact (a shorter step), not
-    a fall. The replanning supervisor (``experiments.robustness``) replans after a stride whose
-    measured CoM, heading or z is farther than replan_position_m, replan_heading_rad or replan_z
-    from the plan's prediction; its plans keep replan_position_m + replan_clearance_m farther from
-    obstacles than the nominal plan (the deviation it tolerates, plus what a disturbance adds
-    within one stride, before the next replan can act); its RRT searches draw the goal with
-    probability replan_goal_bias (the first plan keeps ``[planner] goal_bias``, the paper's plain
-    RRT by default), for at most replan_max_iter iterations each, restarted with the next seed,
-    replan_restarts x replan_max_iter iterations in all: a replan has a walk waiting on it.
-    event_feedback turns on the event-based stride law (``control.event_feedback``, LQR with
-    R = feedback_r I, bumps clipped to feedback_max_rad); off by default, so that executions run
-    the library's primitives as the paper does."""
-
-    kp: float = bounded(100.0, 0.0, 1e4)
-    kd: float = bounded(20.0, 0.0, 1e3)
-    rtol: float = bounded(5e-10, 1e-13, 1e-3)
-    atol: float = bounded(5e-11, 1e-14, 1e-3)
-    friction: float = bounded(0.7, 0.0, 2.0, lo_open=True)
-    samples_per_phase: int = bounded(8, 1, 1000)
-    min_touchdown_progress: float = bounded(0.5, 0.0, 1.0)  # a touchdown before this fraction of the step is a fall
-    replan_position_m: float = bounded(0.05, 0.0, 100.0, lo_open=True)  # supervisor: CoM off its prediction
-    replan_heading_rad: float = bounded(0.05, 0.0, 10.0, lo_open=True)  # supervisor: heading off its prediction
-    replan_z: float = bounded(0.02, 0.0, 10.0, lo_open=True)  # supervisor: |z - predicted z| (rad/s)
-    replan_clearance_m: float = bounded(0.0, 0.0, 100.0)  # supervisor's plans: extra room beyond replan_position_m
-    replan_goal_bias: float = bounded(0.1, 0.0, 1.0, hi_open=True)  # the supervisor's RRT searches' goal bias
-    replan_max_iter: int = bounded(250, 1, 10_000_000)  # iterations of one replan search (at most [planner] max_iter)
-    replan_restarts: int = bounded(3, 1, 1000)  # a replan's searches run at most this many x replan_max_iter iterations
-    event_feedback: bool = False  # event-based stride law (control.event_feedback), off: the paper's primitives
-    feedback_r: float = bounded(0.1, 0.0, 1e6, lo_open=True)  # LQR: R = feedback_r I against Q = I
-    feedback_max_rad: float = bounded(0.1, 0.0, 1.0, lo_open=True)  # clip of each bump (rad)
 
 
 @dataclass(frozen=True)
@@ -144,7 +122,32 @@ class ReportConfig(Section):
 def _sections() -> dict[str, type]:
     return {"gaits": GaitOptConfig, "reduced": ReducedConfig, "certificate": CertificateConfig,
             "fit": FitConfig, "drift": DriftConfig, "planner": PlannerConfig, "execute": ExecConfig,
-            "report": ReportConfig}
+            "feedback": FeedbackConfig, "supervisor": SupervisorConfig, "mujoco": MujocoConfig,
+            "robustness": RobustnessConfig, "push": PushConfig, "report": ReportConfig}
+
+
+def _moved_keys(data: dict, path, notice) -> dict:
+    """``[execute]`` keys that moved to ``[supervisor]`` or ``[feedback]``, moved there (a notice
+    each); a key given in both places is an error."""
+    execute = data.get("execute")
+    if not isinstance(execute, dict):
+        return data
+    data = {k: (dict(v) if isinstance(v, dict) else v) for k, v in data.items()}
+    for section, kind in (("supervisor", SupervisorConfig), ("feedback", FeedbackConfig)):
+        for key in [k for k in execute if k in {f.name for f in dataclasses.fields(kind)}]:
+            target = data.setdefault(section, {})
+            if not isinstance(target, dict):
+                continue
+            if key in target:
+                raise ConfigError(f"{path}: {key} is given in [execute] and in [{section}]; keep [{section}] {key}",
+                                  f"{section}.{key}")
+            target[key] = data["execute"].pop(key)
+            notice(f"driftless: {path}: [execute] {key} is now [{section}] {key}; read as such")
+    return data
+
+
+def _stderr(line: str):
+    print(line, file=sys.stderr)
 
 
 @dataclass(frozen=True)
@@ -159,22 +162,28 @@ class RunConfig:
     drift: DriftConfig = field(default_factory=DriftConfig)
     planner: PlannerConfig = field(default_factory=PlannerConfig)
     execute: ExecConfig = field(default_factory=ExecConfig)
+    feedback: FeedbackConfig = field(default_factory=FeedbackConfig)
+    supervisor: SupervisorConfig = field(default_factory=SupervisorConfig)
+    mujoco: MujocoConfig = field(default_factory=MujocoConfig)
+    robustness: RobustnessConfig = field(default_factory=RobustnessConfig)
+    push: PushConfig = field(default_factory=PushConfig)
     report: ReportConfig = field(default_factory=ReportConfig)
 
     @classmethod
-    def load(cls, path: str | Path | None = None, robot: str | Path | None = None) -> "RunConfig":
+    def load(cls, path: str | Path | None = None, robot: str | Path | None = None, notice=_stderr) -> "RunConfig":
         """The configuration of a TOML file (and robot parameters), every value checked.
 
         Args:
             path: a TOML file with any of the section tables, or None for the defaults.
             robot: a robot parameter TOML file, or None for the defaults.
+            notice: where the one-line notices of moved keys go (default: stderr).
         Returns:
             RunConfig.
         Raises:
             ConfigError: an unknown section, a table that is not a table, or a bad value, naming
                 the file, the section, the field and the value.
         """
-        data = read_toml(path) if path else {}
+        data = _moved_keys(read_toml(path), path, notice) if path else {}
         kinds = _sections()
         unknown = set(data) - set(kinds)
         if unknown:

@@ -25,10 +25,22 @@ from scipy.linalg import solve_discrete_are
 
 from ..errors import ConfigError
 from ..model.robot import BipedModel
+from ..schema import Section, bounded
 from .gait import GaitParams
 from .stride_map import StrideMap
 
 FD_STEP = 1e-5  # rad, central-difference step of B
+
+
+@dataclass(frozen=True)
+class FeedbackConfig(Section):
+    """``[feedback]``: ``event_feedback`` turns the event-based stride law on (off by default, so
+    that walks run the library's primitives as the paper does); LQR with R = ``feedback_r`` I
+    against Q = I; each bump clipped to ``feedback_max_rad`` (rad)."""
+
+    event_feedback: bool = False
+    feedback_r: float = bounded(0.1, 0.0, 1e6, lo_open=True)
+    feedback_max_rad: float = bounded(0.1, 0.0, 1.0, lo_open=True)
 
 
 def bump_directions(degree: int) -> np.ndarray:

@@ -188,12 +188,12 @@ def _mujoco_section(rep: Report, r: Reproduction, out: Path):
     rows.append(["AWAF plan open loop: strides, fell, final drift",
                  f"{ol.strides}, {ol.fell}, {format_length(ol.final_drift_m)}",
                  f"{ex_model.strides}, {ex_model.fell}, {format_length(ex_model.final_drift_m)} (the paper's fig5: 3.40 mm)"])
-    ex, walk = m.replanned
+    ex = m.replanned
     rows.append(["AWAF plan replanned: strides, replans, reached goal, collision, fell",
-                 f"{ex.strides}, {walk.trial.replans}, {ex.reached_goal}, {ex.collision}, {ex.fell}", "-"])
+                 f"{ex.strides}, {ex.replan_count}, {ex.reached_goal}, {ex.collision}, {ex.fell}", "-"])
     rep.table(["quantity", "MuJoCo", "our model"], rows)
-    plot_plan(r.env, r.runs["awaf"][0], ex.path_xy, replans=walk.replans).save(out / "fig5_mujoco.png")
-    rep.img("fig5_mujoco.png", f"Fig. 5 in MuJoCo: the AWAF plan (red circles), the supervisor's {len(walk.replans)} "
+    plot_plan(r.env, r.runs["awaf"][0], ex.path_xy, replans=list(ex.replans)).save(out / "fig5_mujoco.png")
+    rep.img("fig5_mujoco.png", f"Fig. 5 in MuJoCo: the AWAF plan (red circles), the supervisor's {len(ex.replans)} "
             "replans (orange) and MuJoCo's executed CoM (blue)")
 
 
@@ -312,7 +312,7 @@ def write_report(r: Reproduction, out_dir: str | Path) -> Path:
               f"U[1-F, 1+F], inertias consistently; the controller keeps the model's u*), {s['trials']} trials a "
               f"point, seed {s['seed']}. Open loop runs the plan's primitives; replanning runs a stride-level "
               "supervisor that plans again from the measured state when the CoM, heading or z leave the "
-              "[execute] replan_* thresholds.")
+              "[supervisor] replan_* thresholds.")
         rows = []
         for policy in c.reach_push:
             rows += [[policy, f"push {f:g} N s every {s['push_every']}", f"{100 * rate:.0f} %", n]
@@ -324,15 +324,14 @@ def write_report(r: Reproduction, out_dir: str | Path) -> Path:
         rep.img("robustness.png", "Reach rate against the push impulse (left) and the model error (right), "
                 "open loop against replanning")
         if c.drawn is not None:
-            walk, pushes, pl = c.drawn
-            t = walk.trial
-            outcome = "reached the goal" if t.reached else (f"fell ({t.failure})" if t.fell else f"stopped ({t.failure})")
-            plot_plan(env, pl, walk.path, replans=walk.replans).save(out / "fig5_pushed.png")
+            walk, pl = c.drawn
+            outcome = ("reached the goal" if walk.reached_goal else
+                       (f"fell ({walk.failure})" if walk.fell else f"stopped ({walk.failure})"))
+            plot_plan(env, pl, walk.path_xy, replans=list(walk.replans)).save(out / "fig5_pushed.png")
             rep.img("fig5_pushed.png", f"One replanned walk on a perturbed plant (mass +-{100 * s['push_mass_error']:.0f} %, "
                     f"length +-{100 * s['push_length_error']:.0f} %) pushed with {s['drawn_push_ns']:g} N s every "
-                    f"{s['push_every']} strides ({sum(k < len(walk.drift_m) for k in pushes)} pushes in the walk; trial 0 of "
-                    f"seed {s['seed']}): "
-                    f"{len(walk.drift_m)} strides, {t.replans} replans (orange), {outcome}")
+                    f"{s['push_every']} strides ({sum(k < walk.strides for k in walk.pushes)} pushes in the walk; trial 0 "
+                    f"of seed {s['seed']}): {walk.strides} strides, {walk.replan_count} replans (orange), {outcome}")
 
     if r.polar is not None:
         _push_section(rep, r, out)

@@ -1,4 +1,4 @@
-"""3D animation of an executed plan from the full-order simulation (GIF; MP4 when ffmpeg exists).
+"""3D animation of a recorded walk (GIF; MP4 when ffmpeg exists): it draws the walk's own samples.
 
 Stick figure of the biped (tibias, femurs, pelvis, torso) in world coordinates, obstacles drawn on
 the ground, a camera that follows the CoM, and the frame counter and the stride's primitive in the
@@ -14,8 +14,8 @@ from pathlib import Path
 import numpy as np
 
 from ..artifacts import atomic_write, check_output_path
-from ..control.full_order import FullOrderModel
 from ..errors import ConfigError
+from ..policy import Execution
 from .walk import walk_frames
 
 
@@ -27,19 +27,17 @@ class Animation:
     strides: int
 
 
-def animate(model, gaits, names, exec_config, plan, env, out: str | Path, fps: int = 20, max_frames: int = 400,
-            max_strides: int | None = None, feedback=None) -> Animation:
-    """A 3D stick-figure animation of the plan executed on the full-order model.
+def animate(execution: Execution, plan, env, names, out: str | Path, fps: int = 20, max_frames: int = 400,
+            max_strides: int | None = None) -> Animation:
+    """A 3D stick-figure animation of a recorded walk.
 
     Args:
-        model: the robot (BipedModel).
-        gaits: the library's gaits; names: their names.
-        exec_config: the ``ExecConfig`` (gains, tolerances).
-        plan: the Plan; env: its Environment (obstacles drawn), or None.
+        execution: the walk (``policy.run``'s record).
+        plan: the first Plan it follows; env: its Environment (obstacles drawn), or None.
+        names: the primitives' names.
         out: the output file, .gif (an MP4 beside it too when ffmpeg exists) or .mp4.
         fps: frames per second (>= 1); max_frames: the most frames (>= 1).
         max_strides: animate only the first strides (>= 1, None: all).
-        feedback: the event-based stride law, when ``exec_config.event_feedback`` is on.
     Returns:
         Animation.
     Raises:
@@ -56,10 +54,9 @@ def animate(model, gaits, names, exec_config, plan, env, out: str | Path, fps: i
     out = check_output_path(out, (".gif", ".mp4"))
     if out.suffix.lower() == ".mp4" and not shutil.which("ffmpeg"):
         raise ConfigError(f"{out}: writing MP4 needs ffmpeg, which is not installed; write a .gif", str(out))
-    fo = FullOrderModel.from_config(model, exec_config, n_samples=5, feedback=feedback)
-    w = walk_frames(fo, gaits, plan, max_strides)
+    w = walk_frames(execution, max_strides)
     sk, torso, com = w.skeleton, w.torso, w.com
-    labels = [f"stride {k + 1}/{w.strides}: {names[plan.primitives[k]]}" for k in w.stride]
+    labels = [f"stride {k + 1}/{w.strides}: {names[w.primitives[k]]}" for k in w.stride]
     idx = np.unique(np.linspace(0, len(sk) - 1, min(max_frames, len(sk))).round().astype(int))
     fig = Figure(figsize=(6, 5))
     ax = fig.add_subplot(111, projection="3d")

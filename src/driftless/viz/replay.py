@@ -1,18 +1,22 @@
-"""A self-contained 3D replay of an executed plan in the browser (``driftless animate PLAN --out walk.html``).
+"""A self-contained 3D replay of a recorded walk in the browser (``driftless animate PLAN --out walk.html``,
+``driftless execute PLAN --replay walk.html``).
 
 The page is MeshCat's viewer (three.js r132 with orbit controls and an animation panel, from the
 ``meshcat`` package that Pinocchio's ``MeshcatVisualizer`` uses) inlined into one HTML file with
 the scene as MeshCat commands, so it opens from disk with no network and no server. It shows:
 
-- the full-order execution: tibias, femurs, pelvis and torso as solids, each leg in its own
-  colour, the stance foot marked by a disc, the CoM as a ball;
+- the recorded walk (on our full-order model or in MuJoCo; the page renders the walk's own samples,
+  it never simulates): tibias, femurs, pelvis and torso as solids, each leg in its own colour, the
+  stance foot marked by a disc, the CoM as a ball;
 - the obstacles extruded from the ground (their inflation by the robot radius drawn as outlines),
   the bounds, a 1 m grid and the goal region;
-- the plan's CoM at the stride starts (red points) and the executed CoM path (blue line);
+- the plan's CoM at the stride starts (red points), the CoM points of the supervisor's replans
+  (orange points), the executed CoM path (blue line) and each push (a purple arrow from the CoM at
+  its stride's start along the impulse, 0.1 m per N s);
 - MeshCat's Animations panel (play, pause, reset, the time slider, timeScale: the playback speed)
   and an orbiting camera that follows the robot (a checkbox turns following off);
-- a heads-up line: the current stride, its primitive, and the drift of the executed CoM from the
-  plan at the end of that stride.
+- a heads-up line: the current stride, its primitive, the drift of the executed CoM from the
+  followed plan at the end of that stride, and the replans and pushes of the walk.
 
 The motion is one animation clip per moving object, with keys at the simulation's samples; its
 tracks are float32 typed arrays (three.js ``KeyframeTrack`` times/values), 4 bytes a number, so
@@ -29,8 +33,8 @@ from pathlib import Path
 import numpy as np
 
 from ..artifacts import atomic_write_text
-from ..control.full_order import FullOrderModel
 from ..planning.environment import CircleObstacle
+from ..policy import Execution
 from .figure import format_length
 from .walk import WalkFrames, walk_frames
 
@@ -38,7 +42,8 @@ LINK_RADIUS_M = 0.025
 TORSO_RADIUS_M = 0.05
 OBSTACLE_HEIGHT_M = 0.6
 LEFT_COLOR, RIGHT_COLOR, BODY_COLOR = 0x1f77b4, 0xff7f0e, 0x7f7f7f
-N_SAMPLES_PER_PHASE = 10  # keys per phase of a step (four phases a stride)
+MAX_KEYS_PER_STRIDE = 40  # animation keys a stride at most (a MuJoCo walk records every 10 ms)
+PUSH_ARROW_M_PER_NS = 0.1
 Y_TO_Z = np.array([[1, 0, 0, 0], [0, 0, -1, 0], [0, 1, 0, 0], [0, 0, 0, 1]], float)  # a cylinder's axis upright
 
 
@@ -168,7 +173,7 @@ def _translation(x, y, z):
     return m
 
 
-def _static_scene(s: _Scene, env, plan, w: WalkFrames):
+def _static_scene(s: _Scene, env, plan, w: WalkFrames, ex: Execution):
     g = s.mc.geometry
     s.prop("/Grid", "visible", False)
     s.prop("/Axes", "visible", False)
@@ -203,6 +208,15 @@ def _static_scene(s: _Scene, env, plan, w: WalkFrames):
     for k, (x, y) in enumerate(plan.poses[:w.strides + 1, :2]):
         s.add(f"plan/{k}", _sphere(0.03, 8), g.MeshLambertMaterial(color=0xd62728))
         s.place(f"plan/{k}", _translation(x, y, 0.03))
+    for j, (_, replanned) in enumerate(ex.replans):
+        pts = np.column_stack([replanned.poses[:, :2], np.full(len(replanned.poses), 0.02)])
+        s.add_object(f"replans/{j}", g.Points(g.PointsGeometry(pts.T), g.PointsMaterial(size=0.05, color=0xff7f0e)))
+    for k, push in sorted(ex.pushes.items()):
+        if k < w.strides:
+            a = np.append(ex.executed_xy[k], 0.3)
+            b = a + PUSH_ARROW_M_PER_NS * push.vector
+            s.add_object(f"pushes/{k}", g.LineSegments(g.PointsGeometry(np.array([a, b]).T),
+                                                       g.LineBasicMaterial(color=0x9467bd, linewidth=3)))
     s.add_object("com_path", g.Line(g.PointsGeometry(w.com.T), g.LineBasicMaterial(color=0x1f4fd0)))
 
 
@@ -233,12 +247,12 @@ def _robot(s: _Scene, w: WalkFrames):
     s.animate("robot/com", w.t, w.com)
 
 
-def replay_page(w: WalkFrames, plan, env, names, title: str = "driftless walk") -> str:
+def replay_page(w: WalkFrames, ex: Execution, plan, env, names, title: str = "driftless walk") -> str:
     """The HTML of the 3D replay (see the module docstring).
 
     Args:
-        w: the executed walk's frames.
-        plan: the Plan it executes.
+        w: the walk's frames; ex: the walk (its replans and pushes).
+        plan: the first Plan it follows.
         env: the Environment (obstacles, bounds, goal), or None.
         names: the primitives' names.
         title: the page's title.
@@ -247,12 +261,16 @@ def replay_page(w: WalkFrames, plan, env, names, title: str = "driftless walk") 
     """
     import html
     s = _Scene()
-    _static_scene(s, env, plan, w)
+    _static_scene(s, env, plan, w, ex)
     _robot(s, w)
+    pushes = {k: p for k, p in ex.pushes.items() if k < w.strides}
     strides = [{"t0": float(w.stride_start[k]), "t1": float(w.stride_start[k + 1]),
-                "primitive": names[int(plan.primitives[k])], "drift": format_length(float(w.drift_m[k]))}
+                "primitive": names[int(w.primitives[k])], "drift": format_length(float(w.drift_m[k])),
+                "push": (f"{float(np.linalg.norm(pushes[k].vector)):.3g} N s" if k in pushes else "")}
                for k in range(w.strides)]
-    info = {"strides": strides, "planned": int(plan.strides), "failure": w.failure,
+    engine = "MuJoCo's plant" if ex.mode.startswith("mujoco") else "the full-order model"
+    info = {"strides": strides, "planned": int(plan.strides), "failure": w.failure, "engine": engine,
+            "replans": len(ex.replans), "pushes": len(pushes),
             "final_drift": format_length(float(w.drift_m[-1])), "max_drift": format_length(float(w.drift_m.max()))}
     viewer_js = (Path(s.mc.viewer_assets_path()) / "dist" / "main.min.js").read_text()
     return (_PAGE.replace("%TITLE%", html.escape(title))
@@ -261,26 +279,23 @@ def replay_page(w: WalkFrames, plan, env, names, title: str = "driftless walk") 
             .replace("%VIEWER%", viewer_js.replace("</script", "<\\/script")))
 
 
-def write_replay(model, gaits, names, exec_config, plan, env, out: str | Path,
-                 max_strides: int | None = None, feedback=None) -> ReplayPage:
-    """Simulate the plan on the full-order model and write its 3D replay page.
+def write_replay(execution: Execution, plan, env, names, out: str | Path,
+                 max_strides: int | None = None) -> ReplayPage:
+    """Write the 3D replay page of a recorded walk.
 
     Args:
-        model: the robot (BipedModel).
-        gaits: the library's gaits; names: their names.
-        exec_config: the ``ExecConfig`` (gains, tolerances).
-        plan: the Plan; env: its Environment, or None.
+        execution: the walk (``policy.run``'s record).
+        plan: the first Plan it follows; env: its Environment, or None.
+        names: the primitives' names.
         out: the .html file (its folder must exist; written atomically).
         max_strides: replay only the first strides (None: all).
-        feedback: the event-based stride law, when ``exec_config.event_feedback`` is on.
     Returns:
         ReplayPage (path, strides, animation keys, duration in s, size in bytes).
     Raises:
         DriftlessError: nothing to replay (no stride, or a fall in the first).
     """
-    fo = FullOrderModel.from_config(model, exec_config, n_samples=N_SAMPLES_PER_PHASE, feedback=feedback)
-    w = walk_frames(fo, gaits, plan, max_strides)
-    page = replay_page(w, plan, env, names, f"driftless: {plan.strides}-stride plan"
+    w = walk_frames(execution, max_strides, MAX_KEYS_PER_STRIDE)
+    page = replay_page(w, execution, plan, env, names, f"driftless: {plan.strides}-stride plan"
                        + (f" in '{env.name}'" if env is not None else ""))
     path = atomic_write_text(out, page)
     return ReplayPage(Path(path), w.strides, len(w.t), float(w.t[-1]), len(page.encode()))
@@ -305,7 +320,8 @@ body { margin: 0; font-family: sans-serif; }
   <div><b>%TITLE%</b></div>
   <div><span class="k">stride</span> <span id="hud-stride">-</span> <span class="k">primitive</span>
        <span id="hud-primitive">-</span></div>
-  <div><span class="k">drift at the end of this stride</span> <span id="hud-drift">-</span></div>
+  <div><span class="k">drift at the end of this stride</span> <span id="hud-drift">-</span>
+       <span id="hud-push"></span></div>
   <div><span class="k">time</span> <span id="hud-time">0.00</span> s
        <label><input type="checkbox" id="hud-follow" checked> follow the robot</label></div>
   <div class="k" id="hud-summary"></div>
@@ -335,8 +351,9 @@ viewer.controls.update();
 var pelvis = viewer.scene_tree.find(["meshcat", "robot", "pelvis"]).object;
 var s = INFO.strides;
 document.getElementById("hud-summary").textContent =
-  INFO.strides.length + " of " + INFO.planned + " planned strides executed on the full-order model; final drift " +
-  INFO.final_drift + ", max " + INFO.max_drift + (INFO.failure ? "; fell: " + INFO.failure : "");
+  INFO.strides.length + " strides (" + INFO.planned + " planned) walked on " + INFO.engine + "; final drift " +
+  INFO.final_drift + ", max " + INFO.max_drift + "; " + INFO.replans + " replans, " + INFO.pushes + " pushes" +
+  (INFO.failure ? "; ended: " + INFO.failure : "");
 function strideAt(t) {
   var lo = 0, hi = s.length - 1;
   while (lo < hi) { var mid = (lo + hi + 1) >> 1; if (s[mid].t0 <= t) lo = mid; else hi = mid - 1; }
@@ -349,6 +366,7 @@ function hud() {
   document.getElementById("hud-stride").textContent = (k + 1) + " / " + s.length;
   document.getElementById("hud-primitive").textContent = s[k].primitive;
   document.getElementById("hud-drift").textContent = s[k].drift;
+  document.getElementById("hud-push").textContent = s[k].push ? "pushed " + s[k].push : "";
   document.getElementById("hud-time").textContent = t.toFixed(2);
   var dx = pelvis.position.x - target.x, dz = -pelvis.position.y - target.z;
   if (document.getElementById("hud-follow").checked && (dx !== 0 || dz !== 0)) {

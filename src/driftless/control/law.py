@@ -1,0 +1,164 @@
+"""The HZD control law of every walker: u* + PD on the outputs (5)-(6), the switch of h_c at
+theta_c, and the event-based law's adjustment of a stride's gait (docs/architecture.md §3).
+
+``HZDLaw`` holds what the controller believes: its model of the robot (its gait surfaces S cap Z,
+its u*), the PD gains and, optionally, the event-based stride law. A walker asks it, once per
+stride, for the gait the stride runs (``stride_gait``), and once per step, after the impact, for
+that step's law (``begin_step``: h_c matched to the post-impact state). A ``StepLaw`` then gives
+the law in the form each plant needs:
+
+- ``stepper``: the compiled DOP853 steps of the closed loop, for a plant that is the controller's
+  model (the law and the plant's dynamics compiled together, ``closed_loop.closed_loop_function``);
+- ``control``: u(q, qd) of the compiled closed loop of the controller's model, for a plant whose
+  dynamics are another's (Pinocchio's, of a perturbed robot);
+- ``evaluate``: (u, y) at a measured state, for a plant measured step by step (MuJoCo);
+- ``reference``: the same law in Python (``hzd.IOLinearizingController``), the reference the
+  compiled one is tested against.
+
+h_c acts while theta < theta_c (``hc_on``); the integrators split the step at theta_c (h_c is
+only C1 there), MuJoCo's loop switches at the first measured theta past it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..model.robot import BipedModel
+from .closed_loop import compiled_closed_loop
+from .codegen import FastCall
+from .dop853 import Stepper
+from .event_feedback import EventFeedback
+from .gait import GaitParams
+from .hzd import IOLinearizingController, StepOutputs
+from .surface import Surface, build_surface
+
+
+class HZDLaw:
+    """The controller: its model, PD gains, event-based stride law, and its gaits' surfaces.
+
+    Args:
+        model: the robot as the controller knows it (gait surfaces, u*).
+        kp, kd: PD gains on the outputs (1/s^2, 1/s); they only guard against integration drift
+            and disturbances (kp = kd = 0 is the paper's u*).
+        feedback: the event-based stride law (``event_feedback.EventFeedback``), or None: the
+            library's open-loop primitives.
+    """
+
+    def __init__(self, model: BipedModel, kp: float, kd: float, feedback: EventFeedback | None = None):
+        self.model = model
+        self.kp, self.kd = float(kp), float(kd)
+        self.feedback = feedback
+        self._surfaces: dict = {}
+
+    def surface(self, gait: GaitParams) -> Surface:
+        """The gait's surface S cap Z on the controller's model (built once per gait object).
+
+        Args:
+            gait: a primitive.
+        Returns:
+            Surface.
+        """
+        key = id(gait)
+        if key not in self._surfaces:
+            self._surfaces[key] = (gait, build_surface(self.model, gait))
+        return self._surfaces[key][1]
+
+    def stride_gait(self, gait: GaitParams, z) -> GaitParams:
+        """The gait a stride from the pre-impact state z runs: ``gait`` with the event-based law's
+        bumps (the same S cap Z), or ``gait`` itself without a law.
+
+        Args:
+            gait: the primitive.
+            z: the measured pre-impact (q1', theta') (rad/s).
+        Returns:
+            GaitParams.
+        """
+        return gait if self.feedback is None else self.feedback.adjust(gait, z)
+
+    def begin_step(self, gait: GaitParams, outputs_gait: GaitParams, q, qd, sign: float) -> "StepLaw":
+        """The law of the step that starts at the post-impact state (q, qd).
+
+        Args:
+            gait: the primitive (its surface S cap Z).
+            outputs_gait: the gait whose outputs the step tracks (``stride_gait``'s).
+            q, qd: the post-impact state, the step's model coordinates.
+            sign: +1 for the left step (+beta), -1 for the right step (mirrored coordinates).
+        Returns:
+            StepLaw.
+        """
+        surf = self.surface(gait)
+        return StepLaw(self, surf, StepOutputs.after_impact(outputs_gait, surf, q, qd, sign))
+
+
+@dataclass
+class StepLaw:
+    """The law of one step (h_d, h_s with the step's sign, h_c matched after its impact)."""
+
+    law: HZDLaw
+    surface: Surface
+    outputs: StepOutputs
+
+    @property
+    def theta_c(self) -> float:
+        """Where h_c ends (rad)."""
+        return self.outputs.theta_c
+
+    def hc_on(self, theta: float) -> float:
+        """1.0 while h_c acts (theta < theta_c), else 0.0."""
+        return 1.0 if theta < self.outputs.theta_c else 0.0
+
+    def _compiled(self) -> dict:
+        return compiled_closed_loop(self.law.model, self.outputs.gait.degree)
+
+    def stepper(self, hc_on: float, friction: float, rtol: float, atol: float) -> Stepper:
+        """Compiled DOP853 steps of the closed loop with the controller's model as the plant.
+
+        Args:
+            hc_on: 1.0 on [theta+, theta_c], 0.0 after.
+            friction: mu_s of the friction event; rtol, atol: the tolerances.
+        Returns:
+            Stepper.
+        """
+        return Stepper(self._compiled(), self.outputs.path_params(), hc_on, self.law.kp, self.law.kd, friction,
+                       rtol, atol)
+
+    def control(self, hc_on: float):
+        """u(q, qd, M, h) of the controller's compiled closed loop, whatever the plant's M, h.
+
+        Args:
+            hc_on: as ``stepper``.
+        Returns:
+            The control law, ``model.simulate.Control``.
+        """
+        f = FastCall(self._compiled()["closed_loop"])
+        f(np.zeros(18), self.outputs.path_params(), hc_on, self.law.kp, self.law.kd)
+
+        def control(q, qd, M, h):
+            return f(np.concatenate([q, qd]))[2].copy()
+        return control
+
+    def evaluator(self):
+        """(u, y) = f(q, qd) at measured states, h_c switched at the first theta past theta_c.
+
+        Returns:
+            A function (q, qd, theta) -> (u (7,), y (7,)), the buffers of one compiled call (copy
+            to keep them).
+        """
+        f = FastCall(self._compiled()["closed_loop"])
+        P, kp, kd = self.outputs.path_params(), self.law.kp, self.law.kd
+        state = {"hc": 1.0}
+        f(np.zeros(18), P, 1.0, kp, kd)
+
+        def evaluate(q, qd, theta):
+            if state["hc"] and theta >= self.outputs.theta_c:
+                state["hc"] = 0.0
+                f(np.zeros(18), P, 0.0, kp, kd)
+            res = f(np.concatenate([q, qd]))
+            return res[2], res[3]
+        return evaluate
+
+    def reference(self) -> IOLinearizingController:
+        """The same law in Python with Pinocchio's M, h (the reference of the compiled one)."""
+        return IOLinearizingController(self.outputs, self.law.kp, self.law.kd)

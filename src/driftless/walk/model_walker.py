@@ -1,0 +1,202 @@
+"""The model walker: strides of the 18-dim closed loop (1) under the HZD law, on our own plant
+(docs/architecture.md §4, §9).
+
+Independent of the reduced map: Pinocchio dynamics (or their compiled CasADi twin), an adaptive
+integrator in time, touchdown found by an event on the swing-toe height, the impact solved in
+extended coordinates. The plant is either the controller's model (the law and the dynamics are
+compiled together and integrated by DOP853 with compiled steps, ``control.dop853``) or another
+robot, a plant that is not the model: its Pinocchio dynamics, impacts and kinematics under the
+compiled u* of the controller's model, integrated by SciPy's DOP853. ``backend="pinocchio"`` runs
+the nominal plant that way too, with the law in Python: the reference the compiled loop is tested
+against.
+
+A swing-toe touchdown is an impact when theta has covered at least ``min_touchdown_progress`` of
+the step's range [theta+, theta-] (earlier: a fall, "clearance"), the toe moves down into the
+ground (else a fall, "scuff") and the impulse lies in the friction cone (else "impact_friction");
+an early touchdown is a shorter step, and the next step's h_c is matched to the state it leaves.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..control.gait import GaitParams
+from ..control.hzd import theta_of
+from ..control.law import HZDLaw, StepLaw
+from ..control.surface import Surface
+from ..model.impact import impact
+from ..model.mirror import S_MIRROR
+from ..model.robot import BipedModel
+from ..model.simulate import pinocchio_dynamics, simulate_phase
+from .outcome import Frame, PushRecord, StrideOutcome, WalkState
+from .push import Push
+
+BACKENDS = ("compiled", "pinocchio")
+
+
+def initial_state(surface: Surface, plant: BipedModel, z, pose=(0.0, 0.0, 0.0)) -> WalkState:
+    """The pre-impact state on S cap Z from z such that the next stride starts with its CoM at
+    (X, Y) and heading Theta (pose), like a plan's root node.
+
+    Args:
+        surface: the first primitive's surface (the controller's).
+        plant: the plant's kinematics (its CoM places the frame).
+        z: (q1', theta') (rad/s); pose: (X [m], Y [m], Theta [rad]).
+    Returns:
+        WalkState (right stance: the stride starts with a left step).
+    """
+    X, Y, Th = pose
+    psi = Th - surface.heading_offset
+    q = surface.q_minus.copy()
+    q[0] = surface.q_plus[0] - psi
+    qd = surface.A_minus @ np.asarray(z, float)
+    c = plant.com(q)
+    p = np.array([X, Y, 0.0]) - S_MIRROR @ np.array([c[0], c[1], 0.0])
+    return WalkState(q, qd, Frame(p, True))
+
+
+class ModelWalker:
+    """Walks primitives on our full-order model (module docstring). Implements ``walk.Walker``.
+
+    Args:
+        plant: the robot simulated: its dynamics, impacts and kinematics.
+        law: the controller (its model may differ from the plant).
+        friction: mu_s; rtol, atol: the integrator's tolerances.
+        n_samples: samples recorded per phase (0: the integrator's steps).
+        backend: "compiled" or "pinocchio" (module docstring).
+        min_touchdown_progress: the least progress in theta for a touchdown to be an impact.
+    """
+
+    supports = frozenset({"push", "set_state"})
+
+    def __init__(self, plant: BipedModel, law: HZDLaw, friction: float = 0.7, rtol: float = 5e-10,
+                 atol: float = 5e-11, n_samples: int = 0, backend: str = "compiled",
+                 min_touchdown_progress: float = 0.5):
+        if backend not in BACKENDS:
+            raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
+        self.plant, self.law, self.backend = plant, law, backend
+        self.friction, self.rtol, self.atol, self.n_samples = friction, rtol, atol, n_samples
+        self.min_touchdown_progress = min_touchdown_progress
+        self.foreign = law.model.params != plant.params  # a plant that is not the controller's model
+        self._state: WalkState | None = None
+
+    @property
+    def state(self) -> WalkState:
+        """The pre-impact state that ends the last stride (or that ``reset`` set)."""
+        if self._state is None:
+            raise ValueError("the walker has no state yet: call reset(gait, z, pose) first")
+        return self._state
+
+    def reset(self, gait: GaitParams, z, pose=(0.0, 0.0, 0.0)) -> WalkState:
+        """Start on S cap Z of ``gait`` at z, placed as a plan's root node (``initial_state``)."""
+        self._state = initial_state(self.law.surface(gait), self.plant, z, tuple(pose))
+        return self._state
+
+    def set_state(self, state: WalkState):
+        """Continue from any pre-impact state (the model's own coordinates)."""
+        self._state = state
+
+    def stride(self, gait: GaitParams, push: Push | None = None) -> StrideOutcome:
+        """One stride from the walker's state, which becomes the stride's end state.
+
+        Args:
+            gait: the primitive; push: an impulse during the stride, or None.
+        Returns:
+            StrideOutcome.
+        Raises:
+            GaitFailure: a fall, named (the state stays where the stride started).
+        """
+        out = self.stride_from(gait, self.state, push)
+        self._state = out.state
+        return out
+
+    def stride_from(self, gait: GaitParams, state: WalkState, push: Push | None = None) -> StrideOutcome:
+        """The full-order stride map from ``state``: impact, left step (+beta), impact, right step
+        (-beta, mirrored coordinates). Does not change the walker's state.
+
+        Args:
+            gait: the primitive; state: the pre-impact state that ends the previous stride;
+            push: an impulse during the stride, or None.
+        Returns:
+            StrideOutcome.
+        Raises:
+            GaitFailure: a fall, named.
+        """
+        run = self.law.stride_gait(gait, state.z)  # same S cap Z: the law moves interior coefficients only
+        m = self.plant
+        records: list = []
+        q, qd, frame = state.q, state.qd, state.frame
+        com_start = frame.point(m.com(q))
+        t, ymax, heading_start, pushed = 0.0, 0.0, None, None
+        for k, sign in enumerate((1.0, -1.0)):
+            imp = impact(m, q, qd)
+            frame = Frame(frame.point(imp.swing_toe), not frame.mirrored)
+            q, qd = imp.q, imp.qd
+            if heading_start is None:
+                heading_start = frame.yaw(m.heading(q))
+            step = self.law.begin_step(gait, run, q, qd, sign)
+            r, y, rec = self._step(step, q, qd, frame, t, records, k, push if push is not None and push.step == k else None)
+            pushed = pushed or rec
+            ymax = max(ymax, y)
+            q, qd, t = r.q_end, r.qd_end, r.t_end
+        end = WalkState(q, qd, frame)
+        return StrideOutcome(end, end.z, com_start, frame.point(m.com(q)), heading_start, frame.yaw(m.heading(q)),
+                             t, ymax, records, m, pushed)
+
+    def _phases(self, step: StepLaw) -> list[dict]:
+        """The integrator's closed loop on [theta+, theta_c] and after."""
+        if self.backend == "pinocchio":
+            dyn = pinocchio_dynamics(self.plant, step.reference())
+            return [dict(dynamics=dyn), dict(dynamics=dyn)]
+        if self.foreign:
+            return [dict(dynamics=pinocchio_dynamics(self.plant, step.control(on))) for on in (1.0, 0.0)]
+        return [dict(dynamics=None, stepper=step.stepper(on, self.friction, self.rtol, self.atol)) for on in (1.0, 0.0)]
+
+    def _step(self, step: StepLaw, q, qd, frame, t0, records, k, push: Push | None):
+        """One step until touchdown: (its last StepRecord, max |y|, the PushRecord or None)."""
+        common = dict(friction=self.friction, rtol=self.rtol, atol=self.atol, n_samples=self.n_samples,
+                      step_index=k)
+        phases = self._phases(step)
+        surf = step.surface
+        th0, span = surf.theta_plus, surf.theta_minus - surf.theta_plus
+        earliest = th0 + self.min_touchdown_progress * span
+        # segments (phase, theta where it stops or None for touchdown): h_c acts until theta_c; a
+        # push splits the segment it falls in
+        segments = [(0, step.theta_c, False), (1, None, False)]
+        if push is not None:
+            th_p = th0 + push.phase * span
+            i = 0 if th_p <= step.theta_c else 1
+            segments.insert(i, (i, th_p, True))
+        ymax, t, r, rec = 0.0, t0, None, None
+        for phase, th_stop, pushed in segments:
+            if th_stop is None or theta_of(q) < th_stop:  # (a push exactly at theta_c: nothing to integrate)
+                stop = None if th_stop is None else (lambda qq, a=th_stop: theta_of(qq) - a)
+                r = simulate_phase(self.plant, q, qd, t0=t, stop=stop,
+                                   touchdown_ok=lambda qq: theta_of(qq) >= earliest, **common, **phases[phase])
+                records.append((frame, r))
+                ys = r.y if r.y is not None else [step.outputs.output(qq, vv)[0] for qq, vv in zip(r.q, r.qd)]
+                ymax = max(ymax, float(np.max(np.abs(ys))))
+                q, qd, t = r.q_end, r.qd_end, r.t_end
+                if r.touchdown:
+                    break
+            if pushed:
+                qd, rec = self._push(push, q, qd, frame)
+        return r, ymax, rec
+
+    def _push(self, push: Push, q, qd, frame: Frame):
+        """The velocity jump of an impulse on the pelvis through the pinned mass matrix,
+        qd+ = qd- + M(q)^-1 J_pelvis(q)^T P (the stance toe holds: the ground's reaction impulse
+        is what the pin needs), and its record."""
+        m = self.plant
+        P = push.vector
+        if frame.mirrored:
+            P = S_MIRROR @ P
+        J = m.frame_jacobian(q, "pelvis")[:3, 3:]
+        dqd = np.linalg.solve(m.mass_matrix(q), J.T @ P)
+        after = qd + dqd
+        Me, _ = m.extended_terms(q, np.zeros(9))
+        Je = m.frame_jacobian(q, "pelvis")[:3]
+        reaction = (Me @ np.concatenate([np.zeros(3), dqd]) - Je.T @ P)[:3]
+        rec = PushRecord(push, push.vector, frame.vector(m.com_velocity(q, qd)), frame.vector(m.com_velocity(q, after)),
+                         frame.vector(reaction), 0.0)
+        return after, rec

@@ -1,0 +1,105 @@
+"""A walker as plain data: what to build, on any process (a Dask worker included).
+
+``WalkerSpec`` names the controller's robot, the plant's robot (a plant that is not the model),
+the closed loop's and MuJoCo's settings, the engine, the samples recorded and the event-based
+law. It pickles small, and ``build`` makes its walker once per process: specs that compare equal
+share one walker (it is reset before every walk), so sweep tasks that carry the same spec pay for
+the models and compiled functions once. ``mujoco`` is imported only when a MuJoCo walker is built
+(a documented optional heavy import).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import pickle
+from collections import OrderedDict
+from dataclasses import dataclass, field
+
+from ..artifacts import content_hash
+from ..control.event_feedback import EventFeedback
+from ..control.law import HZDLaw
+from ..errors import ConfigError
+from ..model.params import RobotParams
+from ..model.robot import BipedModel
+from ..sweep import memo
+from .model_walker import BACKENDS, ModelWalker
+from .settings import ExecConfig, MujocoConfig
+from .walker import Walker
+
+ENGINES = ("model", "mujoco")
+_BUILT: OrderedDict = OrderedDict()  # spec digest -> walker, the last few (a study's trials share one)
+_KEEP = 4
+
+
+def controller_model(params: RobotParams) -> BipedModel:
+    """The BipedModel of ``params``, built once per process.
+
+    Args:
+        params: the robot.
+    Returns:
+        BipedModel.
+    """
+    return memo(("model", content_hash(params.to_dict())), lambda: BipedModel(params))
+
+
+@dataclass(frozen=True)
+class WalkerSpec:
+    """What a walker is made of.
+
+    controller: the robot the controller believes in. loop: the closed loop (``[execute]``).
+    plant: the robot simulated (None: the controller's). engine: "model" (``ModelWalker``) or
+    "mujoco" (``MujocoWalker``). samples: samples recorded per phase on the model (None:
+    ``loop.samples_per_phase``; 0: the integrator's steps). feedback: the event-based stride law
+    (``control.event_feedback``), or None. mujoco: the MuJoCo loop (``[mujoco]``). backend: the
+    model walker's "compiled" loop or the "pinocchio" reference.
+    """
+
+    controller: RobotParams
+    loop: ExecConfig = field(default_factory=ExecConfig)
+    plant: RobotParams | None = None
+    engine: str = "model"
+    samples: int | None = None
+    feedback: EventFeedback | None = None
+    mujoco: MujocoConfig = field(default_factory=MujocoConfig)
+    backend: str = "compiled"
+
+    def __post_init__(self):
+        if self.engine not in ENGINES:
+            raise ConfigError(f"engine: expected one of {', '.join(ENGINES)}, got {self.engine!r}", "engine",
+                              self.engine)
+        if self.backend not in BACKENDS:
+            raise ConfigError(f"backend: expected one of {', '.join(BACKENDS)}, got {self.backend!r}", "backend",
+                              self.backend)
+
+    def with_plant(self, plant: RobotParams | None) -> "WalkerSpec":
+        """The same walker on another plant (None: the controller's robot)."""
+        return dataclasses.replace(self, plant=None if plant == self.controller else plant)
+
+    def build(self) -> Walker:
+        """The walker, made once per process for equal specs (the last few kept).
+
+        Returns:
+            ModelWalker or MujocoWalker.
+        """
+        key = hashlib.sha256(pickle.dumps(self)).hexdigest()
+        if key in _BUILT:
+            _BUILT.move_to_end(key)
+            return _BUILT[key]
+        walker = self._make()
+        _BUILT[key] = walker
+        while len(_BUILT) > _KEEP:
+            _BUILT.popitem(last=False)
+        return walker
+
+    def _make(self) -> Walker:
+        nominal = controller_model(self.controller)
+        law = HZDLaw(nominal, self.loop.kp, self.loop.kd, self.feedback)
+        plant = self.plant or self.controller
+        if self.engine == "mujoco":
+            from .mujoco_walker import MujocoWalker  # optional heavy import: mujoco
+            return MujocoWalker(plant, law, self.loop, self.mujoco)
+        model = nominal if plant == self.controller else BipedModel(plant)
+        n = self.loop.samples_per_phase if self.samples is None else self.samples
+        c = self.loop
+        return ModelWalker(model, law, c.friction, c.rtol, c.atol, n, self.backend, c.min_touchdown_progress)
