@@ -45,8 +45,8 @@ def _pipe():
 
 
 def bench_strides():
-    from driftless.control.full_order import FullOrderModel
     from driftless.control.stride_map import StrideMap
+    from driftless.walk import ExecConfig, WalkerSpec
     pipe = _pipe()
     lib = pipe.library
     g, z = lib.gaits[1], np.array(lib.reports[1].z_star)
@@ -62,13 +62,15 @@ def bench_strides():
             out[f"{tag}_ns_per_evaluation"] = 1e3 * out[f"{tag}_us"] / sm.evaluations
     sm = pipe.stride_maps[1]  # the default: [reduced] method and steps_per_step
     out["reduced_stride_checked_default_us"] = 1e6 * timeit(lambda: sm.evaluate(z), 5, 300)
-    fo12 = FullOrderModel(pipe.model, rtol=1e-12, atol=1e-13)
-    st = fo12.initial_state(g, z)
-    z_ref = fo12.stride(g, st).z_next
+    def walker(rtol):
+        return WalkerSpec(pipe.cfg.robot, ExecConfig(rtol=rtol, atol=rtol / 10), samples=0).build()
+    fo12 = walker(1e-12)
+    st = fo12.reset(g, z)
+    z_ref = fo12.stride_from(g, st).z_next
     for rtol in (1e-8, 1e-9, 5e-10, 1e-10):  # 5e-10: the [execute] default
-        fo = FullOrderModel(pipe.model, rtol=rtol, atol=rtol / 10)
-        out[f"full_order_stride_rtol{rtol:.0e}_ms"] = 1e3 * timeit(lambda: fo.stride(g, st), 5, 1)
-        out[f"full_order_stride_rtol{rtol:.0e}_error"] = float(np.max(np.abs(fo.stride(g, st).z_next - z_ref)))
+        fo = walker(rtol)
+        out[f"full_order_stride_rtol{rtol:.0e}_ms"] = 1e3 * timeit(lambda: fo.stride_from(g, st), 5, 1)
+        out[f"full_order_stride_rtol{rtol:.0e}_error"] = float(np.max(np.abs(fo.stride_from(g, st).z_next - z_ref)))
     return out
 
 
@@ -119,10 +121,10 @@ def bench_page():
     pipe = _pipe()
     env = load_environment(Path(__file__).resolve().parents[1] / "environments" / "fig5.toml")
     plan = pipe.plan(env, "awaf")
-    lib = pipe.library
+    ex = pipe.execute(plan, env, "full")
     with tempfile.TemporaryDirectory() as d:
         t0 = time.perf_counter()
-        page = write_replay(pipe.model, lib.gaits, lib.names, pipe.cfg.execute, plan, env, Path(d) / "walk.html")
+        page = write_replay(ex, plan, env, pipe.library.names, Path(d) / "walk.html")
         out = {"page_write_s": time.perf_counter() - t0, "page_mb": page.bytes / 1e6, "page_strides": page.strides}
         chromium = shutil.which("chromium")
         if chromium is None:
@@ -152,26 +154,25 @@ def bench_mujoco():
     """The controller on MuJoCo's plant: R1 from z*_1 for 100 strides (wall time per stride, z after
     20 strides against z*_1, stride time), the first touchdown's measured qd 5 ms after it against the
     rigid impact map, and the fig5 AWAF plan executed open loop (drift, strides before a fall)."""
-    from driftless.experiments.mujoco_execute import MujocoWalker
+    from driftless.errors import GaitFailure
     from driftless.planning import load_environment
     pipe = _pipe()
     lib = pipe.library
     g, rep = lib.gaits[0], lib.reports[0]
-    w = MujocoWalker(pipe.model, pipe.cfg.execute)
-    state = w.initial_state(g, np.array(rep.z_star), (0.0, 0.0, 0.0))
-    t0, z, dur, fell = time.perf_counter(), [], [], ""
+    w = pipe.walker_spec("mujoco").build()
+    w.reset(g, np.array(rep.z_star), (0.0, 0.0, 0.0))
+    t0, z, dur, imp, fell = time.perf_counter(), [], [], [], ""
     for _ in range(100):
         try:
-            o = w.stride(g, state)
-        except Exception as exc:  # a fall ends the walk; it is reported
+            o = w.stride(g)
+        except GaitFailure as exc:  # a fall ends the walk; it is reported
             fell = str(exc)
             break
-        state = o.state
         z.append(o.z_next)
         dur.append(o.duration)
+        imp.append(o.impact_error)
     wall = time.perf_counter() - t0
     z = np.array(z)
-    imp = np.array([np.max(np.abs(a - b)) for a, b in w.impacts])
     env = load_environment(Path(__file__).resolve().parents[1] / "environments" / "fig5.toml")
     ex = pipe.execute(pipe.plan(env, "awaf"), env, "mujoco")
     return {"mujoco_r1_strides_without_fall": len(z), "mujoco_r1_fall": fell or "none",
@@ -189,92 +190,25 @@ def bench_robustness():
     (repair, else a new RRT search over AWAF; median and max over the replans of 4 trials), how
     many were repairs, and a trial's wall time, on plants +-5 % mass / +-2 % length pushed with
     1 N s every 8 strides (the first seeds of the study)."""
-    from driftless.experiments.robustness import pushed_walk
+    from driftless.experiments.robustness import RobustnessConfig, trial_walk
     from driftless.planning import load_environment
     pipe = _pipe()
     env = load_environment(Path(__file__).resolve().parents[1] / "environments" / "fig5.toml")
-    plan, replan = pipe.robustness_run(env, "replan")
+    plan, sup = pipe.robustness_run(env, "replan")
+    study = RobustnessConfig(4, 0, 0.05, 0.02, 1.0, 8, "replan")
     times, walls, repaired, replans, reached = [], [], 0, 0, 0
     for trial in range(4):
         t0 = time.perf_counter()
-        walk, _ = pushed_walk(pipe.cfg.robot, pipe.library.gaits, pipe.cfg.execute, plan, env, replan, 0, trial,
-                              0.05, 0.02, 1.0, 8)
+        walk = trial_walk(pipe.walker_spec(), pipe.library.gaits, plan, env, study, sup, trial,
+                          sup.config.max_strides_factor)
         walls.append(time.perf_counter() - t0)
         times += list(walk.replan_s)
         repaired += walk.repaired
-        replans += walk.trial.replans
-        reached += walk.trial.reached
+        replans += walk.replan_count
+        reached += walk.reached_goal
     return {"replan_median_s": float(np.median(times)), "replan_max_s": float(np.max(times)),
             "replans": replans, "replans_repaired": repaired, "trial_wall_median_s": float(np.median(walls)),
             "trials_reached_of_4": reached}
-
-
-def bench_push_trade():
-    """Issue 18's trade, measured: what theta' margin a 3 N s push needs, and what it costs in
-    turning and lateral CoP. From the shipped optimum, the gait optimisation continues with a
-    larger ``min_thetadot`` (the least theta' along a step), for straight walking alone and for the
-    turning pair alone (so that neither constrains the other); each optimum is pushed at 3 N s in
-    8 directions x 8 phases. Also: a 3 N s backward push just after an impact with each output's
-    interior Bezier coefficients shifted by +-0.1 or +-0.2 rad from the push on (what a step-level
-    law could do), and a 2 N s one against the PD gains (it is the gait that decides)."""
-    import dataclasses
-
-    from driftless.control.event_feedback import shifted_alpha
-    from driftless.control.full_order import Push
-    from driftless.errors import DriftlessError, GaitFailure
-    from driftless.experiments.push import push_study
-    from driftless.gaits.library import build_library, load_library
-    from driftless.gaits.optimize import GaitOptConfig, _turning_beta, optimize_parameters
-    from driftless.model.robot import BipedModel
-    pipe = _pipe()
-    lib, model = load_library(), BipedModel()
-    out = {}
-    turning = (("R2", "R3"), (45.0, -45.0))
-    for tag, names, turns, margin in (("straight", ("R1",), (0.0,), 0.45), ("turning", *turning, 0.42),
-                                      ("turning", *turning, 0.48)):
-        cfg = dataclasses.replace(GaitOptConfig(), names=names, turn_deg=turns, min_thetadot=margin, max_cop_m=0.2,
-                                  cop_weight=5.0, turn_weight=30.0, rounds=(6,)).for_robot(model.params)
-        key = f"{tag}_min_thetadot_{margin}"
-        try:
-            base, betas, zs, _ = optimize_parameters(model, lib.base, cfg, lib.fixed_points[0],
-                                                     _turning_beta(lib.betas, 0.1), False)
-        except DriftlessError as exc:
-            out[key] = f"infeasible: {exc}"
-            continue
-        new = build_library(model, base, names, betas, zs[0], cfg.steps_per_step)
-        rep = new.reports[0]
-        res = push_study(model.params, new.gaits[0], pipe.cfg.execute, new.fixed_points[0], names[0], 3.0,
-                         progress=False)
-        out[key] = (f"turn {rep.dq1_deg:+.1f} deg, speed {rep.speed_mps:.3f} m/s, lateral CoP "
-                    f"{rep.max_cop_offset_m:.3f} m, falls at 3 N s {res.summary()['falls']} of 64")
-    shipped = push_study(model.params, lib.gaits[0], pipe.cfg.execute, lib.fixed_points[0], "R1", 3.0, progress=False)
-    r2 = lib.reports[1]
-    out["shipped_R1"] = (f"turn of R2 {r2.dq1_deg:+.1f} deg, lateral CoP {r2.max_cop_offset_m:.3f} m, "
-                         f"R1 falls at 3 N s {shipped.summary()['falls']} of 64")
-    fo, g, z = pipe.full_order(), lib.gaits[0], lib.fixed_points[0]
-    rescued = 0
-    for j in range(7):  # each output's interior coefficients shifted from the push (at the step's start) on
-        for shift in (-0.2, -0.1, 0.1, 0.2):
-            pushed = dataclasses.replace(g, alpha=shifted_alpha(g.alpha, np.eye(7)[j] * shift))
-            state = fo.initial_state(g, z)
-            try:
-                for k in range(3):
-                    push = Push(0, 0.0, (-3.0, 0.0)) if k == 0 else None
-                    state = fo.stride(pushed if k == 0 else g, state, push).state
-                rescued += 1
-            except GaitFailure:
-                pass
-    out["bump_rescues_of_28"] = rescued
-    for kp, kd in ((25.0, 10.0), (100.0, 20.0), (400.0, 40.0), (1600.0, 80.0)):
-        fo = pipe.with_config(execute={"kp": kp, "kd": kd}).full_order()
-        state = fo.initial_state(g, z)
-        try:
-            for k in range(3):
-                state = fo.stride(g, state, Push(0, 0.0, (-2.0, 0.0)) if k == 0 else None).state
-            out[f"backward_2ns_kp{kp:g}_kd{kd:g}"] = "walks on"
-        except GaitFailure as exc:
-            out[f"backward_2ns_kp{kp:g}_kd{kd:g}"] = f"falls: {str(exc)[:60]}"
-    return out
 
 
 def _localhost_cluster(n: int):
@@ -302,7 +236,7 @@ def bench_sweeps():
     from driftless.arcs.box import Box
     from driftless.arcs.mesh import Mesh, sample_mesh
     from driftless.config import RunConfig
-    from driftless.experiments.push import push_study
+    from driftless.experiments.push import PushConfig, push_study
     from driftless.gaits import optimize_library
     from driftless.model.robot import BipedModel
     from driftless.pipeline import Pipeline
@@ -316,8 +250,8 @@ def bench_sweeps():
         p = Pipeline(RunConfig.load(), progress=False, engine=engine)
         p.waf  # noqa: B018
         sample_mesh(p.waf.batch, Mesh(box, 4), names, False, engine)  # warm the workers: stride maps,
-        push_study(p.cfg.robot, p.library.gaits[0], p.cfg.execute, p.fixed_points[0], "R1", 0.0, 2, 2, 1, engine,
-                   False)  # and the full-order closed loop
+        push_study(p.walker_spec(samples=0), p.library.gaits[0], p.fixed_points[0], PushConfig("R1", 0.0, 2, 2, 1),
+                   engine, False)  # and the full-order closed loop
 
         def best(key, fn, repeat=3):  # the fastest of a few runs: the 2 cores are shared with other load
             times = []
@@ -331,7 +265,7 @@ def bench_sweeps():
                                                                                 engine))
         out[f"drift_200x100_{tag}_s"] = best("drift", lambda: p.drift(DriftConfig(200, 100, 0)).to_dict(), 2)
         out[f"push_R1_3Ns_64_trials_{tag}_s"] = best("push", lambda: push_study(
-            p.cfg.robot, p.library.gaits[0], p.cfg.execute, p.fixed_points[0], "R1", 3.0, 8, 8, 10, engine,
+            p.walker_spec(samples=0), p.library.gaits[0], p.fixed_points[0], PushConfig("R1", 3.0), engine,
             False).summary())
         t0 = time.perf_counter()
         results[(tag, "gaits")] = optimize_library(BipedModel(), RunConfig.load().gaits, False, engine).config()
@@ -368,8 +302,7 @@ def bench_sweeps():
 
 
 BENCHES = {"model": bench_model, "strides": bench_strides, "arcs": bench_arcs, "plan": bench_plan,
-           "page": bench_page, "mujoco": bench_mujoco, "sweeps": bench_sweeps, "robustness": bench_robustness,
-           "push_trade": bench_push_trade}
+           "page": bench_page, "mujoco": bench_mujoco, "sweeps": bench_sweeps, "robustness": bench_robustness}
 
 
 def main(names):

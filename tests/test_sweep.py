@@ -191,25 +191,24 @@ def test_gait_optimisation_on_two_workers_is_bit_identical(cluster):
 
 def test_push_study_on_two_workers_is_bit_identical(cluster, pipe):
     """Full-order trials (the kind of sweep the robustness study is made of) on the cluster."""
-    from driftless.experiments.push import push_study
-    args = (pipe.cfg.robot, pipe.library.gaits[1], pipe.cfg.execute, pipe.fixed_points[1], "R2", 1.5)
-    a = push_study(*args, phases=2, directions=3, strides=3, progress=False)
-    b = push_study(*args, phases=2, directions=3, strides=3, engine=cluster, progress=False)
+    from driftless.experiments.push import PushConfig, push_study
+    args = (pipe.walker_spec(samples=0), pipe.library.gaits[1], pipe.fixed_points[1],
+            PushConfig("R2", 1.5, phases=2, directions=3, strides=3))
+    a = push_study(*args, progress=False)
+    b = push_study(*args, engine=cluster, progress=False)
     assert a == b and a.summary() == b.summary()
 
 
 def test_robustness_on_two_workers_is_bit_identical(cluster, pipe):
     """Perturbed, pushed plants, replanning: the same trials whichever engine runs them."""
-    from driftless.experiments.robustness import robustness_study
+    from driftless.experiments.robustness import RobustnessConfig, robustness_study
     from driftless.planning import load_environment
     env = load_environment(ROOT / "environments" / "fig5.toml")
     plan = pipe.plan(env, "awaf")
-    replan = pipe.supervisor_inputs(env)
-    args = (pipe.cfg.robot, pipe.library.gaits, pipe.cfg.execute, plan, env, 2, 7)
-    kw = dict(mass_error=0.02, length_error=0.01, push_ns=1.0, push_every=12, policy="replan", replan=replan,
-              progress=False)
-    a = robustness_study(*args, **kw)
-    b = robustness_study(*args, engine=cluster, **kw)
+    study = RobustnessConfig(2, 7, mass_error=0.02, length_error=0.01, push_ns=1.0, push_every=12, policy="replan")
+    args = (pipe.walker_spec(), pipe.library.gaits, plan, env, study, pipe.supervision(env))
+    a = robustness_study(*args, progress=False)
+    b = robustness_study(*args, engine=cluster, progress=False)
     assert a.trials == b.trials
     assert {k: v for k, v in a.summary().items() if k != "wall_s"} == {k: v for k, v in b.summary().items()
                                                                         if k != "wall_s"}

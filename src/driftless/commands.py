@@ -17,8 +17,7 @@ from .experiments.push import push_study
 from .experiments.robustness import robustness_study
 from .gaits import load_library
 from .model.mjcf import floating_mjcf, pinned_mjcf
-from .model.params import load_robot
-from .model.urdf import urdf_string
+from .model.urdf import load_robot, urdf_string
 from .pipeline import Pipeline
 from .planning import load_environment, load_plan, save_plan
 from .sweep import Engine

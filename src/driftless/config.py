@@ -30,8 +30,9 @@ from .errors import ConfigError
 from .experiments.push import PushConfig
 from .experiments.robustness import RobustnessConfig
 from .gaits.optimize import GaitOptConfig
-from .model.params import RobotParams, load_robot
-from .planning.rrt import PlannerConfig
+from .model.params import RobotParams
+from .model.urdf import load_robot
+from .planning.settings import PlannerConfig
 from .policy.settings import SupervisorConfig
 from .schema import SEED_MAX, Section, bounded, read_toml
 from .stability.config import CertificateConfig

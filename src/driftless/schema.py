@@ -39,6 +39,17 @@ def bounded(default, lo=None, hi=None, *, lo_open: bool = False, hi_open: bool =
     return field(metadata={"range": (lo, hi, lo_open, hi_open)}, **kw)
 
 
+def required(lo=None, hi=None, *, lo_open: bool = False, hi_open: bool = False):
+    """A dataclass field with no default (a table must give it) and a declared range.
+
+    Args:
+        lo, hi, lo_open, hi_open: as ``bounded``.
+    Returns:
+        A ``dataclasses.field`` carrying the range in its metadata.
+    """
+    return field(metadata={"range": (lo, hi, lo_open, hi_open)})
+
+
 def _range_text(lo, hi, lo_open, hi_open) -> str:
     if lo is not None and hi is not None:
         return f"{'(' if lo_open else '['}{lo:g}, {hi:g}{')' if hi_open else ']'}"
@@ -67,11 +78,13 @@ def _check_value(name: str, value, rng):
 
 @contextlib.contextmanager
 def _field(name: str):
-    """Errors inside a field (an element of a tuple, a nested table) name the field itself."""
+    """Errors inside a field (an element of a tuple) name the field itself; in a nested table,
+    the key within it (``start.y``)."""
     try:
         yield
     except ConfigError as exc:
-        if exc.field != name:
+        inner = isinstance(exc.field, str) and exc.field.startswith(name + ".")
+        if exc.field != name and not inner:
             raise ConfigError(str(exc), name, exc.value) from None
         raise
 
@@ -159,9 +172,12 @@ def _check_type(name: str, value, typ):
         if len(args) == 2 and args[1] is Ellipsis:
             return tuple(_check_type(f"{name}[{i}]", v, args[0]) for i, v in enumerate(value))
         if len(value) != len(args):
-            raise ConfigError(f"{name}: expected {len(args)} values, got {value!r}", name, value)
+            what = "numbers" if all(a is float for a in args) else "values"
+            raise ConfigError(f"{name}: expected a list of {len(args)} {what}, got {value!r}", name, value)
         return tuple(_check_type(f"{name}[{i}]", v, a) for i, (v, a) in enumerate(zip(value, args)))
     if dataclasses.is_dataclass(typ):
+        if isinstance(value, typ):  # already built (and checked) from its table
+            return value
         if not isinstance(value, dict):
             raise ConfigError(f"{name}: expected a table, got {value!r}", name, value)
         return load_dataclass(typ, value, prefix=f"{name}.")
@@ -183,13 +199,17 @@ def load_dataclass(cls, data: dict, prefix: str = ""):
     if not isinstance(data, dict):
         raise ConfigError(f"{prefix or 'config'}: expected a table, got {data!r}", prefix, data)
     hints = typing.get_type_hints(cls)
-    names = {f.name for f in dataclasses.fields(cls)}
+    fields = [f for f in dataclasses.fields(cls) if f.init]
+    names = {f.name for f in fields}
     for key in data:
         if key not in names:
             raise ConfigError(
                 f"{prefix}{key} = {data[key]!r}: unknown key (known: {', '.join(sorted(names))})",
                 prefix + key, data[key]
             )
+    for f in fields:
+        if f.name not in data and f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
+            raise ConfigError(f"{prefix}{f.name}: missing key", prefix + f.name)
     kwargs = {}
     for k, v in data.items():
         with _field(prefix + k):

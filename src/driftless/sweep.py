@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 from typing import Any, Callable, Iterator, Sequence
 
 from .errors import ConfigError, DriftlessError
+from tqdm.auto import tqdm
 
 MAX_WORKERS = 256
 CONNECT_TIMEOUT_S = 5.0  # seconds to wait for a scheduler before giving up
@@ -148,7 +149,6 @@ class Engine:
             DriftlessError: a task failed (its own error, re-raised), or a worker kept dying on a
                 task, or the cluster went away.
         """
-        from tqdm.auto import tqdm
         sizes = [1] * len(tasks) if sizes is None else list(sizes)
         bar = tqdm(total=sum(sizes), desc=desc, unit=unit, disable=not progress)
         try:

@@ -5,14 +5,13 @@ import dataclasses
 import numpy as np
 import pytest
 
-from driftless.config import ExecConfig
 from driftless.control.bezier import bezier_np
 from driftless.control.event_feedback import bump_directions, design_event_feedback, shifted_alpha
-from driftless.control.full_order import FullOrderModel
 from driftless.control.stride_map import StrideMap
 from driftless.control.surface import build_surface
 from driftless.errors import ConfigError
 from driftless.gaits import load_library
+from tests.walkers import model_walker
 
 
 @pytest.fixture(scope="module")
@@ -77,18 +76,16 @@ def test_corrections_are_clipped(law, lib):
 def test_the_full_order_model_runs_the_law_and_stays_on_the_orbit(model, lib, law):
     """On the orbit the law does nothing (the stride equals the open-loop one exactly); from a
     perturbed state it changes the stride."""
-    cfg = ExecConfig(event_feedback=True)
-    fo_fb = FullOrderModel.from_config(model, cfg, 0, feedback=law)
-    fo = FullOrderModel.from_config(model, ExecConfig(), 0)
+    fo_fb, fo = model_walker(model, feedback=law), model_walker(model)
     g, z = lib.gaits[0], lib.fixed_points[0]
-    a, b = fo.stride(g, fo.initial_state(g, z)), fo_fb.stride(g, fo_fb.initial_state(g, z))
+    a, b = fo.stride_from(g, fo.reset(g, z)), fo_fb.stride_from(g, fo_fb.reset(g, z))
     assert np.array_equal(a.z_next, b.z_next)
     zp = z + np.array([0.05, 0.0])
-    a, b = fo.stride(g, fo.initial_state(g, zp)), fo_fb.stride(g, fo_fb.initial_state(g, zp))
+    a, b = fo.stride_from(g, fo.reset(g, zp)), fo_fb.stride_from(g, fo_fb.reset(g, zp))
     assert np.linalg.norm(b.z_next - z) < np.linalg.norm(a.z_next - z)
 
 
-def test_bad_settings_are_refused(model, lib):
+def test_bad_settings_are_refused(model, lib, law):
     with pytest.raises(ConfigError, match="degree >= 4"):
         bump_directions(3)
     for bad in (0.0, -1.0, float("nan"), True):
@@ -96,8 +93,8 @@ def test_bad_settings_are_refused(model, lib):
             design_event_feedback(model, lib.gaits[:1], lib.fixed_points[:1], r_weight=bad)
     with pytest.raises(ConfigError, match="max_delta"):
         design_event_feedback(model, lib.gaits[:1], lib.fixed_points[:1], max_delta=0.0)
-    with pytest.raises(ConfigError, match="no feedback law"):
-        FullOrderModel.from_config(model, ExecConfig(event_feedback=True), 0)
+    with pytest.raises(ConfigError, match="no law for primitive"):
+        law.adjust(dataclasses.replace(lib.gaits[0], name="R9"), lib.fixed_points[0])
     law = design_event_feedback(model, lib.gaits[:1], lib.fixed_points[:1])
     with pytest.raises(ConfigError, match="no law for primitive"):
         law.correction("R9", lib.fixed_points[0])

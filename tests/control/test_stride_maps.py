@@ -3,11 +3,11 @@
 import numpy as np
 import pytest
 
-from driftless.control.full_order import FullOrderModel
 from driftless.control.gait import GaitParams
 from driftless.control.stride_map import StrideMap
 from driftless.errors import GaitFailure
 from driftless.gaits import load_library
+from tests.walkers import model_walker
 
 ACCURATE = 320  # RK4 steps per step for the checks against the full-order model (error ~1e-10)
 
@@ -20,7 +20,7 @@ def lib():
 @pytest.fixture(scope="module")
 def full(model):
     """Full-order reference: Pinocchio dynamics and the Python IO-linearising controller."""
-    return FullOrderModel(model, rtol=1e-11, atol=1e-12, n_samples=40, backend="pinocchio")
+    return model_walker(model, rtol=1e-11, atol=1e-12, n_samples=40, backend="pinocchio")
 
 
 @pytest.fixture(scope="module")
@@ -49,7 +49,7 @@ def test_hybrid_invariance_and_full_vs_reduced(model, lib, full, accurate_maps, 
     zs = np.array(lib.reports[p].z_star)
     for dz in ([0.0, 0.0], [0.02, -0.006], [-0.015, 0.004]):
         z0 = zs + np.array(dz)
-        out = full.stride(gait, full.initial_state(gait, z0, (0.3, -0.2, 0.4)))
+        out = full.stride_from(gait, full.reset(gait, z0, (0.3, -0.2, 0.4)))
         red = sm(z0)
         assert out.max_abs_y < 1e-8
         assert np.max(np.abs(out.z_next - red.z_next) / np.abs(red.z_next)) < 1e-7
@@ -59,10 +59,10 @@ def test_hybrid_invariance_and_full_vs_reduced(model, lib, full, accurate_maps, 
 
 def test_compiled_closed_loop_equals_pinocchio(model, lib, full):
     """The compiled full-order closed loop (CasADi RNEA, symbolic u*) against the reference."""
-    fast = FullOrderModel(model, rtol=1e-11, atol=1e-12, n_samples=40, backend="compiled")
+    fast = model_walker(model, rtol=1e-11, atol=1e-12, n_samples=40, backend="compiled")
     gait = lib.gaits[2]
-    st = full.initial_state(gait, np.array(lib.reports[2].z_star) + [0.01, 0.003], (1.0, 2.0, -0.5))
-    a, b = full.stride(gait, st), fast.stride(gait, st)
+    st = full.reset(gait, np.array(lib.reports[2].z_star) + [0.01, 0.003], (1.0, 2.0, -0.5))
+    a, b = full.stride_from(gait, st), fast.stride_from(gait, st)
     assert np.allclose(a.z_next, b.z_next, atol=1e-9)
     assert np.allclose(a.com_end, b.com_end, atol=1e-9)
     assert b.max_abs_y < 1e-8
@@ -73,8 +73,8 @@ def test_yaw_equivariance(model, lib, full):
     rotates by that angle."""
     gait = lib.gaits[1]
     z0 = np.array(lib.reports[1].z_star) + [0.01, 0.0]
-    a = full.stride(gait, full.initial_state(gait, z0, (0.0, 0.0, 0.0)))
-    b = full.stride(gait, full.initial_state(gait, z0, (0.0, 0.0, 1.1)))
+    a = full.stride_from(gait, full.reset(gait, z0, (0.0, 0.0, 0.0)))
+    b = full.stride_from(gait, full.reset(gait, z0, (0.0, 0.0, 1.1)))
     assert np.allclose(a.z_next, b.z_next, atol=1e-9)
     assert np.allclose(a.dXY, b.dXY, atol=1e-9)
     c, s = np.cos(1.1), np.sin(1.1)
@@ -89,7 +89,8 @@ def test_symmetric_gait_walks_straight(model, lib, full):
     sm = StrideMap(model, gait, ACCURATE)
     z = sm.fixed_point(lib.reports[0].z_star)
     assert abs(sm(z).dq1) < 1e-10
-    walk = full.walk([gait] * 3, full.initial_state(gait, z, (0.0, 0.0, 0.0)))
+    full.reset(gait, z, (0.0, 0.0, 0.0))
+    walk = [full.stride(gait) for _ in range(3)]
     pts = np.array([walk[0].com_start[:2]] + [o.com_end[:2] for o in walk])
     d = pts[1:] - pts[:-1]
     cross = d[1:, 0] * d[:-1, 1] - d[1:, 1] * d[:-1, 0]
@@ -132,10 +133,10 @@ def test_bad_gait_is_a_failure(model, lib):
 
 def test_full_order_detects_a_fall(model, lib):
     """With much too little friction the full-order step fails with a typed friction failure."""
-    weak = FullOrderModel(model, friction=0.05, rtol=1e-8, atol=1e-9)
+    weak = model_walker(model, friction=0.05, rtol=1e-8, atol=1e-9)
     gait = lib.gaits[0]
     with pytest.raises(GaitFailure) as e:
-        weak.stride(gait, weak.initial_state(gait, lib.reports[0].z_star))
+        weak.stride_from(gait, weak.reset(gait, lib.reports[0].z_star))
     assert e.value.kind in {"friction", "impact_friction"}
 
 
@@ -150,8 +151,8 @@ def test_stride_with_a_genuine_right_stance_model(model, lib, full):
 
     gait = lib.gaits[1]
     z0 = np.array(lib.reports[1].z_star) + [0.01, -0.004]
-    start = full.initial_state(gait, z0, (0.5, -1.0, 0.7))
-    ref = full.stride(gait, start)
+    start = full.reset(gait, z0, (0.5, -1.0, 0.7))
+    ref = full.stride_from(gait, start)
     frame_left, rec_left = ref.records[1]  # the left step, world frame not mirrored
     q, qd = rec_left.q_end, rec_left.qd_end
     imp = impact(model, q, qd)
@@ -159,8 +160,8 @@ def test_stride_with_a_genuine_right_stance_model(model, lib, full):
     qR, qdR = F @ imp.q, F @ imp.qd  # genuine right-stance coordinates
     p_right = frame_left.point(imp.swing_toe)  # world position of the new stance toe
     right = BipedModel(model.params, side=-1)
-    out = StepOutputs.after_impact(gait, full.surface(gait), imp.q, imp.qd, -1.0)
-    ctrl = IOLinearizingController(out, full.kp, full.kd)
+    out = StepOutputs.after_impact(gait, full.law.surface(gait), imp.q, imp.qd, -1.0)
+    ctrl = IOLinearizingController(out, full.law.kp, full.law.kd)
 
     def control_right(qq, vv, M, h):  # the right-stance law: the left law read in mirrored coordinates
         return F[2:, 2:] @ ctrl(F @ qq, F @ vv, F @ M @ F, F @ h)

@@ -7,11 +7,12 @@ import sys
 import numpy as np
 import pytest
 
-from driftless.config import ExecConfig
-from driftless.control.full_order import Frame, FullOrderModel, Push
 from driftless.errors import ConfigError
-from driftless.experiments.push import push_study
+from driftless.experiments.push import PushConfig, SurvivableConfig, push_study, pushed_trial, survivable_push
 from driftless.gaits import load_library
+from driftless.walk import ExecConfig, Frame, Push, WalkerSpec
+from driftless.walk.model_walker import pelvis_velocity_jump
+from tests.walkers import model_walker
 
 
 @pytest.fixture(scope="module")
@@ -21,12 +22,17 @@ def lib():
 
 @pytest.fixture(scope="module")
 def fo(model):
-    return FullOrderModel(model)
+    return model_walker(model)
+
+
+@pytest.fixture(scope="module")
+def spec(model):
+    return WalkerSpec(model.params, ExecConfig(), samples=0)
 
 
 def _walk(fo, lib, push, p=0):
     g = lib.gaits[p]
-    return fo.stride(g, fo.initial_state(g, np.array(lib.reports[p].z_star)), push)
+    return fo.stride_from(g, fo.reset(g, np.array(lib.reports[p].z_star)), push)
 
 
 def test_a_zero_push_changes_nothing(fo, lib):
@@ -39,12 +45,12 @@ def test_a_zero_push_changes_nothing(fo, lib):
 def test_the_jump_is_the_impulse_through_the_mass_matrix(model, fo, lib):
     """M(q) dqd = J_pelvis^T P, and the pelvis's velocity changes along P (positive work)."""
     g = lib.gaits[0]
-    st = fo.initial_state(g, np.array(lib.reports[0].z_star))
+    st = fo.reset(g, np.array(lib.reports[0].z_star))
     P = Push(0, 0.5, (2.0, -1.0))
     J = model.frame_jacobian(st.q, "pelvis")[:3, 3:]
     for frame, p_model in ((st.frame, [2.0, 1.0, 0.0]), (Frame(st.frame.p, False), [2.0, -1.0, 0.0])):
         assert frame.mirrored == (p_model[1] > 0)  # mirrored: world y is model -y
-        dqd = P.velocity_jump(model, st.q, frame)
+        dqd = pelvis_velocity_jump(model, st.q, P.vector, frame)
         assert np.allclose(model.mass_matrix(st.q) @ dqd, J.T @ np.array(p_model), atol=1e-12)
         assert float((J @ dqd) @ np.array(p_model)) > 0
 
@@ -58,25 +64,24 @@ def test_a_forward_push_speeds_the_stride_up_in_both_stances(fo, lib, step):
     assert fwd.z_next[1] > base.z_next[1] + 5e-4 and back.z_next[1] < base.z_next[1] - 5e-4
 
 
-def test_push_study_counts_and_recovers(model, lib):
+def test_push_study_counts_and_recovers(spec, lib):
     """A small push: no fall, and the walk returns to z* (the gait is stable)."""
-    res = push_study(model.params, lib.gaits[0], ExecConfig(), lib.reports[0].z_star, "R1", 0.5, phases=2,
-                     directions=2, strides=6, progress=False)
+    res = push_study(spec, lib.gaits[0], lib.reports[0].z_star, PushConfig("R1", 0.5, 2, 2, 6), progress=False)
     s = res.summary()
     assert s["trials"] == 4 and s["falls"] == 0 and 0 < s["worst_dz"] < 0.05
     assert s["not_recovered"] == 0 and 1 <= s["recovered_strides"] <= 6
-    bigger = push_study(model.params, lib.gaits[0], ExecConfig(), lib.reports[0].z_star, "R1", 1.0, phases=2,
-                        directions=2, strides=6, progress=False).summary()
+    bigger = push_study(spec, lib.gaits[0], lib.reports[0].z_star, PushConfig("R1", 1.0, 2, 2, 6),
+                        progress=False).summary()
     assert bigger["worst_dz"] > s["worst_dz"]
 
 
 @pytest.mark.parametrize("kw", [dict(phases=0), dict(directions=-1), dict(strides=True), dict(impulse_ns=-1.0),
-                                dict(impulse_ns=float("nan"))])
-def test_bad_push_settings_are_config_errors(model, lib, kw):
-    args = dict(impulse_ns=1.0, phases=2, directions=2, strides=2) | kw
+                                dict(impulse_ns=float("nan")), dict(recovered_tol=0.0)])
+def test_bad_push_settings_are_config_errors(spec, lib, kw):
     with pytest.raises(ConfigError):
-        push_study(model.params, lib.gaits[0], ExecConfig(), lib.reports[0].z_star, "R1", args.pop("impulse_ns"),
-                   progress=False, **args)
+        push_study(spec, lib.gaits[0], lib.reports[0].z_star, PushConfig(**(dict(impulse_ns=1.0, phases=2,
+                                                                                   directions=2, strides=2) | kw)),
+                   progress=False)
 
 
 def test_cli_push_json_keys():
@@ -96,12 +101,7 @@ def test_cli_push_bad_input_exits_2(argv):
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1, r.stderr
 
 
-class _DownPush(Push):
-    """A downward impulse on the pelvis (impulse[0] N s), to make the swing toe land early."""
-
-    def velocity_jump(self, model, q, frame):
-        J = model.frame_jacobian(q, "pelvis")[:3, 3:]
-        return np.linalg.solve(model.mass_matrix(q), J.T @ np.array([0.0, 0.0, -self.impulse[0]]))
+DOWN = Push(0, 0.8, (0.0, 0.0, -10.0))  # pressed down late in the step: the swing toe lands early
 
 
 def test_an_early_touchdown_is_an_impact_and_the_robot_walks_on(model, lib):
@@ -109,16 +109,16 @@ def test_an_early_touchdown_is_an_impact_and_the_robot_walks_on(model, lib):
     moving down, inside the friction cone): that is an impact, the next step starts from it with
     h_c matched, and the walk returns to z*."""
     from driftless.control.hzd import theta_of
-    fo = FullOrderModel(model)
+    fo = model_walker(model)
     g, z = lib.gaits[0], lib.fixed_points[0]
-    o = fo.stride(g, fo.initial_state(g, z), _DownPush(0, 0.8, (10.0, 0.0)))
+    fo.reset(g, z)
+    o = fo.stride(g, DOWN)
     touch = [theta_of(r.q_end) for _, r in o.records if r.touchdown]
-    th_minus = fo.surface(g).theta_minus
+    th_minus = fo.law.surface(g).theta_minus
     assert len(touch) == 2 and touch[0] < th_minus - 1e-3 and touch[1] == pytest.approx(th_minus, abs=2e-5)
-    state = o.state
     for _ in range(4):
-        state = fo.stride(g, state).state
-    assert np.linalg.norm(state.z - z) < 1e-3
+        fo.stride(g)
+    assert np.linalg.norm(fo.state.z - z) < 1e-3
 
 
 def test_touchdowns_without_the_impact_conditions_are_falls(model, lib, monkeypatch):
@@ -126,38 +126,36 @@ def test_touchdowns_without_the_impact_conditions_are_falls(model, lib, monkeypa
     reaches the ground without moving down is a scuff."""
     from driftless.errors import GaitFailure
     g, z = lib.gaits[0], lib.fixed_points[0]
-    strict = FullOrderModel(model, min_touchdown_progress=0.999)
+    strict = model_walker(model, min_touchdown_progress=0.999)
     with pytest.raises(GaitFailure, match="early") as e:
-        strict.stride(g, strict.initial_state(g, z), _DownPush(0, 0.8, (10.0, 0.0)))
+        strict.stride_from(g, strict.reset(g, z), DOWN)
     assert e.value.kind == "clearance"
-    fo = FullOrderModel(model)
+    fo = model_walker(model)
     monkeypatch.setattr(type(model), "swing_toe_velocity", lambda self, q, qd: np.zeros(3))
     with pytest.raises(GaitFailure, match="grazed") as e:
-        fo.stride(g, fo.initial_state(g, z))
+        fo.stride_from(g, fo.reset(g, z))
     assert e.value.kind == "scuff"
 
 
-def test_the_survivable_push_is_survived_and_a_little_more_is_not(model, lib):
+def test_the_survivable_push_is_survived_and_a_little_more_is_not(spec, lib):
     """The bisection's answer, in each direction: the walks at that impulse all stand, and one
     resolution step more makes one fall (or the answer is the search's top)."""
-    from driftless.experiments.push import _push_task, survivable_push
     g, z = lib.gaits[0], lib.reports[0].z_star
-    res = survivable_push(model.params, g, ExecConfig(), z, "R1", directions=2, phases=1, strides=1, max_ns=8.0,
-                          tol=1.0, progress=False)
+    res = survivable_push(spec, g, z, "R1", SurvivableConfig(directions=2, phases=1, strides=1, max_ns=8.0, tol=1.0),
+                          progress=False)
     assert res.directions_deg == (0.0, 180.0) and len(res.survivable_ns) == 2
     for d, s in zip(res.directions_deg, res.survivable_ns):
-        assert not _push_task(model.params, g, ExecConfig(), z, None, d, 0.0, s, 1).fell
+        assert not pushed_trial(spec, g, z, d, 0.0, s, 1, 1e-3).fell
         if s < res.max_ns:
-            assert _push_task(model.params, g, ExecConfig(), z, None, d, 0.0, min(s + res.tol, res.max_ns), 1).fell
+            assert pushed_trial(spec, g, z, d, 0.0, min(s + res.tol, res.max_ns), 1, 1e-3).fell
     assert res.survivable_ns[1] < res.max_ns  # a backward push at the step's start topples R1 within 8 N s
 
 
 @pytest.mark.parametrize("kw", [dict(directions=0), dict(phases=0), dict(max_ns=float("nan")), dict(tol=0.0),
                                 dict(max_ns=-1.0), dict(strides=1.5)])
-def test_bad_survivable_push_settings_are_config_errors(model, lib, kw):
-    from driftless.experiments.push import survivable_push
+def test_bad_survivable_push_settings_are_config_errors(spec, lib, kw):
     with pytest.raises(ConfigError):
-        survivable_push(model.params, lib.gaits[0], ExecConfig(), lib.reports[0].z_star, "R1", progress=False, **kw)
+        survivable_push(spec, lib.gaits[0], lib.reports[0].z_star, "R1", SurvivableConfig(**kw), progress=False)
 
 
 def test_the_event_feedback_brings_a_pushed_walk_back_sooner(model, lib):
@@ -165,11 +163,9 @@ def test_the_event_feedback_brings_a_pushed_walk_back_sooner(model, lib):
     and return to |z - z*| < 1e-3 no later than open loop."""
     from driftless.control.event_feedback import design_event_feedback
     law = design_event_feedback(model, lib.gaits[:1], lib.fixed_points[:1], r_weight=0.1)
-    args = (model.params, lib.gaits[0])
-    z = lib.reports[0].z_star
-    off = push_study(*args, ExecConfig(), z, "R1", 1.0, phases=2, directions=2, strides=6, progress=False)
-    on = push_study(*args, ExecConfig(event_feedback=True), z, "R1", 1.0, phases=2, directions=2, strides=6,
-                    progress=False, feedback=law)
+    z, cfg = lib.reports[0].z_star, PushConfig("R1", 1.0, 2, 2, 6)
+    off = push_study(WalkerSpec(model.params, samples=0), lib.gaits[0], z, cfg, progress=False)
+    on = push_study(WalkerSpec(model.params, samples=0, feedback=law), lib.gaits[0], z, cfg, progress=False)
     a, b = off.summary(), on.summary()
     assert a["falls"] == b["falls"] == 0 and b["recovered_strides"] < a["recovered_strides"]
     for t_off, t_on in zip(off.trials, on.trials):
@@ -178,7 +174,7 @@ def test_the_event_feedback_brings_a_pushed_walk_back_sooner(model, lib):
 
 def test_cli_push_with_event_feedback(tmp_path):
     cfg = tmp_path / "fb.toml"
-    cfg.write_text("[execute]\nevent_feedback = true\nfeedback_r = 0.1\n")
+    cfg.write_text("[feedback]\nevent_feedback = true\nfeedback_r = 0.1\n")
     r = subprocess.run([sys.executable, "-m", "driftless.cli", "push", "--primitive", "R1", "--impulse-ns", "1",
                         "--phases", "1", "--directions", "1", "--strides", "4", "--json", "--quiet", "--config",
                         str(cfg)], capture_output=True, text=True, timeout=300)
@@ -193,7 +189,7 @@ def test_a_push_changes_the_com_velocity_by_the_impulse_over_the_mass(model, fo,
     (M_e [0; dqd] = J^T P + [L; 0])."""
     import pinocchio as pin
     g = lib.gaits[0]
-    st = fo.initial_state(g, np.array(lib.reports[0].z_star))
+    st = fo.reset(g, np.array(lib.reports[0].z_star))
     q, m = st.q, model.total_mass
     Me, _ = model.extended_terms(q, np.zeros(9))
     J = model.frame_jacobian(q, "pelvis")[:3]
@@ -205,7 +201,7 @@ def test_a_push_changes_the_com_velocity_by_the_impulse_over_the_mass(model, fo,
     free = np.linalg.solve(Me, J.T @ P)
     assert np.allclose(dv_com(free), P / m, atol=1e-12)
     frame = Frame(st.frame.p, False)  # unmirrored: the world impulse is the model's
-    dqd = Push(0, 0.5, (2.0, -1.0)).velocity_jump(model, q, frame)
+    dqd = pelvis_velocity_jump(model, q, Push(0, 0.5, (2.0, -1.0)).vector, frame)
     pinned = np.concatenate([np.zeros(3), dqd])
     residual = Me @ pinned - J.T @ P
     assert np.allclose(residual[3:], 0.0, atol=1e-10)  # only the toe's rows carry a reaction

@@ -13,10 +13,11 @@ import pytest
 
 from driftless.config import RunConfig
 from driftless.errors import ConfigError
-from driftless.experiments.robustness import draw_pushes, robustness_study
+from driftless.experiments.robustness import RobustnessConfig, draw_pushes, robustness_study, trial_walk
 from driftless.model.params import RobotParams, perturbed
 from driftless.pipeline import Pipeline
 from driftless.planning import load_environment
+from driftless.policy import ReplanningSupervisor, SupervisorConfig, SupervisorInputs, run
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -26,32 +27,32 @@ def setup():
     pipe = Pipeline(RunConfig(), progress=False)
     env = load_environment(ROOT / "environments" / "fig5.toml")
     plan = pipe.plan(env, "awaf")
-    return pipe, env, plan, pipe.supervisor_inputs(env)
+    return pipe, env, plan, pipe.supervision(env)
 
 
 def test_supervisor_spaces_narrow_down_to_the_free_space(setup):
     """The supervisor checks its strides first with the obstacles inflated by the sway margin, the
     replanning threshold and the clearance, then by the sway margin alone, then in ``env`` itself;
-    ``[execute] replan_clearance_m`` widens only the first. Its searches keep the certificate's
+    ``[supervisor] replan_clearance_m`` widens only the first. Its searches keep the certificate's
     dwell and draw the goal with ``replan_goal_bias``; the first plan's planner does not."""
-    pipe, env, _, (_, spaces, pc) = setup
-    ex = pipe.cfg.execute
-    assert pc.goal_bias == ex.replan_goal_bias > 0 == pipe.cfg.planner.goal_bias and pc.dwell == pipe.dwell
-    assert pc.max_iter == min(ex.replan_max_iter, pipe.cfg.planner.max_iter)
+    pipe, env, _, sup = setup
+    spaces, pc, sv = sup.inputs.spaces, sup.inputs.planner, pipe.cfg.supervisor
+    assert sup.config == sv
+    assert pc.goal_bias == sv.replan_goal_bias > 0 == pipe.cfg.planner.goal_bias and pc.dwell == pipe.dwell
+    assert pc.max_iter == min(sv.replan_max_iter, pipe.cfg.planner.max_iter)
     radii = [s.robot_radius for s in spaces]
-    assert radii == pytest.approx([env.robot_radius + pipe.sway_margin + ex.replan_position_m + ex.replan_clearance_m,
+    assert radii == pytest.approx([env.robot_radius + pipe.sway_margin + sv.replan_position_m + sv.replan_clearance_m,
                                    env.robot_radius + pipe.sway_margin, env.robot_radius])
     assert spaces[-1] is env
-    wider = pipe.with_config(execute={"replan_clearance_m": 0.1}).supervisor_inputs(env)[1]
+    wider = pipe.with_config(supervisor={"replan_clearance_m": 0.1}).supervision(env).inputs.spaces
     assert [s.robot_radius for s in wider] == pytest.approx([radii[0] + 0.1] + radii[1:])
 
 
 def _study(setup, **kw):
-    pipe, env, plan, replan = setup
-    args = dict(trials=1, seed=0) | kw
-    if args.get("policy") == "replan":
-        args["replan"] = replan
-    return robustness_study(pipe.cfg.robot, pipe.library.gaits, pipe.cfg.execute, plan, env, progress=False, **args)
+    pipe, env, plan, supervision = setup
+    study = RobustnessConfig(**(dict(trials=1, seed=0) | kw))
+    return robustness_study(pipe.walker_spec(), pipe.library.gaits, plan, env, study,
+                            supervision if study.policy == "replan" else None, progress=False)
 
 
 def test_perturbed_plants_stay_in_their_bands_and_scale_inertias():
@@ -131,59 +132,70 @@ def test_cli_robustness_bad_input_exits_2(argv):
     assert r.returncode == 2 and r.stderr.strip(), r.stderr
 
 
-def _stub_walk(z_after, primitives):
-    """The supervisor on a stand-in plant that walks 0.5 m east per stride whatever the gait, with
+SV = SupervisorConfig()
+
+
+def _stub_walk(z_after, primitives, config=SV):
+    """The supervisor on a stand-in walker that walks 0.5 m east per stride whatever the gait, with
     z_after(n) after its n-th stride, towards a goal out of reach, with no stride checks and
-    B_R = the 0.05 box about 0. Returns (SupervisedWalk, the gaits walked)."""
+    B_R = the 0.05 box about 0. Returns (Execution, the gaits' names walked)."""
     from types import SimpleNamespace
 
-    from driftless.experiments.robustness import supervise
     from driftless.planning.rrt import PlannerConfig
     walked = []
 
-    class Plant:
-        model = None
+    class Walker:
+        supports = frozenset()
 
-        def initial_state(self, gait, z, pose):
-            return SimpleNamespace(z=z_after(0))
+        def reset(self, gait, z, pose):
+            self.state = SimpleNamespace(z=z_after(0))
 
-        def stride(self, gait, state, push):
-            walked.append(gait)
+        def stride(self, gait, push):
+            walked.append(gait.name)
             n = len(walked)
-            return SimpleNamespace(state=SimpleNamespace(z=z_after(n)), z_next=z_after(n),
-                                   com_end=np.array([0.5 * n, 0.0, 0.8]), heading_end=0.0,
-                                   com_path=lambda model: np.array([[0.5 * n, 0.0, 0.8]]))
+            self.state = SimpleNamespace(z=z_after(n))
+            return SimpleNamespace(state=self.state, z_next=z_after(n), com_end=np.array([0.5 * n, 0.0, 0.8]),
+                                   heading_end=0.0, com_path=np.array([[0.5 * n, 0.0, 0.8]]))
     m = len(primitives)
     plan = SimpleNamespace(primitives=np.asarray(primitives), z=np.zeros((m + 1, 2)),
                            poses=np.column_stack([0.5 * np.arange(m + 1), np.zeros(m + 1), np.zeros(m + 1)]))
     env = SimpleNamespace(goal=(1000.0, 0.0), tolerance=0.5, segments_free=lambda a, b: np.ones(len(a), bool))
     awaf = SimpleNamespace(box=SimpleNamespace(contains=lambda z: np.max(np.abs(z), axis=1) <= 0.05,
                                                center=(0.0, 0.0), radius=0.05))
-    walk = supervise(plan, env, Plant(), ["R1", "R2", "R3"], {}, RunConfig().execute, awaf, (), PlannerConfig())
-    return walk, walked
+    gaits = [SimpleNamespace(name=n) for n in ("R1", "R2", "R3")]
+    policy = ReplanningSupervisor(gaits, SupervisorInputs(awaf, (), PlannerConfig()), config)
+    return run(plan, env, Walker(), policy), walked
 
 
 def test_supervisor_stops_when_z_stays_outside_the_box():
-    """A plant whose z never comes back into B_R and lies far (more than MAX_BOX_DISTANCE R) outside it: the
-    supervisor walks R1 for MAX_OUTSIDE_BOX strides, then stops (a stated failure, not a fall),
-    instead of walking blind for the whole budget."""
-    from driftless.experiments.robustness import MAX_OUTSIDE_BOX
+    """A plant whose z never comes back into B_R and lies far (more than max_box_distance R) outside it: the
+    supervisor walks the recovery primitive for max_outside_box strides, then stops (a stated
+    failure, not a fall), instead of walking blind for the whole budget."""
     walk, walked = _stub_walk(lambda n: np.array([9.0, 9.0]), [1, 2, 1] * 10)
-    assert walked == ["R1"] * MAX_OUTSIDE_BOX  # only the primitive that brings z back
-    assert not walk.trial.fell and not walk.trial.reached and "outside B_R" in walk.trial.failure
-    assert len(walk.drift_m) == MAX_OUTSIDE_BOX
+    assert walked == ["R1"] * SV.max_outside_box  # only the primitive that brings z back
+    assert not walk.fell and not walk.reached_goal and "outside B_R" in walk.failure
+    assert walk.strides == SV.max_outside_box
+    walk, walked = _stub_walk(lambda n: np.array([9.0, 9.0]), [1, 2, 1] * 10,
+                              SupervisorConfig(max_outside_box=5, recovery_primitive="R3"))
+    assert walked == ["R3"] * 5  # the settings are what the supervisor reads
 
 
 def test_supervisor_walks_on_when_a_push_kicks_z_far_out_for_a_few_strides():
     """A plant whose orbit lies just outside B_R (0.4 R), kicked 180 R away by a push for
-    MAX_OUTSIDE_BOX strides: the kick is transient, so the supervisor walks on (R1 meanwhile)
+    max_outside_box strides: the kick is transient, so the supervisor walks on (R1 meanwhile)
     rather than stopping as for an orbit that settles far outside."""
-    from driftless.experiments.robustness import MAX_OUTSIDE_BOX, MAX_STRIDES_FACTOR
-    kicked = lambda n: np.array([9.0, 9.0]) if 8 <= n < 8 + MAX_OUTSIDE_BOX else np.array([0.07, 0.0])  # noqa: E731
+    n_out = SV.max_outside_box
+    kicked = lambda n: np.array([9.0, 9.0]) if 8 <= n < 8 + n_out else np.array([0.07, 0.0])  # noqa: E731
     walk, walked = _stub_walk(kicked, [1, 2] * 10)
-    assert walk.trial.failure == "" and not walk.trial.fell
-    assert walked[8:8 + MAX_OUTSIDE_BOX] == ["R1"] * MAX_OUTSIDE_BOX  # kicked out: R1 brings it back
-    assert len(walked) == MAX_STRIDES_FACTOR * 20  # walked on (the goal is out of reach)
+    assert walk.failure == "" and not walk.fell
+    assert walked[8:8 + n_out] == ["R1"] * n_out  # kicked out: R1 brings it back
+    assert len(walked) == SV.max_strides_factor * 20  # walked on (the goal is out of reach)
+
+
+def test_a_recovery_primitive_the_library_lacks_is_refused():
+    from types import SimpleNamespace
+    with pytest.raises(ConfigError, match="recovery_primitive"):
+        ReplanningSupervisor([SimpleNamespace(name="R1")], None, SupervisorConfig(recovery_primitive="R7"))
 
 
 def _wall_env():
@@ -213,32 +225,35 @@ def test_recovery_looks_ahead_past_a_stride_that_leads_into_a_corner():
     """1.2 m from a wall, heading at it, 0.5 m strides: straight on is free for one stride but then
     nothing turns away in time; turning left now keeps 0.55 m clear (free with a 0.2 m margin).
     The supervisor turns now; with no space to check it takes the first candidate."""
-    from driftless.experiments.robustness import RECOVERY_HORIZON, recovery_primitive
+    from driftless.policy.recovery import recovery_primitive
     env = _wall_env()
     spaces = (env.inflated_by(0.2, "test"), env)
     awaf = _arcs(0.5, {0: 0.0, 1: 45.0, 2: -45.0})
     pose = np.array([-5.3, 0.0, 0.0])
-    assert RECOVERY_HORIZON >= 2
+    h = SV.recovery_horizon
+    assert h >= 2
     assert env.segments_free(pose[None, :2], np.array([[-4.8, 0.0]]))[0]  # straight on: free for one stride
-    assert recovery_primitive(awaf, spaces, np.zeros(2), pose, [0, 1, 2]) == 1
-    assert recovery_primitive(awaf, spaces, np.zeros(2), pose, [0, 2, 1]) == 2  # right is as good: preference
-    assert recovery_primitive(awaf, (), np.zeros(2), pose, [0, 1, 2]) == 0  # no space: no check
+    assert recovery_primitive(awaf, spaces, np.zeros(2), pose, [0, 1, 2], h) == 1
+    assert recovery_primitive(awaf, spaces, np.zeros(2), pose, [0, 2, 1], h) == 2  # right is as good: preference
+    assert recovery_primitive(awaf, (), np.zeros(2), pose, [0, 1, 2], h) == 0  # no space: no check
+    assert recovery_primitive(awaf, spaces, np.zeros(2), pose, [0, 1, 2], 1) == 0  # one stride ahead: straight on
 
 
 def test_recovery_takes_the_stride_that_keeps_farthest_when_none_is_free():
     """0.35 m from the wall, heading at it, 0.3 m strides: no sequence stays outside the 0.3 m
     robot radius. A sharp left turn gets least close (0.09 m from the wall), closer than straight
     on (0.05 m) or a gentle right turn; the supervisor takes it, not the first candidate."""
-    from driftless.experiments.robustness import recovery_primitive
+    from driftless.policy.recovery import recovery_primitive
     env = _wall_env()
     awaf = _arcs(0.3, {0: 0.0, 1: 60.0, 2: -20.0})
     pose = np.array([-4.45, 0.0, 0.0])
-    assert recovery_primitive(awaf, (env.inflated_by(0.2, "test"), env), np.zeros(2), pose, [0, 1, 2]) == 1
+    h = SV.recovery_horizon
+    assert recovery_primitive(awaf, (env.inflated_by(0.2, "test"), env), np.zeros(2), pose, [0, 1, 2], h) == 1
     awaf = _arcs(0.3, {0: 0.0, 1: 20.0, 2: -60.0})  # mirrored: the sharp turn is now the right one
-    assert recovery_primitive(awaf, (env.inflated_by(0.2, "test"), env), np.zeros(2), pose, [0, 1, 2]) == 2
+    assert recovery_primitive(awaf, (env.inflated_by(0.2, "test"), env), np.zeros(2), pose, [0, 1, 2], h) == 2
 
 
-def test_replan_falls_back_to_the_free_space_when_the_margins_leave_no_plan():
+def test_replan_falls_back_to_the_free_space_when_the_margins_leave_no_plan(monkeypatch):
     """A push can leave the robot where every stride the planner's margins allow is blocked (the
     search's tree runs out of strides): the search then runs in the next space, down to the free
     space itself. A search that uses up its iterations restarts with the next seed, within one
@@ -246,8 +261,8 @@ def test_replan_falls_back_to_the_free_space_when_the_margins_leave_no_plan():
     margins gives no plan."""
     from types import SimpleNamespace
 
-    from driftless.experiments.robustness import _replan
     from driftless.planning.rrt import PlannerConfig
+    from driftless.policy import replan as module
     env = _wall_env()
     wide = env.inflated_by(0.3, "test")
     calls, pc = [], PlannerConfig(seed=7, max_iter=100)
@@ -260,7 +275,9 @@ def test_replan_falls_back_to_the_free_space_when_the_margins_leave_no_plan():
 
     def replan(xy, repair=lambda *a: None, restarts=3):
         calls.clear()
-        return _replan((wide, env), xy, 0.0, None, np.zeros(2), [0], 1, 0, 1, pc, repair, rrt, restarts)
+        monkeypatch.setattr(module, "repair_plan", repair)
+        monkeypatch.setattr(module, "rrt_plan", rrt)
+        return module.replan((wide, env), xy, 0.0, None, np.zeros(2), [0], 1, 0, 1, pc, restarts)
     world["search"] = lambda start, cfg: (start.robot_radius < 0.5, 5)  # the wide tree dies in 5 iterations
     new, repaired = replan((-5.0, 0.0))
     assert new.found and not repaired and calls == [(0.6, 7, 100), (0.3, 8, 100)]
@@ -280,11 +297,11 @@ def test_replan_falls_back_to_the_free_space_when_the_margins_leave_no_plan():
 
 
 def test_a_plant_whose_orbit_lies_just_outside_the_box_is_planned_from_the_box(setup):
-    """The model's own z* lies half a radius outside a shifted B_R: after MAX_OUTSIDE_BOX strides
+    """The model's own z* lies half a radius outside a shifted B_R: after max_outside_box strides
     the supervisor plans from B_R's nearest point and walks on to the goal, instead of stopping."""
     from driftless.arcs.box import Box
-    from driftless.experiments.robustness import MAX_OUTSIDE_BOX, supervise
-    pipe, env, plan, (awaf, spaces, pc) = setup
+    pipe, env, plan, sup = setup
+    awaf, spaces, pc = sup.inputs.awaf, sup.inputs.spaces, sup.inputs.planner
     R = awaf.box.radius
     z = np.asarray(pipe.fixed_points[0])
 
@@ -295,35 +312,42 @@ def test_a_plant_whose_orbit_lies_just_outside_the_box_is_planned_from_the_box(s
             return getattr(awaf, name)
     shifted = Shifted()
     assert not shifted.box.contains(z[None, :])[0] and awaf.box.contains(z[None, :])[0]
-    walk = supervise(plan, env, pipe.full_order(), pipe.library.gaits, {}, pipe.cfg.execute, shifted, spaces, pc)
-    assert walk.trial.reached and not walk.trial.fell and walk.trial.replans > 0, walk.trial.failure
-    assert len(walk.primitives) > MAX_OUTSIDE_BOX
+    policy = ReplanningSupervisor(pipe.library.gaits, SupervisorInputs(shifted, spaces, pc), SV)
+    walk = run(plan, env, pipe.walker_spec().build(), policy)
+    assert walk.reached_goal and not walk.fell and walk.replan_count > 0, walk.failure
+    assert len(walk.primitives) > SV.max_outside_box
 
 
 def test_drawn_walk_is_the_studys_trial(setup):
     """The report's pushed walk is trial 0 of the study at that push: same plant, same pushes, same
     outcome, and its record is consistent (drift per stride, stride ends, the replans it counts)."""
-    from driftless.experiments.robustness import pushed_walk
-    pipe, env, plan, replan = setup
+    from driftless.experiments.robustness import RobustnessTrial
+    pipe, env, plan, sup = setup
     kw = dict(mass_error=0.05, length_error=0.02, push_ns=1.0, push_every=8)
     trial = _study(setup, policy="replan", **kw).trials[0]
-    walk, pushes = pushed_walk(pipe.cfg.robot, pipe.library.gaits, pipe.cfg.execute, plan, env, replan, 0, 0, **kw)
-    assert walk.trial == trial
-    assert len(walk.stride_xy) == len(walk.drift_m) + 1 and len(walk.replans) <= trial.replans
-    assert all(abs(np.hypot(*p.impulse) - 1.0) < 1e-12 for p in pushes.values())
+    study = RobustnessConfig(trials=1, seed=0, policy="replan", **kw)
+    walk = trial_walk(pipe.walker_spec(), pipe.library.gaits, plan, env, study, sup, 0, sup.config.max_strides_factor)
+    assert RobustnessTrial.of(walk) == trial
+    assert len(walk.executed_xy) == len(walk.drift_m) + 1 and len(walk.replans) <= trial.replans
+    assert len(walk.z) == len(walk.executed_xy) and len(walk.outcomes) == walk.strides
+    assert all(abs(np.hypot(*p.impulse) - 1.0) < 1e-12 for p in walk.pushes.values())
+    taken = [o.push for o in walk.outcomes if o.push is not None]
+    assert taken and all(np.allclose(r.impulse[:2], r.push.impulse) for r in taken)
 
 
 def test_replanning_respects_the_dwell_time(setup):
     """With N_d = 3, every primitive the supervised walk switches away from was walked for at least
     3 strides, across its replans (repairs and searches alike) and the recoveries on R1; each
     replan is timed."""
-    from driftless.experiments.robustness import pushed_walk
-    pipe, env, plan, (awaf, spaces, pc) = setup
-    replan = (awaf, spaces, dataclasses.replace(pc, dwell=3))
-    walk, _ = pushed_walk(pipe.cfg.robot, pipe.library.gaits, pipe.cfg.execute, plan, env, replan, 0, 1,
-                          mass_error=0.05, length_error=0.02, push_ns=1.0, push_every=8)
-    assert walk.trial.replans >= 1 and len(walk.replan_s) == walk.trial.replans
-    assert 0 <= walk.repaired <= walk.trial.replans and all(t > 0 for t in walk.replan_s)
+    from driftless.experiments.robustness import Supervision
+    pipe, env, plan, sup = setup
+    slow = Supervision(dataclasses.replace(sup.inputs, planner=dataclasses.replace(sup.inputs.planner, dwell=3)),
+                       sup.config)
+    study = RobustnessConfig(trials=2, seed=0, mass_error=0.05, length_error=0.02, push_ns=1.0, push_every=8,
+                             policy="replan")
+    walk = trial_walk(pipe.walker_spec(), pipe.library.gaits, plan, env, study, slow, 1, sup.config.max_strides_factor)
+    assert walk.replan_count >= 1 and len(walk.replan_s) == walk.replan_count
+    assert 0 <= walk.repaired <= walk.replan_count and all(t > 0 for t in walk.replan_s)
     p = walk.primitives
     assert len(p) == len(walk.drift_m)
     cuts = np.flatnonzero(np.diff(p)) + 1

@@ -14,17 +14,16 @@ ROOT = Path(__file__).resolve().parents[2]
 
 
 def test_r1_walks_100_strides_in_mujoco(pipe):
-    from driftless.experiments.mujoco_execute import MujocoWalker
     lib = pipe.library
-    w = MujocoWalker(pipe.model, pipe.cfg.execute)
-    state = w.initial_state(lib.gaits[0], np.array(lib.reports[0].z_star), (0.0, 0.0, 0.0))
+    w = pipe.walker_spec("mujoco").build()
+    w.reset(lib.gaits[0], np.array(lib.reports[0].z_star), (0.0, 0.0, 0.0))
     for _ in range(100):
-        state = w.stride(lib.gaits[0], state).state  # a fall raises
+        w.stride(lib.gaits[0])  # a fall raises
 
 
 @pytest.mark.parametrize("name", ["fig5", "corridor"])
 def test_replanned_awaf_plan_reaches_the_goal_in_mujoco(pipe, name):
     env = load_environment(ROOT / "environments" / f"{name}.toml")
     plan = pipe.plan(env, "awaf")
-    ex, walk = pipe.execute_supervised(plan, env, "mujoco")
-    assert ex.reached_goal and not ex.collision and not ex.fell, (ex.failure, ex.strides, walk.trial.replans)
+    ex = pipe.execute(plan, env, "mujoco", replan=True)
+    assert ex.reached_goal and not ex.collision and not ex.fell, (ex.failure, ex.strides, ex.replan_count)

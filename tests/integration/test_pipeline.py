@@ -28,6 +28,9 @@ def _keys(cfg: RunConfig, library_config: dict) -> dict:
     ({"drift": {"seed": 9}}, set()),
     ({"planner": {"max_iter": 10}}, set()),
     ({"execute": {"kp": 50.0}}, set()),
+    ({"supervisor": {"replan_z": 0.1}}, set()),
+    ({"mujoco": {"touchdown_n": 8.0}}, set()),
+    ({"feedback": {"event_feedback": True}}, set()),
 ])
 def test_a_changed_input_invalidates_exactly_the_stages_downstream(pipe, changes, changed):
     lib = pipe.library.config()
@@ -75,6 +78,24 @@ def test_with_config_shares_what_does_not_depend_on_the_change(pipe):
     assert same.awaf is awaf and same.cfg.drift.seed == 4
     new_cert = pipe.with_config(certificate={"kappa": 0.0003})
     assert "certificate" not in new_cert.__dict__ and new_cert.stride_maps is maps
+
+
+def test_a_stage_is_recomputed_only_when_what_it_reads_changes(pipe, monkeypatch):
+    """The sway margin walks the primitives' orbits: it reads the closed loop's gains, tolerances,
+    friction and touchdown rule and the event law, not the supervisor, MuJoCo, the samples of a
+    path or the report. Changing those simulates nothing again."""
+    import driftless.pipeline as module
+    sway = pipe.sway_margin
+    calls = []
+    monkeypatch.setattr(module, "sway_margin", lambda *a: calls.append(a) or 0.0)
+    for change in ({"supervisor": {"replan_z": 0.1, "max_outside_box": 5, "recovery_primitive": "R2"}},
+                   {"mujoco": {"touchdown_n": 9.0}}, {"execute": {"samples_per_phase": 3}},
+                   {"report": {"trials": 0}}, {"robustness": {"trials": 3}}, {"push": {"impulse_ns": 2.0}}):
+        assert pipe.with_config(**change).sway_margin == sway
+    assert calls == []
+    for change in ({"execute": {"kp": 50.0}}, {"execute": {"rtol": 1e-9}}, {"feedback": {"event_feedback": True}}):
+        assert pipe.with_config(**change).sway_margin == 0.0
+    assert len(calls) == 3
 
 
 def test_cli_overrides_go_through_one_route(pipe):

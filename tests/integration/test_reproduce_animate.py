@@ -190,14 +190,14 @@ def test_walk_html_plays_and_scrubs_in_chromium(walk, tmp_path):
 
 
 def test_walk_frames_are_the_executed_walk(pipe, small_env):
-    """The frames drawn are the full-order execution: the stance toe on the ground, rigid links,
-    no jump at impacts, the stance side switching at each step, and the execution's drift."""
-    from driftless.control.full_order import FullOrderModel
+    """The frames drawn are the recorded execution's (nothing is simulated again): the stance toe
+    on the ground, rigid links, no jump at impacts, the stance side switching at each step, and
+    the execution's drift."""
     from driftless.viz.walk import walk_frames
     env = small_env
     plan = pipe.plan(env, "awaf", seed=1)
-    fo = FullOrderModel.from_config(pipe.model, pipe.cfg.execute, n_samples=10)
-    w = walk_frames(fo, pipe.library.gaits, plan, max_strides=3)
+    ex = pipe.execute(plan, env, "full")
+    w = walk_frames(ex, max_strides=3)
     assert w.strides == 3 and not w.failure and np.all(np.diff(w.t) > 0)
     left, right = w.legs()
     stance = np.where(w.right_stance[:, None], right[:, 0], left[:, 0])
@@ -210,8 +210,9 @@ def test_walk_frames_are_the_executed_walk(pipe, small_env):
     pts = np.concatenate([left, right, w.torso], axis=1)
     assert np.max(np.linalg.norm(np.diff(pts, axis=0), axis=2)) < 0.15, "a point jumps between samples"
     assert np.count_nonzero(np.diff(w.right_stance.astype(int))) == 2 * 3 - 1  # two steps a stride
-    ex = pipe.execute(plan, env, "full")
-    assert np.allclose(w.drift_m, ex.drift_m[:3], rtol=0, atol=1e-9)
+    assert np.array_equal(w.drift_m, ex.drift_m[:3]) and np.array_equal(w.primitives, ex.primitives[:3])
+    path = ex.path_xy[1:]  # the CoM the execution sampled: the frames draw those very samples
+    assert all(np.any(np.all(path == c, axis=1)) for c in w.com[:, :2])
 
 
 def test_reproduce_without_a_plan_skips_replay_and_curves(pipe, tmp_path):

@@ -3,7 +3,8 @@ import sys
 
 import pytest
 
-from driftless.model.params import RobotParams, load_robot
+from driftless.model.params import RobotParams
+from driftless.model.urdf import load_robot
 from driftless.errors import ConfigError
 
 

@@ -144,19 +144,32 @@ BAD = {
     "bow tie": (_set(["obstacles", 0, "points"], [[0.0, 0.0], [1.0, 1.0], [1.0, 0.0], [0.0, 1.0]]),
                 "obstacles[0].points", "self-intersecting"),
     "bad point": (_set(["obstacles", 0, "points"], [[0.0, 0.0], [1.0], [1.0, 0.0]]),
-                  "obstacles[0].points[1]", "2 numbers"),
+                  "obstacles[0].points", "2 numbers"),
     "unknown type": (_set(["obstacles", 1, "type"], "square"), "obstacles[1].type",
                      "unknown obstacle type"),
-    "zero tolerance": (_set(["goal", "tolerance"], 0.0), "goal.tolerance", "must be positive"),
-    "negative tolerance": (_set(["goal", "tolerance"], -1.0), "goal.tolerance", "must be positive"),
-    "zero robot radius": (_set(["robot_radius"], 0.0), "robot_radius", "must be positive"),
+    "zero tolerance": (_set(["goal", "tolerance"], 0.0), "goal.tolerance", r"must lie in \(0, "),
+    "negative tolerance": (_set(["goal", "tolerance"], -1.0), "goal.tolerance", r"must lie in \(0, "),
+    "zero robot radius": (_set(["robot_radius"], 0.0), "robot_radius", r"must lie in \(0, "),
     "negative circle radius": (_set(["obstacles", 1, "radius"], -1.0), "obstacles[1].radius",
-                               "must be positive"),
+                               r"must lie in \(0, "),
+    "far start": (_set(["start", "x"], 1e15), "start.x", r"must lie in \[-1e\+06, 1e\+06\]"),
+    "far obstacle": (_set(["obstacles", 0, "points"], [[0.0, 0.0], [1e7, 0.0], [0.0, 1.0]]),
+                     "obstacles[0].points", "must lie in"),
+    "runaway heading": (_set(["start", "heading_deg"], 1e17), "start.heading_deg", "must lie in"),
+    "empty name": (_set(["name"], ""), "name", "printable name"),
+    "nan bound": (_set(["bounds"], [-10.0, float("nan"), -10.0, 10.0]), "bounds", "finite"),
     "xmin >= xmax": (_set(["bounds"], [10.0, 10.0, -10.0, 10.0]), "bounds", "xmin < xmax"),
     "ymin >= ymax": (_set(["bounds"], [-10.0, 10.0, 10.0, -10.0]), "bounds", "ymin < ymax"),
     "three bounds": (_set(["bounds"], [-10.0, 10.0, -10.0]), "bounds", "4 numbers"),
     "text number": (_set(["start", "y"], "0"), "start.y", "number"),
 }
+
+
+def test_headings_are_reduced_to_a_half_turn_either_side():
+    """A heading of 270 deg is -90 deg; one within (-180, 180] is kept exactly."""
+    for given, kept in ((270.0, -90.0), (-90.0, -90.0), (180.0, 180.0), (-180.0, 180.0), (-530.0, -170.0),
+                        (3600.0 + 45.0, 45.0)):
+        assert Environment.from_dict(_broken(_set(["start", "heading_deg"], given))).heading_deg == kept
 
 
 @pytest.mark.parametrize("case", sorted(BAD))

@@ -58,6 +58,7 @@ def test_page_carries_its_scene_and_no_external_file(tmp_path):
     from types import SimpleNamespace
     from driftless.viz.replay import replay_page
     from driftless.viz.walk import WalkFrames
+    from driftless.walk import Push
     n = 5
     t = np.linspace(0, 1, n)
     sk = np.zeros((n, 6, 3))
@@ -66,11 +67,15 @@ def test_page_carries_its_scene_and_no_external_file(tmp_path):
     sk[:, :, 0] += t[:, None]
     torso = np.stack([sk[:, 2] + [0, 0.1, 0], sk[:, 2] + [0, 0.1, 0.5]], axis=1)
     w = WalkFrames(t, sk, torso, sk[:, 2], np.zeros(n, int), np.zeros(n, bool), 1, np.array([0.0, 1.0]),
-                   np.array([2e-4]))
+                   np.array([2e-4]), np.array([1]))
     plan = SimpleNamespace(poses=np.array([[0, 0, 0], [1, 0, 0]], float), primitives=np.array([0]), strides=1)
-    html = replay_page(w, plan, None, ["R1"])
+    replan = SimpleNamespace(poses=np.array([[0.5, 0.1, 0.0], [1.0, 0.1, 0.0]]))
+    ex = SimpleNamespace(replans=((1, replan),), pushes={0: Push(0, 0.5, (1.5, 0.0))}, mode="mujoco+replan",
+                         executed_xy=np.array([[0.0, 0.0], [1.0, 0.0]]))
+    html = replay_page(w, ex, plan, None, ["R1", "R2"])
     assert "<script src" not in html and "http://" not in re.sub(r"<script>.*?</script>", "", html, flags=re.S)
     info = json.loads(re.search(r"var INFO = (.*);", html).group(1))
-    assert info["strides"] == [{"t0": 0.0, "t1": 1.0, "primitive": "R1", "drift": "0.2 mm"}]
+    assert info["strides"] == [{"t0": 0.0, "t1": 1.0, "primitive": "R2", "drift": "0.2 mm", "push": "1.5 N s"}]
+    assert info["engine"] == "MuJoCo's plant" and info["replans"] == 1 and info["pushes"] == 1
     scene = json.loads(re.search(r"^(\[\".*\"\])\.forEach", html, flags=re.M).group(1))
     assert len(scene) > 10  # the ground, grid, robot links, markers, the animation

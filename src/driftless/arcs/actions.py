@@ -17,6 +17,8 @@ from ..arc import ArcBatch, ArcMap
 from ..errors import ConfigError, DriftlessError
 from .box import TOL, Box
 from .polyfit import PolyFit, monomial_matrix
+from ..control.codegen import compile_c
+import ctypes
 
 FUNCTIONS = ("rho1", "rho2", "dq1", "l", "s")  # rho_p = (rho1, rho2): next (qdot1, thetadot)
 _SMALL = 8  # batches up to this size take the scalar path (numpy's per-call cost dominates there)
@@ -201,11 +203,9 @@ class AWAF:
     def _compiled(self) -> tuple | None:
         """Per primitive, a ctypes call that evaluates its 5 fits at (u1, u2) into a buffer (the
         C Horner loop of ``_HORNER_C``), or None without a C compiler."""
-        from ..control.codegen import compile_c
         lib = compile_c("awaf_horner", _HORNER_C)
         if lib is None:
             return None
-        import ctypes
         fn = lib.awaf_horner
         fn.argtypes = [ctypes.c_void_p, ctypes.c_int, ctypes.c_int, ctypes.c_double, ctypes.c_double, ctypes.c_void_p]
         fn.restype = None

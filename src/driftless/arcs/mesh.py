@@ -17,6 +17,7 @@ import numpy as np
 from ..arc import FIELDS, ArcBatch, ArcMap
 from ..errors import ConfigError, DriftlessError
 from .box import Box
+from ..sweep import Engine
 
 
 @dataclass(frozen=True)
@@ -79,7 +80,6 @@ def evaluate_mesh(waf: ArcMap, n_primitives, nodes, progress: bool = True, engin
     Returns:
         One ArcBatch per primitive.
     """
-    from ..sweep import Engine
     engine = engine or Engine()
     nodes = np.asarray(nodes, dtype=float).reshape(-1, 2)
     if len(nodes) == 0:

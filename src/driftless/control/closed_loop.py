@@ -16,6 +16,7 @@ from .codegen import compile_functions
 from .gait import path_terms
 from .symbolic import rnea
 from .zero_dynamics import _unpack_path, n_path_params
+from .dop853 import step_function
 
 _COMPILED: dict = {}
 
@@ -56,7 +57,6 @@ def compiled_closed_loop(model: BipedModel, M: int) -> dict[str, ca.Function]:
         dict with "closed_loop" (x, P, hc_on, kp, kd) -> (xd, grf, u, y, swing toe) and
         "dop853_step".
     """
-    from .dop853 import step_function
     key = (model.params_hash, M)
     if key not in _COMPILED:
         f = closed_loop_function(model, M)

@@ -21,6 +21,9 @@ from pathlib import Path
 import casadi as ca
 
 from ..errors import DriftlessError
+import platform
+import ctypes
+import numpy as np
 
 
 def cache_dir() -> Path:
@@ -77,7 +80,6 @@ def cpu_identity() -> str:
     Returns:
         str (empty where the platform does not tell).
     """
-    import platform
     try:
         lines = Path("/proc/cpuinfo").read_text().splitlines()
     except OSError:
@@ -166,7 +168,6 @@ def compile_c(name: str, src: str):
     Raises:
         DriftlessError: the compiler failed.
     """
-    import ctypes
     cc = _compiler()
     return None if cc is None else ctypes.CDLL(str(_library(cc, name, src)))
 
@@ -178,7 +179,6 @@ class FastCall:
     they were last given (constant parameters are set once)."""
 
     def __init__(self, f: ca.Function):
-        import numpy as np
         self.f = f
         self.args = [np.zeros(f.nnz_in(i)) for i in range(f.n_in())]
         self.res = [np.zeros(f.nnz_out(i)) for i in range(f.n_out())]

@@ -23,6 +23,8 @@ import numpy as np
 from scipy.optimize import brentq
 
 from ..errors import GaitFailure
+from scipy.integrate._ivp import dop853_coefficients as dop
+from .codegen import FastCall
 
 SAFETY, MIN_FACTOR, MAX_FACTOR = 0.9, 0.2, 10.0  # SciPy's step-size control
 ERROR_EXPONENT = -1.0 / 8.0  # -1 / (error estimator order 7 + 1)
@@ -41,7 +43,6 @@ def step_function(closed_loop: ca.Function) -> ca.Function:
         grf, u, y) with f0 = xd(x), f_new = xd(x_new), err SciPy's DOP853 error norm of the step
         and events (toe height, F_z, mu F_z - |F_xy|) at x_new.
     """
-    from scipy.integrate._ivp import dop853_coefficients as dop
     S = dop.N_STAGES
     A, B, E3, E5 = dop.A[:S, :S], dop.B, dop.E3, dop.E5
     x, f0, h = ca.MX.sym("x", 18), ca.MX.sym("f0", 18), ca.MX.sym("h")
@@ -71,7 +72,6 @@ def _fast_calls(functions: dict):
     each loads its constants when it starts integrating)."""
     key = id(functions["dop853_step"])
     if key not in _CALLS:
-        from .codegen import FastCall
         _CALLS[key] = (FastCall(functions["closed_loop"]), FastCall(functions["dop853_step"]))
     return _CALLS[key]
 

@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ConfigError
+from .bezier import bezier
 
 
 @dataclass(frozen=True)
@@ -100,7 +101,6 @@ def path_terms(theta, alpha, th_p, th_m, th_c, y0, dy0, hs, hc_on):
          step ends on S cap Z whatever the primitive (see the README: 4 s (1-s) does not).
     Works on numpy arrays or CasADi symbols (generic arithmetic).
     """
-    from .bezier import bezier
 
     ds = 1.0 / (th_m - th_p)
     s = (theta - th_p) * ds

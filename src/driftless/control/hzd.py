@@ -16,6 +16,7 @@ from ..model.chain import THETA_GRAD
 from ..model.robot import B_MATRIX
 from .gait import GaitParams, path_terms
 from .surface import Surface
+from .bezier import bezier_np
 
 
 def theta_of(q: np.ndarray) -> float:
@@ -40,7 +41,6 @@ class StepOutputs:
     @classmethod
     def after_impact(cls, gait: GaitParams, surf: Surface, q: np.ndarray, qd: np.ndarray, sign: float):
         """h_c matched to the post-impact state (q, qd) so that y = y' = 0 at theta+."""
-        from .bezier import bezier_np
 
         th = theta_of(q)
         thd = float(THETA_GRAD @ qd)

@@ -21,6 +21,8 @@ from .codegen import FastCall, compile_functions
 from .gait import GaitParams
 from .surface import Surface, build_surface, stride_displacement, to_heading_frame
 from .zero_dynamics import DIAG_NAMES, METHODS, STAGES, stride_function
+from ..artifacts import content_hash
+from ..sweep import memo
 
 
 @dataclass(frozen=True)
@@ -226,8 +228,6 @@ class StrideMaps:
     def maps(self) -> list[StrideMap]:
         """The StrideMaps, built once per process."""
         if self._maps is None:
-            from ..artifacts import content_hash
-            from ..sweep import memo
             key = ("stride_maps", content_hash(self.robot.to_dict()), content_hash([g.to_dict() for g in self.gaits]),
                    self.steps_per_step, self.limits, self.method)
 

@@ -15,6 +15,8 @@ from ..errors import GaitFailure
 from ..model.impact import impact
 from ..model.robot import BipedModel
 from .gait import GaitParams, configuration
+from .bezier import bezier_np
+from ..model.mirror import S_MIRROR
 
 TOE_HEIGHT_TOL = 1e-6
 
@@ -46,7 +48,6 @@ def _rotz(a):
 
 def build_surface(model: BipedModel, gait: GaitParams) -> Surface:
     """Pre-/post-impact postures, the linear impact on S cap Z, and the stride geometry."""
-    from .bezier import bezier_np
 
     a = gait.alpha
     qa = a[:, -1]
@@ -95,7 +96,6 @@ def stride_displacement(surf: Surface, psi: float, dq1_left: float, dq1_right: f
     q_plus[0] - (psi + dL) and ends at that plus dR; its CoM maps back through S = diag(1, -1, 1).
     Returns (dC (3,), heading change dq1 = dL - dR, heading at the start).
     """
-    from ..model.mirror import S_MIRROR
 
     c0 = _rotz(psi) @ surf.com_plus
     p1 = _rotz(psi + dq1_left) @ surf.swing_toe

@@ -23,6 +23,8 @@ import numpy as np
 from ..model.chain import Chain
 from .gait import path_terms
 from .symbolic import rnea
+from scipy.integrate._ivp import dop853_coefficients as dop
+from .bezier import bezier
 
 DIAG_NAMES = ("min_thetadot", "min_normal_force", "max_friction_ratio", "min_clearance",
               "max_cop_offset", "u3", "u4", "u5", "u6", "u7", "u8", "u9",
@@ -106,7 +108,6 @@ def rk8_function(rhs: ca.Function, M: int) -> ca.Function:
     """One step in theta of the explicit 8th-order Runge-Kutta method of Dormand and Prince (the
     12 stages of DOP853, coefficients from SciPy), with the diagnostics folded over three samples:
     the step's first node and the two stages nearest 1/3 and 2/3 of it (as dense as 3 RK4 steps)."""
-    from scipy.integrate._ivp import dop853_coefficients as dop
     S = dop.N_STAGES
     A, b, c = dop.A[:S, :S], dop.B, dop.C[:S]
     sampled = {int(np.argmin(np.abs(c - f))) for f in (1 / 3, 2 / 3)}
@@ -166,7 +167,6 @@ def stride_function(chain: Chain, M: int, n1: int, n2: int, method: str = "rk4")
     Outputs: z+ (2), (dq1_L, dq1_R, T_L, T_R, z at the mid-stride impact (2)), diagnostics
     (ND x 2, one column per step).
     """
-    from .bezier import bezier
 
     step = step_function(chain, M, n1, n2, method)
     na = 7 * (M + 1)

@@ -19,6 +19,7 @@ import numpy as np
 from ..arc import ActionModel, ArcBatch, ArcMap, advance
 from ..errors import ConfigError, DriftlessError
 from ..schema import check_memory
+from ..sweep import Engine
 
 # float64 bytes held per sequence and stride: 3 CoM paths (x, y), 2 error arrays, the draws and
 # the per-chain poses and states
@@ -142,7 +143,6 @@ def drift_study(waf: ArcMap, nwa: ActionModel, awaf: ActionModel, z0, n_sequence
         DriftlessError: a chain fails (the true one falls, or AWAF leaves its box B_R), naming the
             sequence and stride.
     """
-    from ..sweep import Engine
     if all(isinstance(v, (int, np.integer)) for v in (n_sequences, length)):
         check_memory(f"the drift study of {n_sequences} sequences x {length} strides",
                      float(n_sequences) * (length + 1) * DRIFT_BYTES_PER_STRIDE,

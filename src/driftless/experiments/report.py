@@ -18,6 +18,11 @@ import numpy as np
 from .. import __version__
 from ..artifacts import atomic_write_text
 from ..viz.figure import format_length
+from ..viz.robustness import plot_survivable_push
+from ..viz.fig5 import plot_plan
+from ..viz.fig3 import plot_fig3
+from ..viz.fig4 import plot_drift
+from ..viz.robustness import plot_robustness
 
 PAPER_TABLE_I = {"nwa": (0.6658, 0.4692, 0.0444, 2.1335), "awaf": (0.0047, 0.0026, 0.0005, 0.0104)}
 PAPER_FIG5 = {"awaf_final_drift_m": 0.00340, "strides": 85, "ref2_drift_m": 2.59, "ref3_drift_m": 1.20}
@@ -155,7 +160,6 @@ class Reproduction:
 
 def _push_section(rep: Report, r: Reproduction, out: Path):
     """The push-recovery section: the largest push each primitive survives, by direction."""
-    from ..viz.robustness import plot_survivable_push
     first = r.polar[0]
     rep.h("Push recovery: the largest push each primitive survives")
     rep.p(f"An impulse on the pelvis at {first.phases} phases of a step (k / {first.phases} of its theta range), "
@@ -170,7 +174,6 @@ def _push_section(rep: Report, r: Reproduction, out: Path):
 
 def _mujoco_section(rep: Report, r: Reproduction, out: Path):
     """The MuJoCo section: R1 against z*_1 and the rigid impact map, the plan open loop and replanned."""
-    from ..viz.fig5 import plot_plan
     m = r.mujoco
     rep.h("Execution in MuJoCo: the same controller on an independent engine")
     rep.p("MuJoCo's free-floating biped with foot plates and soft contact (docs/mujoco.md); only the controller "
@@ -208,10 +211,6 @@ def write_report(r: Reproduction, out_dir: str | Path) -> Path:
     Returns:
         The path of report.md.
     """
-    from ..viz.fig3 import plot_fig3
-    from ..viz.fig4 import plot_drift
-    from ..viz.fig5 import plot_plan
-    from ..viz.robustness import plot_robustness
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

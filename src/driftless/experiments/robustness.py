@@ -188,6 +188,8 @@ def robustness_study(spec: WalkerSpec, gaits, plan: Plan, env: Environment, stud
     if (study.policy == "replan") != (supervision is not None):
         raise ConfigError("policy: 'replan' needs the supervisor's inputs and settings, and only it", "policy",
                           study.policy)
+    if supervision is not None and not supervision.inputs.spaces:
+        raise ConfigError("replan: the supervisor needs at least one space to check its strides in", "replan")
     factor = supervision.config.max_strides_factor if supervision is not None else 1
     t0 = time.perf_counter()
     out = (engine or Engine()).map(_trial_task, [(i,) for i in range(study.trials)],

@@ -19,6 +19,7 @@ from ..errors import ConfigError
 from ..model.params import RobotParams
 from ..model.robot import BipedModel
 from .primitive import PrimitiveReport, evaluate_primitive
+from ..artifacts import content_hash
 
 KIND = "gait_library"
 
@@ -36,7 +37,6 @@ class GaitLibrary:
     @property
     def robot_hash(self) -> str:
         """Content hash of the robot parameters the library was made for."""
-        from ..artifacts import content_hash
         return content_hash(self.robot.to_dict())
 
     def gait(self, p: int) -> GaitParams:

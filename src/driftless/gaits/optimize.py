@@ -17,24 +17,29 @@ feasibility prototype found to work; SLSQP over the whole space jumps into falli
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import json
 import math
+import pickle
 from dataclasses import dataclass
 from importlib import resources
 
 import numpy as np
 from scipy.optimize import minimize
+from tqdm import tqdm
 
+from ..artifacts import content_hash
 from ..control.gait import GaitParams, configuration
 from ..control.stride_map import StrideMap
 from ..control.surface import build_surface
-from ..artifacts import content_hash
 from ..errors import ConfigError, DriftlessError, GaitFailure
 from ..model.impact import impact
 from ..model.params import RobotParams
 from ..model.robot import BipedModel
 from ..schema import SEED_MAX, Section, bounded, dataclass_dict
+from ..sweep import Engine, memo
 from .library import GaitLibrary, build_library, load_library
+from .terms import Orbit, constraint_names, evaluate_terms
 
 
 @dataclass(frozen=True)
@@ -55,7 +60,12 @@ class GaitOptConfig(Section):
         Theorem 1 needs M-bar (whose sets M_p reach at least that far) inside the certified domain.
     domain_margin, rounds: the continuation: the stride must stay feasible at z* + (+-d, +-d) for
         d = domain_margin[i] (rad/s), with rounds[i] trust-region rounds at stage i.
-    cop_weight, turn_weight: cost weights; box, recentre_every: trust-region half-width and the
+    cop_weight, turn_weight: cost weights; torque_scale_nm, cop_scale_m, turn_scale_deg: the
+        cost terms' scales (peak torques, lateral CoP offset, turn error); clearance_scale,
+        spread_scale: the scales of the toe-clearance (1/m) and fixed-point-spread (s/rad)
+        constraints; margin_min_thetadot (rad/s), margin_min_normal_force_frac and
+        margin_friction_slack: what the corners of the domain margin must keep (``gaits.terms``).
+    box, recentre_every: trust-region half-width and the
         SLSQP iterations between re-centrings; extra_rounds: rounds added, once, to a stage that
         ends infeasible, before giving up.
     steps_per_step: RK4 steps in theta per step of the reduced map.
@@ -90,6 +100,14 @@ class GaitOptConfig(Section):
     domain_margin: tuple[float, ...] = bounded((0.06,), 0.0, 0.5)
     cop_weight: float = bounded(1.0, 0.0, 1e6)
     turn_weight: float = bounded(10.0, 0.0, 1e6)
+    torque_scale_nm: float = bounded(20.0, 0.0, 1e4, lo_open=True)
+    cop_scale_m: float = bounded(0.05, 0.0, 10.0, lo_open=True)
+    turn_scale_deg: float = bounded(5.0, 0.0, 360.0, lo_open=True)
+    clearance_scale: float = bounded(100.0, 0.0, 1e6, lo_open=True)
+    spread_scale: float = bounded(10.0, 0.0, 1e6, lo_open=True)
+    margin_min_thetadot: float = bounded(0.05, 0.0, 10.0)
+    margin_min_normal_force_frac: float = bounded(0.05, 0.0, 1.0)
+    margin_friction_slack: float = bounded(0.1, 0.0, 2.0)
     box: float = bounded(0.08, 0.0, 10.0, lo_open=True)
     recentre_every: int = bounded(10, 1, 1000)
     rounds: tuple[int, ...] = bounded((6,), 1, 1000)
@@ -196,11 +214,7 @@ class GaitProblem:
         self._cache: dict = {}
         self.best: tuple | None = None  # (merit, v) of the best point evaluated so far
         self.last_failure = ""  # why the last point that could not be evaluated fell
-        per = ["spectral_radius", "normal_force", "friction", "impact_friction", "clearance", "stance_knee",
-               "swing_knee", "toe_distance", "liftoff", "min_thetadot", "cop", "margin_thetadot",
-               "margin_normal_force", "margin_friction"]
-        self.cons_names = [f"{n}:{c}" for n in cfg.names for c in per] + ["step_length_max", "step_length_min",
-                                                                           "fixed_point_spread"]
+        self.cons_names = constraint_names(cfg.names)
         self.n_cons = len(self.cons_names)
 
     def split(self, v):
@@ -275,7 +289,7 @@ class GaitProblem:
             self.last_failure = str(exc)
             return bad
         mg = self.model.total_mass * self.model.params.gravity
-        cost, cons, zs, turns = 0.0, [], [], []
+        orbits = []
         try:
             for p, name in enumerate(cfg.names):
                 g = base.with_beta(self.beta_of(p, betas), name)
@@ -283,39 +297,18 @@ class GaitProblem:
                 z = self._fixed_point(sm, starts[p])
                 r = sm.evaluate(z, check=False)
                 rho = np.max(np.abs(np.linalg.eigvals(sm.jacobian(z))))
-                L, R = r.metrics["left"], r.metrics["right"]
-                peaks = np.array([max(L[f"u{i}"], R[f"u{i}"]) for i in range(3, 10)])
-                cop = max(L["max_cop_offset"], R["max_cop_offset"])
-                turn = np.degrees(r.dq1)
-                n = len(cfg.names)
-                cost += (float(np.mean((peaks / 20.0) ** 2)) + cfg.cop_weight * (cop / 0.05) ** 2
-                         + cfg.turn_weight * ((turn - cfg.turn_deg[p]) / 5.0) ** 2) / n
-                cons += [
-                    cfg.max_spectral_radius - rho,
-                    min(L["min_normal_force"], R["min_normal_force"]) / mg - cfg.min_normal_force_frac,
-                    cfg.max_friction - max(L["max_friction_ratio"], R["max_friction_ratio"]),
-                    cfg.max_friction - max(L["impact_friction_ratio"], R["impact_friction_ratio"]),
-                    min(L["min_clearance"], R["min_clearance"]) * 100,
-                    min(L["min_stance_knee"], R["min_stance_knee"]) - cfg.min_knee_rad,
-                    -cfg.min_knee_rad - max(L["max_swing_knee"], R["max_swing_knee"]),
-                    min(L["min_toe_distance"], R["min_toe_distance"]) - cfg.min_toe_distance_m,
-                    min(L["liftoff_velocity"], R["liftoff_velocity"]),
-                    min(L["min_thetadot"], R["min_thetadot"]) - cfg.min_thetadot,
-                    cfg.max_cop_m - cop,
-                ]
-                cons += self._margin(sm, z, mg)
-                zs.append(z)
-                turns.append(turn)
-                if p == 0:
-                    half = r.l / 2
-            spread = max(np.linalg.norm(a - b) for a in zs for b in zs)
-            cons += [cfg.step_length_tol_m - (half - cfg.step_length_m),
-                     cfg.step_length_tol_m + (half - cfg.step_length_m), (cfg.max_fixed_point_spread - spread) * 10]
+                d = self.margin
+                corners = [sm.evaluate(z + np.array(c), check=False).metrics
+                           for c in ((d, d), (d, -d), (-d, d), (-d, -d))]
+                orbits.append(Orbit(r.metrics["left"], r.metrics["right"], rho, np.degrees(r.dq1), cfg.turn_deg[p],
+                                    mg, corners, r.l / 2, z))
+            cost, cons = evaluate_terms(orbits, cfg)
         except (GaitFailure, np.linalg.LinAlgError) as exc:
             self.last_failure = str(exc)
             return bad
         cons = np.nan_to_num(np.array(cons), nan=-1.0, posinf=-1.0, neginf=-1.0)
-        return _Evaluation(float(cost), cons, [z.tolist() for z in zs], turns, bool(np.all(cons >= 0)))
+        return _Evaluation(float(cost), cons, [o.z.tolist() for o in orbits], [o.turn_deg for o in orbits],
+                           bool(np.all(cons >= 0)))
 
     def _fixed_point(self, sm, start):
         """Newton from ``start``, else from the start point z0."""
@@ -324,20 +317,6 @@ class GaitProblem:
         except (GaitFailure, np.linalg.LinAlgError):
             return sm.fixed_point(self.z0, tol=1e-11)
 
-    def _margin(self, sm, z, mg) -> list:
-        """Feasibility at the corners of the box z* +- domain_margin: theta' > 0.05 rad/s,
-        F_z > 5% of m g, friction below the limit (a gait whose map is defined only at its fixed
-        point leaves no room for the certificate and the AWAF mesh)."""
-        d = self.margin
-        th, fz, fr = np.inf, np.inf, -np.inf
-        for c in ((d, d), (d, -d), (-d, d), (-d, -d)):
-            r = sm.evaluate(z + np.array(c), check=False)
-            for m in r.metrics.values():
-                th = min(th, m["min_thetadot"] if m["finite"] else -1.0)
-                fz = min(fz, m["min_normal_force"])
-                fr = max(fr, m["max_friction_ratio"], m["impact_friction_ratio"])
-        return [th - 0.05, fz / mg - 0.05, self.cfg.max_friction + 0.1 - fr]
-
 
 FD_STEP = 1e-6  # forward-difference step of the SLSQP gradients (backward at an upper bound)
 
@@ -345,10 +324,7 @@ FD_STEP = 1e-6  # forward-difference step of the SLSQP gradients (backward at an
 def _problem_task(spec: tuple, starts, v) -> _Evaluation:
     """One point of a finite-difference gradient (a Dask task): the evaluation at ``v`` of the
     problem ``spec`` = (robot, template, cfg, z0, margin), Newton started at ``starts``."""
-    import hashlib
-    import pickle
 
-    from ..sweep import memo
     robot, template, cfg, z0, margin = spec
     model = memo(("model", content_hash(robot.to_dict())), lambda: BipedModel(robot))
     key = ("gait_problem", hashlib.sha256(pickle.dumps(spec)).hexdigest())
@@ -362,7 +338,6 @@ class _Gradients:
     at the centre's fixed points), so a column is the same bits whichever process computes it."""
 
     def __init__(self, prob: GaitProblem, hi: np.ndarray, engine):
-        from ..sweep import memo
         self.prob, self.hi, self.engine = prob, hi, engine
         self.spec = (prob.model.params, prob.template, prob.cfg, prob.z0, prob.margin)
         memo(("model", content_hash(prob.model.params.to_dict())), lambda: prob.model)
@@ -444,7 +419,6 @@ def optimize_parameters(model: BipedModel, template: GaitParams, cfg: GaitOptCon
     Raises:
         DriftlessError: no feasible library at some stage (naming it and the worst constraint).
     """
-    from ..sweep import Engine
     cfg.validate()
     engine = engine or Engine()
     nb = len({abs(t) for t in cfg.turn_deg if t != 0})
@@ -455,7 +429,6 @@ def optimize_parameters(model: BipedModel, template: GaitParams, cfg: GaitOptCon
     history = []
     bar = None
     if progress:
-        from tqdm import tqdm
         bar = tqdm(total=sum(cfg.rounds), desc=label, unit="round")
     z = np.asarray(z0, float)
     for margin, n_rounds in zip(cfg.domain_margin, cfg.rounds):
@@ -526,7 +499,7 @@ def robot_stages(a, b, step: float) -> int:
     return max(1, math.ceil(rel / step - 1e-9))
 
 
-def _turning_beta(betas, default: float) -> float:
+def turning_beta(betas, default: float) -> float:
     """The turning amplitude of a library's turning primitives (``default`` when it has none)."""
     turning = [abs(b) for b in betas if b != 0]
     return turning[0] if turning else default
@@ -557,7 +530,7 @@ def optimize_library(model: BipedModel, cfg: GaitOptConfig, progress: bool = Tru
         n = 1
     else:
         lib = load_library()
-        template, z0, beta0 = lib.base, lib.fixed_points[0], _turning_beta(lib.betas, 0.1)
+        template, z0, beta0 = lib.base, lib.fixed_points[0], turning_beta(lib.betas, 0.1)
         n = robot_stages(ref, model.params, cfg.robot_step)
     history, stages = [], []
     done, step, halvings = 0.0, 1.0 / n, 0  # done: the fraction of the way to this robot solved
@@ -581,7 +554,7 @@ def optimize_library(model: BipedModel, cfg: GaitOptConfig, progress: bool = Tru
             raise DriftlessError(f"{where}{exc}") from None
         history += hist
         stages.append({"stage": len(stages) + 1, "of": n, "fraction": t, "robot": m_k.params.to_dict()})
-        template, z0, beta0 = base, np.array(zs[0]), _turning_beta(betas, beta0)
+        template, z0, beta0 = base, np.array(zs[0]), turning_beta(betas, beta0)
         done = t
     prov = {"optimiser": "SLSQP in a re-centred box", "config": dataclass_dict(cfg), "targets": tcfg.targets(),
             "robot_stages": stages, "history": history}
@@ -609,7 +582,7 @@ def refine_library(model: BipedModel, lib: GaitLibrary, cfg: GaitOptConfig, spre
     tight = dataclasses.replace(cfg, max_fixed_point_spread=cfg.max_fixed_point_spread * spread_factor)
     tcfg = tight.for_robot(model.params)
     base, betas, zs, hist = optimize_parameters(model, lib.base, tcfg, lib.fixed_points[0],
-                                                _turning_beta(lib.betas, 0.1), progress,
+                                                turning_beta(lib.betas, 0.1), progress,
                                                 label=f"refinement for Theorem 1 (spread x {spread_factor:.3g})",
                                                 engine=engine)
     prov = dict(lib.provenance)

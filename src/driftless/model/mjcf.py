@@ -12,7 +12,7 @@ Two builders from the same physical parameters as the URDF (``chain.py``):
   realises the model's contact: q1 and q2 are free joints (no torque), the roll torque is taken by
   the plate (its half-width exceeds the library's largest CoP offset), the toe point (the joints'
   axes meet at the plate's sole) stays where the model pins it. In swing the foot's three joints
-  are held by PD (``FOOT_HOLD_KP``/``_KD``) so the plate stays level and lands flat; a real robot
+  are held by PD (``[mujoco] foot_hold_kp``/``_kd``) so the plate stays level and lands flat; a real robot
   does the same with its ankle actuators or a brake.
 
 Body masses, CoMs and inertias are the URDF's; the plates add ``2 * PLATE_MASS_KG``. Only the
@@ -31,8 +31,6 @@ PLATE_THICKNESS_M = 0.01
 PLATE_MASS_KG = 0.1
 TORQUE_LIMIT_NM = 150.0  # every joint motor (the library's peak is ~30 N m)
 FOOT_HOLD_LIMIT_NM = 20.0  # the swing foot's pitch and yaw holding motors
-FOOT_HOLD_KP = 2.0  # N m/rad: the plate (1.2e-4 kg m^2 in roll) at ~130 rad/s,
-FOOT_HOLD_KD = 0.02  # N m s/rad, as joint damping (integrated implicitly)
 TIMESTEP_S = 0.0005
 CONTACT = {
     "solref": "0.002 1",  # 2 ms time constant (4 timesteps), critically damped: stiff, no bounce

@@ -100,22 +100,6 @@ class RobotParams(Section):
             raise ConfigError(f"{path}: {exc}", exc.field, exc.value) from None
 
 
-def load_robot(path: str | Path | None) -> RobotParams:
-    """RobotParams from a TOML file or a URDF of this structure (``.urdf``), or the defaults.
-
-    Args:
-        path: a TOML or URDF file, or None for the defaults.
-    Returns:
-        RobotParams.
-    """
-    if path is None:
-        return RobotParams()
-    if Path(path).suffix.lower() == ".urdf":
-        from .urdf import params_from_urdf
-        return params_from_urdf(path)
-    return RobotParams.from_toml(path)
-
-
 def perturbed(params: RobotParams, mass_error: float, length_error: float, rng) -> RobotParams:
     """A plant near ``params``: each body's mass (femur, tibia, torso) times U[1 - mass_error,
     1 + mass_error], each length (femur, tibia, torso CoM height, hip width) times U[1 -

@@ -21,6 +21,7 @@ import pinocchio as pin
 from .params import RobotParams
 from .chain import NQ, build_chain
 from .urdf import urdf_string
+from ..artifacts import content_hash
 
 B_MATRIX = np.vstack([np.zeros((2, 7)), np.eye(7)])  # input matrix of (1): q3..q9 actuated
 
@@ -62,7 +63,6 @@ class BipedModel:
 
     @cached_property
     def params_hash(self) -> str:
-        from ..artifacts import content_hash
         return content_hash({"params": self.params.to_dict(), "side": self.side})
 
     # --- helpers -------------------------------------------------------------------------------

@@ -184,3 +184,18 @@ def _inertial(link, name):
     if any(abs(I[k]) > 1e-12 for k in ("ixy", "ixz", "iyz")):
         raise ConfigError(f"link {name} has products of inertia, expected principal axes on the link axes")
     return m, com, (I["ixx"], I["iyy"], I["izz"])
+
+
+def load_robot(path: str | Path | None) -> RobotParams:
+    """RobotParams from a TOML file or a URDF of this structure (``.urdf``), or the defaults.
+
+    Args:
+        path: a TOML or URDF file, or None for the defaults.
+    Returns:
+        RobotParams.
+    """
+    if path is None:
+        return RobotParams()
+    if Path(path).suffix.lower() == ".urdf":
+        return params_from_urdf(path)
+    return RobotParams.from_toml(path)

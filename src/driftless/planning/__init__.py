@@ -5,7 +5,8 @@ The figure lives in ``driftless.viz.fig5`` (imports matplotlib).
 
 from .environment import CircleObstacle, Environment, PolygonObstacle, load_environment
 from .plan import Plan, load_plan, save_plan
-from .rrt import PlannerConfig, plan
+from .rrt import plan
+from .settings import PlannerConfig
 
 __all__ = ["CircleObstacle", "Environment", "PolygonObstacle", "load_environment", "Plan", "load_plan",
            "save_plan", "PlannerConfig", "plan"]

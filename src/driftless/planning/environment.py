@@ -23,7 +23,10 @@ An environment is a TOML file::
 
 The bounds are walls: the free space is the set of CoM positions at least ``robot_radius`` inside the
 bounds and outside every obstacle inflated by ``robot_radius``. Every problem found while loading is
-a ConfigError naming the field.
+a ConfigError naming the field. Every number has a declared range (``schema``): coordinates within
+``COORD_MAX_M`` of the origin (there float64 resolves 1.2e-10 m, far below the AWAF fits' 1e-8 m per
+stride; farther out a plan would carry rounding of the fits' size), lengths positive, and the start
+heading within ``HEADING_MAX_DEG``, reduced to (-180, 180] degrees.
 """
 
 from __future__ import annotations
@@ -36,41 +39,74 @@ from pathlib import Path
 import numpy as np
 import shapely
 
-from ..schema import read_toml
 from ..errors import ConfigError
+from ..schema import Section, load_dataclass, read_toml, required
 
-_TOP_KEYS = {"name", "bounds", "robot_radius", "start", "goal", "obstacles"}
-
-
-def _require(table: dict, key: str, prefix: str):
-    if key not in table:
-        raise ConfigError(f"{prefix}{key}: missing key", prefix + key)
-    return table[key]
-
-
-def _known(table: dict, keys: set[str], prefix: str):
-    for key in table:
-        if key not in keys:
-            raise ConfigError(f"{prefix}{key}: unknown key (known: {', '.join(sorted(keys))})",
-                              prefix + key, table[key])
-
-
-def _number(value, name: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise ConfigError(f"{name}: expected a finite number, got {value!r}", name, value)
-    return float(value)
-
-
-def _numbers(value, name: str, n: int | None = None) -> tuple[float, ...]:
-    if not isinstance(value, (list, tuple)) or (n is not None and len(value) != n):
-        want = f"a list of {n} numbers" if n is not None else "a list of numbers"
-        raise ConfigError(f"{name}: expected {want}, got {value!r}", name, value)
-    return tuple(_number(v, f"{name}[{i}]") for i, v in enumerate(value))
+COORD_MAX_M = 1e6  # |x|, |y| of every point of an environment (m)
+HEADING_MAX_DEG = 1e4  # |heading_deg| of the start; reduced to (-180, 180]
+NAME_MAX = 200  # characters of an environment's name
 
 
 def _positive(value: float, name: str):
     if not value > 0:
         raise ConfigError(f"{name}: must be positive, got {value!r}", name, value)
+
+
+@dataclass(frozen=True)
+class _Start(Section):
+    """``[start]``: the start CoM (m) and heading (deg)."""
+
+    x: float = required(-COORD_MAX_M, COORD_MAX_M)
+    y: float = required(-COORD_MAX_M, COORD_MAX_M)
+    heading_deg: float = required(-HEADING_MAX_DEG, HEADING_MAX_DEG)
+
+
+@dataclass(frozen=True)
+class _Goal(Section):
+    """``[goal]``: the goal CoM (m) and gamma, the goal region's radius (m)."""
+
+    x: float = required(-COORD_MAX_M, COORD_MAX_M)
+    y: float = required(-COORD_MAX_M, COORD_MAX_M)
+    tolerance: float = required(0.0, COORD_MAX_M, lo_open=True)
+
+
+@dataclass(frozen=True)
+class _Polygon(Section):
+    """``type = "polygon"``: its vertices (m)."""
+
+    type: str = required()
+    points: tuple[tuple[float, float], ...] = required(-COORD_MAX_M, COORD_MAX_M)
+
+
+@dataclass(frozen=True)
+class _Circle(Section):
+    """``type = "circle"``: its centre and radius (m)."""
+
+    type: str = required()
+    center: tuple[float, float] = required(-COORD_MAX_M, COORD_MAX_M)
+    radius: float = required(0.0, COORD_MAX_M, lo_open=True)
+
+
+@dataclass(frozen=True)
+class _File(Section):
+    """An environment file's top level (the obstacles are read by their type)."""
+
+    name: str = required()
+    bounds: tuple[float, float, float, float] = required(-COORD_MAX_M, COORD_MAX_M)
+    robot_radius: float = required(0.0, COORD_MAX_M, lo_open=True)
+    start: _Start = required()
+    goal: _Goal = required()
+    obstacles: tuple[dict, ...] = ()
+
+    def check(self, prefix: str = ""):
+        """A name of 1 to NAME_MAX characters.
+
+        Args:
+            prefix: prepended to field names in messages.
+        """
+        if not self.name or len(self.name) > NAME_MAX or not self.name.isprintable():
+            raise ConfigError(f"{prefix}name: expected a printable name of 1 to {NAME_MAX} characters, got "
+                              f"{self.name[:40]!r}{'...' if len(self.name) > 40 else ''}", prefix + "name")
 
 
 @dataclass(frozen=True)
@@ -157,20 +193,22 @@ Obstacle = PolygonObstacle | CircleObstacle
 def _obstacle(table, name: str) -> Obstacle:
     if not isinstance(table, dict):
         raise ConfigError(f"{name}: expected a table, got {table!r}", name, table)
-    kind = _require(table, "type", f"{name}.")
+    if "type" not in table:
+        raise ConfigError(f"{name}.type: missing key", f"{name}.type")
+    kind = table["type"]
     if kind == "polygon":
-        _known(table, {"type", "points"}, f"{name}.")
-        pts = _require(table, "points", f"{name}.")
-        if not isinstance(pts, list):
-            raise ConfigError(f"{name}.points: expected a list of [x, y] pairs, got {pts!r}",
-                              f"{name}.points", pts)
-        return PolygonObstacle(tuple(_numbers(p, f"{name}.points[{i}]", 2) for i, p in enumerate(pts)))
+        t = load_dataclass(_Polygon, table, f"{name}.")
+        return PolygonObstacle(tuple(tuple(float(v) for v in p) for p in t.points))
     if kind == "circle":
-        _known(table, {"type", "center", "radius"}, f"{name}.")
-        return CircleObstacle(_numbers(_require(table, "center", f"{name}."), f"{name}.center", 2),
-                              _number(_require(table, "radius", f"{name}."), f"{name}.radius"))
+        t = load_dataclass(_Circle, table, f"{name}.")
+        return CircleObstacle(tuple(float(v) for v in t.center), float(t.radius))
     raise ConfigError(f"{name}.type: unknown obstacle type {kind!r} (known: circle, polygon)",
                       f"{name}.type", kind)
+
+
+def _reduced_deg(h: float) -> float:
+    """A heading in (-180, 180] degrees (one inside is returned as it is)."""
+    return h if -180.0 < h <= 180.0 else h - 360.0 * math.ceil((h - 180.0) / 360.0)
 
 
 @dataclass(frozen=True)
@@ -408,30 +446,21 @@ class Environment:
             ConfigError: an unknown or missing key, a wrong type, or an inconsistency; the message
                 names the field.
         """
-        _known(data, _TOP_KEYS, "")
-        name = _require(data, "name", "")
-        if not isinstance(name, str) or not name:
-            raise ConfigError(f"name: expected a non-empty string, got {name!r}", "name", name)
-        start, goal = (_require(data, k, "") for k in ("start", "goal"))
-        for key, table, keys in (("start", start, {"x", "y", "heading_deg"}),
-                                 ("goal", goal, {"x", "y", "tolerance"})):
-            if not isinstance(table, dict):
-                raise ConfigError(f"{key}: expected a table, got {table!r}", key, table)
-            _known(table, keys, f"{key}.")
-            for k in sorted(keys):
-                _number(_require(table, k, f"{key}."), f"{key}.{k}")
+        if not isinstance(data, dict):
+            raise ConfigError(f"environment: expected a table, got {type(data).__name__}", "environment")
         obstacles = data.get("obstacles", [])
         if not isinstance(obstacles, list):
             raise ConfigError(f"obstacles: expected an array of tables, got {obstacles!r}",
                               "obstacles", obstacles)
+        f = load_dataclass(_File, {k: v for k, v in data.items() if k != "obstacles"})
         return cls(
-            name=name,
-            bounds=_numbers(_require(data, "bounds", ""), "bounds", 4),
-            robot_radius=_number(_require(data, "robot_radius", ""), "robot_radius"),
-            start=(float(start["x"]), float(start["y"])),
-            heading_deg=float(start["heading_deg"]),
-            goal=(float(goal["x"]), float(goal["y"])),
-            tolerance=float(goal["tolerance"]),
+            name=f.name,
+            bounds=tuple(float(b) for b in f.bounds),
+            robot_radius=float(f.robot_radius),
+            start=(float(f.start.x), float(f.start.y)),
+            heading_deg=_reduced_deg(float(f.start.heading_deg)),
+            goal=(float(f.goal.x), float(f.goal.y)),
+            tolerance=float(f.goal.tolerance),
             obstacles=tuple(_obstacle(o, f"obstacles[{i}]") for i, o in enumerate(obstacles)),
         )
 

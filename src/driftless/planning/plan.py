@@ -19,6 +19,7 @@ import numpy as np
 from ..artifacts import load_artifact, save_artifact
 from ..errors import ConfigError
 from .environment import Environment
+from .settings import PlannerConfig
 
 ACTIONS = ("nwa", "waf", "awaf")
 KIND = "plan"
@@ -80,7 +81,6 @@ class Plan:
         Raises:
             ConfigError: a missing, mistyped, non-finite, out-of-range or inconsistent field.
         """
-        from .rrt import PlannerConfig
         if not isinstance(data, dict):
             raise ConfigError(f"{where}: expected a table of plan fields, got {type(data).__name__}", where)
         names = [f.name for f in dataclasses.fields(cls) if f.name != "wall_s"]

@@ -23,29 +23,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..arc import ActionModel, ArcBatch, advance
-from ..schema import SEED_MAX, Section, bounded
 from ..errors import ConfigError
 from .environment import Environment
 from .plan import Plan
+from .settings import PlannerConfig
 
 _SAMPLE_CHUNK = 256
-
-
-@dataclass(frozen=True)
-class PlannerConfig(Section):
-    """RRT settings (Section V-B).
-
-    max_iter: N, the most iterations (random samples).
-    seed: seed of the samples.
-    goal_bias: probability that a sample is the goal itself (0: the paper's plain RRT).
-    dwell: N_d, the least number of strides between two switches of primitive (the pipeline
-        raises it to the certificate's N_d).
-    """
-
-    max_iter: int = bounded(20000, 1, 10_000_000)
-    seed: int = bounded(0, 0, SEED_MAX)
-    goal_bias: float = bounded(0.0, 0.0, 1.0, hi_open=True)
-    dwell: int = bounded(1, 1, 1000)
 
 
 class _Tree:

@@ -8,7 +8,7 @@ import math
 
 from ..errors import ConfigError
 from ..planning.repair import repair_plan
-from ..planning.rrt import PlannerConfig
+from ..planning.settings import PlannerConfig
 from ..planning.rrt import plan as rrt_plan
 from ..schema import SEED_MAX
 

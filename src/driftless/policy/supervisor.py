@@ -33,7 +33,7 @@ from ..control.gait import GaitParams
 from ..errors import ConfigError
 from ..planning.environment import Environment
 from ..planning.plan import Plan
-from ..planning.rrt import PlannerConfig
+from ..planning.settings import PlannerConfig
 from ..walk.outcome import StrideOutcome, WalkState
 from .recovery import box_distance, into_box, recovery_primitive
 from .replan import replan
@@ -43,16 +43,13 @@ from .settings import SupervisorConfig
 @dataclass(frozen=True)
 class SupervisorInputs:
     """What the supervisor plans with: the AWAF actions, the spaces its strides are checked in (in
-    order of preference: obstacles inflated by less and less, down to the environment itself) and
-    the PlannerConfig of its searches (with the certificate's dwell)."""
+    order of preference: obstacles inflated by less and less, down to the environment itself; none:
+    no stride is checked and no replan searched) and the PlannerConfig of its searches (with the
+    certificate's dwell)."""
 
     awaf: AWAF
     spaces: tuple[Environment, ...]
     planner: PlannerConfig
-
-    def __post_init__(self):
-        if not self.spaces:
-            raise ConfigError("the supervisor needs at least one space to check its strides in", "spaces")
 
 
 def recovery_index(gaits: list[GaitParams], name: str) -> int:

@@ -20,6 +20,7 @@ from scipy.optimize import minimize
 
 from .lyapunov import bounding_box, ellipse_boundary
 from .sets import sublevel_values
+import cvxpy as cp
 
 _TOL = 1e-12
 _N_REFINE = 3
@@ -202,7 +203,6 @@ def _homogeneous(S, y) -> np.ndarray:
 
 def _pair_bound(i, j, A, C, K) -> float:
     """Verified least m (>= 1) with V_i <= m V_j on the set, for one ordered pair; inf if none."""
-    import cvxpy as cp
 
     P = A.shape[0]
     m = cp.Variable()

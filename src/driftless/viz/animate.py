@@ -17,6 +17,9 @@ from ..artifacts import atomic_write, check_output_path
 from ..errors import ConfigError
 from ..policy import Execution
 from .walk import walk_frames
+import matplotlib
+from matplotlib.animation import FFMpegWriter, FuncAnimation, PillowWriter
+from matplotlib.figure import Figure
 
 
 @dataclass(frozen=True)
@@ -43,10 +46,7 @@ def animate(execution: Execution, plan, env, names, out: str | Path, fps: int = 
     Raises:
         ConfigError: a bad number or output path; DriftlessError: nothing to animate.
     """
-    import matplotlib
     matplotlib.use("Agg")
-    from matplotlib.animation import FFMpegWriter, FuncAnimation, PillowWriter
-    from matplotlib.figure import Figure
 
     for name, v in (("--max-frames", max_frames), ("--fps", fps)):
         if isinstance(v, bool) or not isinstance(v, int) or not 1 <= v <= 100_000:

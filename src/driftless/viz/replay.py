@@ -26,17 +26,28 @@ fig5's 65 strides fit in about a megabyte of scene.
 from __future__ import annotations
 
 import base64
+import html
 import json
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import shapely
+import umsgpack
 
 from ..artifacts import atomic_write_text
 from ..planning.environment import CircleObstacle
 from ..policy import Execution
 from .figure import format_length
 from .walk import WalkFrames, walk_frames
+
+with warnings.catch_warnings():  # its package imports its zmq server, which pyzmq calls deprecated
+    warnings.simplefilter("ignore", DeprecationWarning)
+    import meshcat
+    import meshcat.commands
+    import meshcat.geometry
+    import meshcat.path
 
 LINK_RADIUS_M = 0.025
 TORSO_RADIUS_M = 0.05
@@ -56,21 +67,10 @@ class ReplayPage:
     bytes: int
 
 
-def _meshcat():
-    import warnings
-    with warnings.catch_warnings():  # its package imports its zmq server, which pyzmq calls deprecated
-        warnings.simplefilter("ignore", DeprecationWarning)
-        import meshcat
-        import meshcat.commands  # noqa: F401  (the package's modules used below)
-        import meshcat.geometry  # noqa: F401
-        import meshcat.path  # noqa: F401
-    return meshcat
-
-
 def _sphere(radius: float, segments: int = 12):
     """A MeshCat sphere of ``segments`` x ``segments / 2`` faces (MeshCat's own has 20 x 20: the
     plan's markers alone would then be 50,000 triangles, too many for a software renderer)."""
-    g = _meshcat().geometry
+    g = meshcat.geometry
 
     class Sphere(g.Sphere):
         def lower(self, object_data):
@@ -80,7 +80,7 @@ def _sphere(radius: float, segments: int = 12):
 
 def _cylinder(height: float, radius: float, segments: int = 24):
     """A MeshCat cylinder along y with ``segments`` sides (MeshCat's default is 50)."""
-    c = _meshcat().geometry.Cylinder(height, radius)
+    c = meshcat.geometry.Cylinder(height, radius)
     c.radialSegments = segments
     return c
 
@@ -103,7 +103,6 @@ def _y_to(d: np.ndarray) -> np.ndarray:
 
 def _extrusion(points: np.ndarray, height: float) -> tuple[np.ndarray, np.ndarray]:
     """A prism over a simple polygon: (vertices (2n, 3), faces (m, 3)) with outward normals."""
-    import shapely
     pts = np.asarray(points, dtype=float)
     poly = shapely.Polygon(pts)
     if poly.exterior.is_ccw is False:
@@ -129,7 +128,7 @@ class _Scene:
     """MeshCat commands (lowered dicts) under /meshcat/..."""
 
     def __init__(self):
-        self.mc = _meshcat()
+        self.mc = meshcat
         self.commands: list[dict] = []
         self.clips: list[dict] = []
 
@@ -161,7 +160,6 @@ class _Scene:
 
     def payload(self) -> str:
         """The commands, each msgpack-packed and base64-encoded, as a JSON list of strings."""
-        import umsgpack
         cmds = self.commands + [{"type": "set_animation", "animations": self.clips,
                                  "options": {"play": True, "repetitions": 1}}]
         return json.dumps([base64.b64encode(umsgpack.packb(c)).decode("ascii") for c in cmds])
@@ -259,7 +257,6 @@ def replay_page(w: WalkFrames, ex: Execution, plan, env, names, title: str = "dr
     Returns:
         The page (str), self-contained.
     """
-    import html
     s = _Scene()
     _static_scene(s, env, plan, w, ex)
     _robot(s, w)

@@ -18,6 +18,8 @@ an early touchdown is a shorter step, and the next step's h_c is matched to the 
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from ..control.gait import GaitParams
@@ -53,6 +55,22 @@ def initial_state(surface: Surface, plant: BipedModel, z, pose=(0.0, 0.0, 0.0)) 
     c = plant.com(q)
     p = np.array([X, Y, 0.0]) - S_MIRROR @ np.array([c[0], c[1], 0.0])
     return WalkState(q, qd, Frame(p, True))
+
+
+def pelvis_velocity_jump(model: BipedModel, q, impulse, frame: Frame) -> np.ndarray:
+    """The change of qd (model coordinates of the step's frame) an impulse on the pelvis causes
+    on the pinned chain: M(q) dqd = J_pelvis(q)^T P (the stance toe holds; the ground's reaction
+    impulse is what the pin needs).
+
+    Args:
+        model: the plant; q: its configuration; impulse: P in the world (3,), N s; frame: the
+            step's frame (mirrored: world y is model -y).
+    Returns:
+        (9,) dqd.
+    """
+    P = S_MIRROR @ impulse if frame.mirrored else np.asarray(impulse, float)
+    J = model.frame_jacobian(q, "pelvis")[:3, 3:]
+    return np.linalg.solve(model.mass_matrix(q), J.T @ P)
 
 
 class ModelWalker:
@@ -173,9 +191,10 @@ class ModelWalker:
                 stop = None if th_stop is None else (lambda qq, a=th_stop: theta_of(qq) - a)
                 r = simulate_phase(self.plant, q, qd, t0=t, stop=stop,
                                    touchdown_ok=lambda qq: theta_of(qq) >= earliest, **common, **phases[phase])
+                if r.y is None:  # SciPy's integrator gives no outputs: evaluate them at the samples
+                    r = dataclasses.replace(r, y=np.array([step.outputs.output(qq, vv)[0] for qq, vv in zip(r.q, r.qd)]))
                 records.append((frame, r))
-                ys = r.y if r.y is not None else [step.outputs.output(qq, vv)[0] for qq, vv in zip(r.q, r.qd)]
-                ymax = max(ymax, float(np.max(np.abs(ys))))
+                ymax = max(ymax, float(np.max(np.abs(r.y))))
                 q, qd, t = r.q_end, r.qd_end, r.t_end
                 if r.touchdown:
                     break
@@ -184,16 +203,12 @@ class ModelWalker:
         return r, ymax, rec
 
     def _push(self, push: Push, q, qd, frame: Frame):
-        """The velocity jump of an impulse on the pelvis through the pinned mass matrix,
-        qd+ = qd- + M(q)^-1 J_pelvis(q)^T P (the stance toe holds: the ground's reaction impulse
-        is what the pin needs), and its record."""
+        """qd after an impulse on the pelvis (``pelvis_velocity_jump``), and its record: the pin's
+        reaction L from the extended dynamics, M_e [0; dqd] = J_e^T P + [L; 0]."""
         m = self.plant
-        P = push.vector
-        if frame.mirrored:
-            P = S_MIRROR @ P
-        J = m.frame_jacobian(q, "pelvis")[:3, 3:]
-        dqd = np.linalg.solve(m.mass_matrix(q), J.T @ P)
+        dqd = pelvis_velocity_jump(m, q, push.vector, frame)
         after = qd + dqd
+        P = frame.vector(push.vector)
         Me, _ = m.extended_terms(q, np.zeros(9))
         Je = m.frame_jacobian(q, "pelvis")[:3]
         reaction = (Me @ np.concatenate([np.zeros(3), dqd]) - Je.T @ P)[:3]

@@ -195,9 +195,15 @@ class MujocoBiped:
         return total
 
     def com_velocity(self) -> np.ndarray:
-        """The robot's CoM velocity (world, m/s)."""
-        mujoco.mj_subtreeVel(self.m, self.d)
-        return self.d.subtree_linvel[self.body["torso"]].copy()
+        """The robot's CoM velocity at the current state (world, m/s), computed on a scratch copy
+        (after ``mj_step`` MuJoCo's own body velocities are those of the step's start)."""
+        sd = self.scratch
+        sd.qpos[:], sd.qvel[:] = self.d.qpos, self.d.qvel
+        mujoco.mj_kinematics(self.m, sd)
+        mujoco.mj_comPos(self.m, sd)
+        mujoco.mj_comVel(self.m, sd)
+        mujoco.mj_subtreeVel(self.m, sd)
+        return sd.subtree_linvel[self.body["torso"]].copy()
 
     # --- torques ---------------------------------------------------------------------------------
 

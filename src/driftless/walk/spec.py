@@ -5,7 +5,8 @@ the closed loop's and MuJoCo's settings, the engine, the samples recorded and th
 law. It pickles small, and ``build`` makes its walker once per process: specs that compare equal
 share one walker (it is reset before every walk), so sweep tasks that carry the same spec pay for
 the models and compiled functions once. ``mujoco`` is imported only when a MuJoCo walker is built
-(a documented optional heavy import).
+(a documented optional heavy import). A walker on a plant that is not the model (a robustness
+trial's) is built anew each time: each trial draws its own plant.
 """
 
 from __future__ import annotations
@@ -13,7 +14,6 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import pickle
-from collections import OrderedDict
 from dataclasses import dataclass, field
 
 from ..artifacts import content_hash
@@ -28,8 +28,6 @@ from .settings import ExecConfig, MujocoConfig
 from .walker import Walker
 
 ENGINES = ("model", "mujoco")
-_BUILT: OrderedDict = OrderedDict()  # spec digest -> walker, the last few (a study's trials share one)
-_KEEP = 4
 
 
 def controller_model(params: RobotParams) -> BipedModel:
@@ -77,20 +75,15 @@ class WalkerSpec:
         return dataclasses.replace(self, plant=None if plant == self.controller else plant)
 
     def build(self) -> Walker:
-        """The walker, made once per process for equal specs (the last few kept).
+        """The walker: made once per process for equal specs on the controller's robot, anew for a
+        plant that is not it.
 
         Returns:
             ModelWalker or MujocoWalker.
         """
-        key = hashlib.sha256(pickle.dumps(self)).hexdigest()
-        if key in _BUILT:
-            _BUILT.move_to_end(key)
-            return _BUILT[key]
-        walker = self._make()
-        _BUILT[key] = walker
-        while len(_BUILT) > _KEEP:
-            _BUILT.popitem(last=False)
-        return walker
+        if self.plant is not None:
+            return self._make()
+        return memo(("walker", hashlib.sha256(pickle.dumps(self)).hexdigest()), self._make)
 
     def _make(self) -> Walker:
         nominal = controller_model(self.controller)
