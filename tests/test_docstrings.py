@@ -11,7 +11,8 @@ import pytest
 import driftless
 
 PACKAGES = ("driftless.pipeline", "driftless.config", "driftless.schema", "driftless.arc", "driftless.arcs",
-            "driftless.stability", "driftless.planning")
+            "driftless.stability", "driftless.planning", "driftless.walk", "driftless.policy", "driftless.cache",
+            "driftless.gaits", "driftless.experiments", "driftless.control.law")
 
 
 def _modules():

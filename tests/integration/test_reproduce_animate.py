@@ -246,6 +246,35 @@ def test_mjcf_and_execute_in_mujoco(walk, files, tmp_path):
     assert out["strides"] >= 3, "the robot fell within three strides in MuJoCo"
 
 
+def test_a_replanned_mujoco_walk_can_be_watched(walk, files, tmp_path):
+    """``execute --engine mujoco --replan --replay walk.html`` writes the page of the walk that was
+    run (MuJoCo's own samples, its replans and pushes counted): it renders in Chromium, the HUD
+    names MuJoCo, and the slider moves the robot along the walk."""
+    page_file = tmp_path / "walk.html"
+    r = run("execute", str(files / "plan.json"), "--engine", "mujoco", "--replan", "--replay", str(page_file),
+            "--json", "--cache", str(files / "cache"), "--config", str(files / "run.toml"), "--quiet")
+    out = json.loads(r.stdout)
+    assert r.returncode == (2 if out["fell"] else 0), r.stderr
+    assert out["engine"] == "mujoco" and "replans" in out and page_file.is_file()
+    with browser_page() as (page, errors):
+        page.goto(page_file.as_uri())
+        page.wait_for_function("window.driftlessReplay && window.driftlessReplay.frames > 5", timeout=30_000)
+        info = page.evaluate("window.driftlessReplay.info")
+        assert info["engine"] == "MuJoCo's plant" and len(info["strides"]) == out["strides"]
+        assert info["replans"] <= out["replans"]
+        page.get_by_text("pause", exact=True).click()
+        pelvis = []
+        for k, fraction in enumerate((0.1, 0.8)):
+            _slider(page, fraction)
+            pelvis.append(np.array(page.evaluate("window.driftlessReplay.pelvis()")))
+        page.screenshot(path=str(tmp_path / "mujoco.png"))
+        assert "MuJoCo" in page.locator("#hud-summary").inner_text()
+        assert errors == [], errors
+    drawn = np.any(np.abs(image(tmp_path / "mujoco.png") - BACKGROUND) > 0.05, axis=2)
+    assert drawn.mean() > 0.2, "the 3D canvas is (almost) blank"
+    assert np.linalg.norm(pelvis[1][:2] - pelvis[0][:2]) > 1.0 and 0.6 < pelvis[0][2] < 1.2, pelvis
+
+
 def test_execute_with_replanning_on_the_model(walk, files, tmp_path):
     """``execute --replan`` on our full-order model: the robot is the model, so the supervisor
     never needs to replan and the walk is ``execute --full``'s."""

@@ -78,6 +78,7 @@ class DriftResult:
 
     @property
     def length(self) -> int:
+        """Strides per sequence."""
         return self.sequences.shape[1]
 
     def final(self, method: str) -> np.ndarray:
@@ -92,12 +93,14 @@ class DriftResult:
                 "max_m": float(np.max(e))}
 
     def to_dict(self) -> dict:
+        """The study as JSON-friendly data (the statistics of each method and the settings)."""
         return {"nwa": self.stats("nwa"), "awaf": self.stats("awaf"),
                 "sequences": int(self.sequences.shape[0]), "length": self.length, "seed": self.seed,
                 "dwell": self.dwell, "z0": list(self.z0),
                 "final_errors_m": {m: self.final(m).tolist() for m in ("nwa", "awaf")}}
 
     def to_json(self) -> str:
+        """The study as a JSON document."""
         return json.dumps(self.to_dict(), indent=1)
 
 

@@ -54,21 +54,27 @@ class Report:
     blocks: list = field(default_factory=list)
 
     def h(self, text):
+        """A section heading."""
         self.blocks.append(("h", text))
 
     def p(self, text):
+        """A paragraph."""
         self.blocks.append(("p", text))
 
     def table(self, header, rows):
+        """A table: its header and rows."""
         self.blocks.append(("table", (header, rows)))
 
     def img(self, path, caption):
+        """A figure: its file (beside the report) and caption."""
         self.blocks.append(("img", (path, caption)))
 
     def replay(self, path, caption):
+        """An embedded 3D replay page and its caption."""
         self.blocks.append(("replay", (path, caption)))
 
     def markdown(self) -> str:
+        """The report as Markdown."""
         out = []
         for kind, c in self.blocks:
             if kind == "h":

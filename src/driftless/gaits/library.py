@@ -40,14 +40,17 @@ class GaitLibrary:
         return content_hash(self.robot.to_dict())
 
     def gait(self, p: int) -> GaitParams:
+        """The gait of primitive p (the base gait with its beta)."""
         return self.base.with_beta(self.betas[p], self.names[p])
 
     @property
     def gaits(self) -> list[GaitParams]:
+        """The gaits of every primitive, in order."""
         return [self.gait(p) for p in range(len(self.names))]
 
     @property
     def fixed_points(self) -> np.ndarray:
+        """z*_p of every primitive, (P, 2) in rad/s."""
         return np.array([r.z_star for r in self.reports])
 
     def stride_maps(self, model: BipedModel | None = None, steps_per_step: int | None = None,
@@ -66,6 +69,7 @@ class GaitLibrary:
         return [StrideMap(model, g, n, method=method) for g in self.gaits]
 
     def config(self) -> dict:
+        """What the library is (robot, base gait, names, betas, grid): the key of the stages after it."""
         return {"robot": self.robot.to_dict(), "robot_hash": self.robot_hash, "base": self.base.to_dict(), "names": list(self.names),
                 "betas": list(self.betas), "steps_per_step": self.steps_per_step}
 
@@ -84,6 +88,7 @@ class GaitLibrary:
 
     @classmethod
     def load(cls, path: str | Path) -> "GaitLibrary":
+        """The library of an artifact file (its hash checked)."""
         doc = load_artifact(path, KIND)
         cfg, pl = doc["config"], doc["payload"]
         try:
@@ -97,6 +102,7 @@ class GaitLibrary:
 
 
 def shipped_library_path() -> Path:
+    """The shipped library's file (data/gait_library.json)."""
     return Path(str(resources.files("driftless") / "data" / "gait_library.json"))
 
 

@@ -224,6 +224,7 @@ class GaitProblem:
         return v[:n], v[n:n + nb], aux
 
     def beta_of(self, p, betas):
+        """beta_p of primitive p from the decision vector's betas (0 for a straight one)."""
         t = self.cfg.turn_deg[p]
         return 0.0 if t == 0 else float(np.sign(t) * betas[self.beta_index[abs(t)]])
 

@@ -37,6 +37,7 @@ class PrimitiveReport:
     max_swing_knee_rad: float
 
     def to_dict(self) -> dict:
+        """The report as JSON-friendly data (the keys of ``gaits show --json``)."""
         return dict(self.__dict__)
 
 

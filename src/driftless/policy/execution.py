@@ -42,13 +42,17 @@ class Policy(Protocol):
     replan_s: list
     repaired: int
 
-    def start(self, plan: Plan, env: Environment | None) -> None: ...
+    def start(self, plan: Plan, env: Environment | None) -> None:
+        """Begin following ``plan``."""
 
-    def choose(self, k: int, state: WalkState) -> int | None: ...
+    def choose(self, k: int, state: WalkState) -> int | None:
+        """Stride k's primitive from the walker's state, or None to stop."""
 
-    def observe(self, k: int, primitive: int, outcome: StrideOutcome) -> np.ndarray: ...
+    def observe(self, k: int, primitive: int, outcome: StrideOutcome) -> np.ndarray:
+        """Take stride k's outcome; the CoM (m) the followed plan predicted for its end."""
 
-    def final_target(self) -> np.ndarray: ...
+    def final_target(self) -> np.ndarray:
+        """The last followed plan's final CoM (m)."""
 
 
 @dataclass(frozen=True)
