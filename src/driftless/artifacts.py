@@ -71,7 +71,23 @@ def check_output_path(path: str | Path, suffixes: tuple[str, ...] | None = None)
     if suffixes is not None and path.suffix.lower() not in suffixes:
         raise ConfigError(f"{path}: unknown file type {path.suffix or '(none)'!r}; expected one of "
                           f"{', '.join(suffixes)}", str(path))
+    check_writable(path.parent, path)
     return path
+
+
+def check_writable(folder: Path, named: Path | None = None):
+    """A file can be made in ``folder`` (tried: permissions alone do not tell, for root or on a
+    read-only file system), else a ConfigError naming ``named`` (default the folder).
+
+    Args:
+        folder: an existing folder; named: the user's path the message names.
+    """
+    try:
+        with tempfile.TemporaryFile(dir=folder):
+            pass
+    except OSError as exc:
+        what = named or folder
+        raise ConfigError(f"{what}: cannot write in {folder} ({exc.strerror or exc})", str(what)) from None
 
 
 def atomic_write(path: str | Path, write: Callable[[Path], None], make_parents: bool = False) -> Path:
@@ -92,7 +108,10 @@ def atomic_write(path: str | Path, write: Callable[[Path], None], make_parents: 
     if make_parents:
         path.parent.mkdir(parents=True, exist_ok=True)
     check_output_path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=f".part{path.suffix}")
+    try:
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=f".part{path.suffix}")
+    except OSError as exc:
+        raise ConfigError(f"{path}: cannot write in {path.parent} ({exc.strerror or exc})", str(path)) from None
     os.close(fd)
     try:
         write(Path(tmp))
@@ -147,8 +166,8 @@ def load_artifact(path: str | Path, kind: str, verify: bool = False) -> dict:
     Args:
         path: the file.
         kind: the expected kind.
-        verify: also require the recorded payload hash and check it (cached artifacts: an edited
-            or damaged file is detected, never trusted).
+        verify: also require the recorded payload and config hashes and check them (an edited or
+            damaged file is detected, never trusted).
     Returns:
         The artifact document (kind, version, config, payload, ...).
     Raises:
@@ -171,4 +190,6 @@ def load_artifact(path: str | Path, kind: str, verify: bool = False) -> dict:
         raise ConfigError(f"{p}: malformed artifact (no payload or config)", str(p))
     if verify and doc.get("payload_hash") != content_hash(doc["payload"]):
         raise ConfigError(f"{p}: the payload does not match its recorded hash (edited or damaged)", str(p))
+    if verify and doc.get("config_hash") != content_hash(doc["config"]):
+        raise ConfigError(f"{p}: the config does not match its recorded hash (edited or damaged)", str(p))
     return doc

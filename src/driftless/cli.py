@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import signal
 import sys
 
 from .errors import DriftlessError
@@ -34,8 +35,15 @@ def _engine_options(p: argparse.ArgumentParser):
                    "Dask cluster, e.g. tcp://host:8786 (docs/distributed.md)")
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse, with usage errors cut short (an argument of 100 kB is not echoed whole)."""
+
+    def error(self, message):
+        super().error(_cut(message, 300))
+
+
 def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="driftless", description="Almost-driftless navigation of 3D "
+    ap = _Parser(prog="driftless", description="Almost-driftless navigation of 3D "
                                  "limit-cycle walking bipeds (Veer, Motahar, Poulakakis): gaits, "
                                  "certificate, walking-arc actions, drift study, RRT planning.")
     sub = ap.add_subparsers(dest="command", required=True)
@@ -156,17 +164,44 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
+def _cut(text: str, n: int = 200) -> str:
+    """``text``, or its first ``n`` characters and how many more there were."""
+    return text if len(text) <= n else f"{text[:n]}... ({len(text) - n} more characters)"
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised where the process is, so that it unwinds as after Ctrl-C: temporary files and
+    build folders are removed on the way out."""
+
+
+def _terminate(signum, frame):
+    raise Terminated()
+
+
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    parser = build_parser()
+    args, extra = parser.parse_known_args(argv)
+    if (extra and args.command == "gaits" and args.action == "show" and args.file is None and len(extra) == 1
+            and not extra[0].startswith("-")):
+        args.file, extra = extra[0], []  # gaits show --json FILE: the file after an option
+    if extra:
+        parser.error(f"unrecognized arguments: {_cut(' '.join(extra))}")
+    signal.signal(signal.SIGTERM, _terminate)
     try:
         from . import commands  # the whole library: loaded after parsing, so --help and usage errors are quick
+        commands.check_outputs(args)
         return getattr(commands, f"cmd_{args.command}")(args)
     except DriftlessError as exc:
-        print(f"driftless {args.command}: error: {exc}", file=sys.stderr)
+        print(f"driftless {args.command}: error: {_cut(str(exc).splitlines()[0] if str(exc) else '', 600)}",
+              file=sys.stderr)
         return 2
     except OSError as exc:
-        print(f"driftless {args.command}: error: {exc.strerror or exc}: {exc.filename or ''}", file=sys.stderr)
+        print(f"driftless {args.command}: error: {_cut(f'{exc.strerror or exc}: {exc.filename or chr(32)}', 600)}",
+              file=sys.stderr)
         return 2
+    except Terminated:
+        print(f"driftless {args.command}: terminated (SIGTERM); nothing partial was kept", file=sys.stderr)
+        return 143
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130

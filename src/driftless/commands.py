@@ -6,14 +6,16 @@ from __future__ import annotations
 import dataclasses
 import functools
 import json
+import os
 import sys
 from pathlib import Path
 
-from .artifacts import atomic_write_text, check_output_path, save_artifact
+from .artifacts import atomic_write_text, check_output_path, check_writable, save_artifact
 from .cache import stage_key
 from .config import RunConfig
 from .errors import ConfigError, DriftlessError
 from .experiments.push import push_study
+from .experiments.report import REPORT_FILES
 from .experiments.robustness import robustness_study
 from .gaits import load_library
 from .model.mjcf import floating_mjcf, pinned_mjcf
@@ -21,13 +23,53 @@ from .model.urdf import load_robot, urdf_string
 from .pipeline import Pipeline
 from .planning import load_environment, load_plan, save_plan
 from .sweep import Engine
-from .viz.animate import animate
+from .viz.animate import animate, check_animation
 from .viz.fig4 import plot_drift
 from .viz.fig5 import plot_plan
 from .viz.figure import FIGURE_SUFFIXES
 from .viz.replay import write_replay
 from .viz.walk import check_max_strides
 from .walk import ENGINES
+
+
+_INPUTS = {"config": "--config", "robot": "--robot", "library": "--library", "plan": "the plan",
+           "env": "--env", "file": "the library"}
+_OUTPUTS = {"out": "--out", "figure": "--figure", "replay": "--replay"}
+
+
+def _same(a: Path, b: Path) -> bool:
+    """Whether two paths are one file (symlinks and hard links followed)."""
+    try:
+        if a.exists() and b.exists():
+            return os.path.samefile(a, b)
+    except OSError:
+        pass
+    return os.path.realpath(a) == os.path.realpath(b)
+
+
+def check_outputs(args):
+    """Refuse, before any work, an output path that is one of the command's inputs (or another
+    output): writing it would replace the file the command reads. ``reproduce --out DIR`` writes
+    ``REPORT_FILES`` in DIR; ``animate --out walk.gif`` writes walk.mp4 beside it too.
+
+    Args:
+        args: the parsed command line.
+    Raises:
+        ConfigError: naming both.
+    """
+    ins = [(what, Path(getattr(args, k))) for k, what in _INPUTS.items() if getattr(args, k, None)]
+    outs = [(what, Path(getattr(args, k))) for k, what in _OUTPUTS.items() if getattr(args, k, None)]
+    if args.command == "reproduce":
+        outs = [(f"--out {outs[0][1]}", outs[0][1] / name) for name in REPORT_FILES] if outs else []
+    elif args.command == "animate" and outs and outs[0][1].suffix.lower() == ".gif":
+        outs.append(("--out (its MP4)", outs[0][1].with_suffix(".mp4")))
+    if args.command in ("urdf", "mjcf"):
+        ins = [(what, p) for what, p in ins if what == "--robot"]
+    for i, (o_what, o) in enumerate(outs):
+        for what, p in ins + outs[:i]:
+            if _same(o, p):
+                raise ConfigError(f"{o_what} {o}: is {what} {p}, which this command reads (or writes already); "
+                                  "writing it would replace it: give another path", o_what, str(o))
 
 
 def with_engine(cmd):
@@ -96,6 +138,9 @@ def _gait_table(lib) -> str:
 @with_engine
 def cmd_gaits(args) -> int:
     if args.action == "show":
+        if args.out:
+            raise ConfigError("gaits show writes nothing: --out is for optimising a library (driftless gaits --out "
+                              "FILE); to keep the table, redirect gaits show --json", "--out", args.out)
         lib = load_library(args.file)
         _emit([r.to_dict() for r in lib.reports], args.json, _gait_table(lib))
         return 0
@@ -246,6 +291,8 @@ def cmd_execute(args) -> int:
 
 def cmd_animate(args) -> int:
     out = check_output_path(args.out, (".gif", ".mp4", ".html"))
+    if out.suffix.lower() != ".html":
+        check_animation(out, args.fps, args.max_frames)
     check_max_strides(args.max_strides)
     pipe = _pipe(args)
     plan, env = _load_plan(args, pipe)
@@ -316,8 +363,13 @@ def cmd_robustness(args) -> int:
 @with_engine
 def cmd_reproduce(args) -> int:
     env = load_environment(args.env or _default_env())  # a bad file fails now, not after the stages
-    if Path(args.out).exists() and not Path(args.out).is_dir():
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
         raise DriftlessError(f"{args.out}: exists and is not a folder")
+    existing = next(p for p in (out, *out.parents) if p.exists())
+    if not existing.is_dir():
+        raise DriftlessError(f"{args.out}: {existing} is a file, so the folder cannot be made")
+    check_writable(existing, out)  # before the stages, not after them
     pipe = _pipe(args)
     _warn_theorem1(pipe)
     path = pipe.reproduce(args.out, env, log=(lambda *a: None) if args.quiet else print)

@@ -1,5 +1,20 @@
 """Typed errors. The CLI turns every DriftlessError into one line and exit code 2."""
 
+SHOWN_CHARS = 80  # a value echoed in a message is cut to this many characters
+
+
+def shown(value) -> str:
+    """``repr(value)`` for a message, cut to SHOWN_CHARS characters (a 100 kB argument is not
+    echoed whole).
+
+    Args:
+        value: anything.
+    Returns:
+        str.
+    """
+    r = repr(value)
+    return r if len(r) <= SHOWN_CHARS else f"{r[:SHOWN_CHARS]}... ({len(r)} characters)"
+
 
 class DriftlessError(Exception):
     """Base class of every error the package raises on purpose (bad input, failed stage)."""

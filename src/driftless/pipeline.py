@@ -62,6 +62,9 @@ _DEPENDS = {
 }
 
 
+FIXED_POINT_AGREEMENT = 1e-4  # rad/s: a library's z* against Newton's on this grid (they differ by ~3e-7)
+
+
 def _stderr(line: str):
     print(line, file=sys.stderr)
 
@@ -98,6 +101,8 @@ class Pipeline:
         self.engine = engine or Engine()
         self.library_path = library
         self.cache = Path(cache) if cache else artifact_dir()
+        if self.cache.exists() and not self.cache.is_dir():
+            raise ConfigError(f"--cache {self.cache}: is a file, not a folder", "--cache", str(self.cache))
         self.store = ArtifactCache(self.cache, notice)
         self.progress, self.notice, self.robot_file = progress, notice, robot_file
         self.timings: dict[str, float] = {}
@@ -214,8 +219,15 @@ class Pipeline:
 
     @cached_property
     def fixed_points(self) -> np.ndarray:
-        """z*_p of each stride map at this configuration's grid, (P, 2) in rad/s."""
-        return np.array([sm.fixed_point(z) for sm, z in zip(self.stride_maps, self.library.fixed_points)])
+        """z*_p of each stride map at this configuration's grid, (P, 2) in rad/s, by Newton from
+        the library's; a library whose recorded z* is not its gait's fixed point is refused."""
+        lib = self.library
+        out = np.array([sm.fixed_point(z) for sm, z in zip(self.stride_maps, lib.fixed_points)])
+        for name, z, mine in zip(lib.names, lib.fixed_points, out):
+            if np.max(np.abs(z - mine)) > FIXED_POINT_AGREEMENT:
+                raise ConfigError(f"the gait library's z* of {name}, {np.round(z, 6).tolist()}, is not its gait's fixed "
+                                  f"point ({np.round(mine, 6).tolist()}): the library file was edited", "library")
+        return out
 
     @cached_property
     def event_feedback(self):

@@ -20,7 +20,7 @@ import typing
 from dataclasses import field
 from pathlib import Path
 
-from .errors import ConfigError
+from .errors import ConfigError, shown
 
 SEED_MAX = 2 ** 32 - 1  # numpy seeds: any integer in [0, 2^32)
 
@@ -66,14 +66,14 @@ def _check_value(name: str, value, rng):
             _check_value(f"{name}[{i}]", v, rng)
         return
     if isinstance(value, float) and not math.isfinite(value):
-        raise ConfigError(f"{name}: must be a finite number, got {value!r}", name, value)
+        raise ConfigError(f"{name}: must be a finite number, got {shown(value)}", name, value)
     if rng is None:
         return
     lo, hi, lo_open, hi_open = rng
     bad = (lo is not None and (value <= lo if lo_open else value < lo)) or \
           (hi is not None and (value >= hi if hi_open else value > hi))
     if bad:
-        raise ConfigError(f"{name}: must lie in {_range_text(*rng)}, got {value!r}", name, value)
+        raise ConfigError(f"{name}: must lie in {_range_text(*rng)}, got {shown(value)}", name, value)
 
 
 @contextlib.contextmanager
@@ -151,35 +151,35 @@ def _check_type(name: str, value, typ):
         return None if value is None else _check_type(name, value, inner)
     if typ is float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ConfigError(f"{name}: expected a number, got {value!r}", name, value)
+            raise ConfigError(f"{name}: expected a number, got {shown(value)}", name, value)
         return float(value)
     if typ is int:
         if isinstance(value, bool) or not isinstance(value, int):
-            raise ConfigError(f"{name}: expected an integer, got {value!r}", name, value)
+            raise ConfigError(f"{name}: expected an integer, got {shown(value)}", name, value)
         return value
     if typ is bool:
         if not isinstance(value, bool):
-            raise ConfigError(f"{name}: expected true or false, got {value!r}", name, value)
+            raise ConfigError(f"{name}: expected true or false, got {shown(value)}", name, value)
         return value
     if typ is str:
         if not isinstance(value, str):
-            raise ConfigError(f"{name}: expected a string, got {value!r}", name, value)
+            raise ConfigError(f"{name}: expected a string, got {shown(value)}", name, value)
         return value
     if typing.get_origin(typ) is tuple:
         args = typing.get_args(typ)
         if not isinstance(value, (list, tuple)):
-            raise ConfigError(f"{name}: expected a list, got {value!r}", name, value)
+            raise ConfigError(f"{name}: expected a list, got {shown(value)}", name, value)
         if len(args) == 2 and args[1] is Ellipsis:
             return tuple(_check_type(f"{name}[{i}]", v, args[0]) for i, v in enumerate(value))
         if len(value) != len(args):
             what = "numbers" if all(a is float for a in args) else "values"
-            raise ConfigError(f"{name}: expected a list of {len(args)} {what}, got {value!r}", name, value)
+            raise ConfigError(f"{name}: expected a list of {len(args)} {what}, got {shown(value)}", name, value)
         return tuple(_check_type(f"{name}[{i}]", v, a) for i, (v, a) in enumerate(zip(value, args)))
     if dataclasses.is_dataclass(typ):
         if isinstance(value, typ):  # already built (and checked) from its table
             return value
         if not isinstance(value, dict):
-            raise ConfigError(f"{name}: expected a table, got {value!r}", name, value)
+            raise ConfigError(f"{name}: expected a table, got {shown(value)}", name, value)
         return load_dataclass(typ, value, prefix=f"{name}.")
     raise TypeError(f"unsupported config type {typ} for {name}")
 
@@ -197,14 +197,14 @@ def load_dataclass(cls, data: dict, prefix: str = ""):
         ConfigError: naming the field and the value.
     """
     if not isinstance(data, dict):
-        raise ConfigError(f"{prefix or 'config'}: expected a table, got {data!r}", prefix, data)
+        raise ConfigError(f"{prefix or 'config'}: expected a table, got {shown(data)}", prefix, data)
     hints = typing.get_type_hints(cls)
     fields = [f for f in dataclasses.fields(cls) if f.init]
     names = {f.name for f in fields}
     for key in data:
         if key not in names:
             raise ConfigError(
-                f"{prefix}{key} = {data[key]!r}: unknown key (known: {', '.join(sorted(names))})",
+                f"{prefix}{key} = {shown(data[key])}: unknown key (known: {', '.join(sorted(names))})",
                 prefix + key, data[key]
             )
     for f in fields:
@@ -247,11 +247,22 @@ def read_toml(path: str | Path) -> dict:
     if not p.is_file():
         raise ConfigError(f"{p}: no such file" if not p.exists() else f"{p}: not a file", str(p))
     try:
-        return tomllib.loads(p.read_bytes().decode("utf-8"))
+        return tomllib.loads(p.read_bytes().decode("utf-8-sig"))  # (a byte-order mark is dropped)
     except UnicodeDecodeError as exc:
         raise ConfigError(f"{p}: not UTF-8 text (byte {exc.start}); TOML files must be UTF-8", str(p)) from None
     except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{p}: invalid TOML: {exc}", str(p)) from None
+        raise ConfigError(f"{p}: invalid TOML: {exc}{_looks_like(p)}", str(p)) from None
+
+
+def _looks_like(p: Path) -> str:
+    """What a file that is not TOML seems to be, for the message ("" when it is not clear)."""
+    head = p.read_bytes()[:200].decode("utf-8", "replace").lstrip("\ufeff \t\r\n")
+    if head.startswith("<"):
+        kind = "an MJCF (MuJoCo) model" if "<mujoco" in head else "a URDF" if "<robot" in head else "XML"
+        return f" (the file looks like {kind}, not TOML)"
+    if head.startswith(("{", "[{", "[\n")) and not head.startswith("[[") and "=" not in head.split("\n")[0]:
+        return " (the file looks like JSON, not TOML)"
+    return ""
 
 
 def memory_limit_bytes() -> int:
@@ -266,7 +277,7 @@ def memory_limit_bytes() -> int:
         try:
             return int(float(env) * 2 ** 30)
         except ValueError:
-            raise ConfigError(f"DRIFTLESS_MAX_MEMORY_GB: expected a number, got {env!r}") from None
+            raise ConfigError(f"DRIFTLESS_MAX_MEMORY_GB: expected a number, got {shown(env)}") from None
     try:
         return os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE") // 2
     except (ValueError, OSError):

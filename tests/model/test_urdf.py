@@ -6,7 +6,8 @@ import sys
 import pytest
 
 from driftless.errors import ConfigError
-from driftless.model.params import RobotParams, load_robot
+from driftless.model.params import RobotParams
+from driftless.model.urdf import load_robot
 from driftless.model.urdf import params_from_urdf, urdf_string
 
 ODD = RobotParams(femur_length=0.437, tibia_length=0.391, femur_mass=7.3, torso_mass=15.3, hip_width=0.23,

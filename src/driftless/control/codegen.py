@@ -18,26 +18,70 @@ import sys
 import tempfile
 from pathlib import Path
 
-import casadi as ca
-
-from ..errors import DriftlessError
-import platform
 import ctypes
+import platform
+
+import casadi as ca
 import numpy as np
+
+from ..errors import ConfigError, DriftlessError
+
+BUILD_PREFIX = ".build-"  # the cache's build folders: .build-<pid>-XXXX, removed once their process is gone
 
 
 def cache_dir() -> Path:
-    """The cache folder ``$DRIFTLESS_CACHE`` (default ``~/.cache/driftless``), created.
+    """The cache folder ``$DRIFTLESS_CACHE`` (default ``~/.cache/driftless``), as an absolute path,
+    created; build folders left by processes that were killed are removed.
 
     Returns:
         Path.
+    Raises:
+        ConfigError: ``$DRIFTLESS_CACHE`` is set but empty, or names a file.
+        DriftlessError: the folder cannot be created.
     """
-    d = Path(os.environ.get("DRIFTLESS_CACHE", Path.home() / ".cache" / "driftless"))
+    value = os.environ.get("DRIFTLESS_CACHE")
+    if value is not None and not value.strip():
+        raise ConfigError("DRIFTLESS_CACHE is set but empty: unset it (the cache is then ~/.cache/driftless) or "
+                          "give a folder", "DRIFTLESS_CACHE", value)
+    d = Path(value if value is not None else Path.home() / ".cache" / "driftless").expanduser().absolute()
+    if d.exists() and not d.is_dir():
+        raise ConfigError(f"DRIFTLESS_CACHE: {d} is a file, not a folder", "DRIFTLESS_CACHE", str(d))
     try:
         d.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise DriftlessError(f"cache folder {d}: {exc.strerror or exc}") from None
+    _remove_stale_builds(d)
     return d
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except OSError:
+        return True  # another user's process: leave its folder alone
+    return True
+
+
+def _remove_stale_builds(folder: Path):
+    """Remove build folders and partial files of processes that no longer run (killed mid-build)."""
+    for p in folder.glob(BUILD_PREFIX + "*"):
+        try:
+            pid = int(p.name[len(BUILD_PREFIX):].split("-")[0])
+        except ValueError:
+            continue
+        if _alive(pid):
+            continue
+        if p.is_dir():
+            shutil.rmtree(p, ignore_errors=True)
+        else:
+            p.unlink(missing_ok=True)
+
+
+def _build_dir(folder: Path) -> tempfile.TemporaryDirectory:
+    """A private build folder inside the cache (so a killed build leaves nothing elsewhere)."""
+    return tempfile.TemporaryDirectory(dir=folder, prefix=f"{BUILD_PREFIX}{os.getpid()}-")
 
 
 def _digest(path: Path) -> str:
@@ -55,7 +99,7 @@ def _intact(lib: Path) -> bool:
 
 
 def _build(cc: str, flags, src: str, lib: Path):
-    with tempfile.TemporaryDirectory() as tmp:
+    with _build_dir(lib.parent) as tmp:
         c = Path(tmp, "functions.c")
         c.write_text(src)
         out = Path(tmp, "lib.so")
@@ -65,9 +109,8 @@ def _build(cc: str, flags, src: str, lib: Path):
             first = next((ln for ln in r.stderr.splitlines() if ln.strip()), "no message")
             raise DriftlessError(f"compiling {lib.name} with {cc} failed: {first}")
         for target, data in ((lib, out.read_bytes()), (lib.with_name(lib.name + ".sha256"), None)):
-            fd, part = tempfile.mkstemp(dir=lib.parent, prefix=f".{target.name}.", suffix=".part")
-            with os.fdopen(fd, "wb") as f:
-                f.write(data if data is not None else (_digest(lib) + "\n").encode())
+            part = Path(tmp, target.name + ".part")  # in the build folder: renamed into place, or removed with it
+            part.write_bytes(data if data is not None else (_digest(lib) + "\n").encode())
             os.replace(part, target)
 
 
@@ -126,7 +169,7 @@ def compile_functions(name: str, functions: list[ca.Function], flags=None) -> di
     cc = _compiler()
     if cc is None:
         return {f.name(): f for f in functions}
-    with tempfile.TemporaryDirectory() as tmp:
+    with _build_dir(cache_dir()) as tmp:
         gen = ca.CodeGenerator(f"{name}.c", {"with_header": False})
         for f in functions:
             gen.add(f)

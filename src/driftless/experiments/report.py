@@ -24,6 +24,10 @@ from ..viz.fig3 import plot_fig3
 from ..viz.fig4 import plot_drift
 from ..viz.robustness import plot_robustness
 
+# Every file ``reproduce`` writes in its folder (the report, its figures, the 3D replay).
+REPORT_FILES = ("report.md", "report.html", "walk.html", "fig3.png", "fig4.png", "fig5.png", "fig5_nwa.png",
+                "fig5_mujoco.png", "fig5_pushed.png", "robustness.png", "push_polar.png")
+
 PAPER_TABLE_I = {"nwa": (0.6658, 0.4692, 0.0444, 2.1335), "awaf": (0.0047, 0.0026, 0.0005, 0.0104)}
 PAPER_FIG5 = {"awaf_final_drift_m": 0.00340, "strides": 85, "ref2_drift_m": 2.59, "ref3_drift_m": 1.20}
 

@@ -12,14 +12,13 @@ from pathlib import Path
 
 import numpy as np
 
-from ..artifacts import load_artifact, save_artifact
+from ..artifacts import content_hash, load_artifact, save_artifact
 from ..control.gait import GaitParams
 from ..control.stride_map import StrideMap
 from ..errors import ConfigError
 from ..model.params import RobotParams
 from ..model.robot import BipedModel
 from .primitive import PrimitiveReport, evaluate_primitive
-from ..artifacts import content_hash
 
 KIND = "gait_library"
 
@@ -88,17 +87,54 @@ class GaitLibrary:
 
     @classmethod
     def load(cls, path: str | Path) -> "GaitLibrary":
-        """The library of an artifact file (its hash checked)."""
-        doc = load_artifact(path, KIND)
+        """The library of an artifact file: its payload checked against its recorded hash and its
+        config (``check``).
+
+        Raises:
+            ConfigError: an edited, damaged or inconsistent file, naming it.
+        """
+        doc = load_artifact(path, KIND, verify=True)
         cfg, pl = doc["config"], doc["payload"]
         try:
             reps = tuple(PrimitiveReport(**{k: v for k, v in p.items() if k != "beta"})
                          for p in pl["primitives"])
-            return cls(GaitParams.from_dict(cfg["base"]), tuple(cfg["names"]), tuple(cfg["betas"]), reps,
-                       RobotParams.from_dict(cfg["robot"]), int(cfg["steps_per_step"]),
-                       pl.get("provenance", {}))
-        except (KeyError, TypeError) as exc:
+            lib = cls(GaitParams.from_dict(cfg["base"]), tuple(cfg["names"]), tuple(cfg["betas"]), reps,
+                      RobotParams.from_dict(cfg["robot"]), int(cfg["steps_per_step"]), pl.get("provenance", {}))
+            betas = [p["beta"] for p in pl["primitives"]]
+        except (KeyError, TypeError, AttributeError) as exc:
             raise ConfigError(f"{path}: malformed gait library ({exc})", str(path)) from None
+        try:
+            lib.check(betas)
+        except ConfigError as exc:
+            raise ConfigError(f"{path}: {exc}", str(path)) from None
+        return lib
+
+    def check(self, payload_betas=None):
+        """The payload agrees with the config: at least one primitive, one report per name (in
+        order, with its beta), a robot hash that is the robot's, and finite, physical metrics.
+
+        Args:
+            payload_betas: the betas recorded beside the reports (None: not checked).
+        Raises:
+            ConfigError: what disagrees.
+        """
+        if not self.names:
+            raise ConfigError("the gait library has no primitives", "names")
+        if len(self.betas) != len(self.names) or len(set(self.names)) != len(self.names):
+            raise ConfigError(f"the library's names {list(self.names)} and betas {list(self.betas)} do not pair up",
+                              "names")
+        if [r.name for r in self.reports] != list(self.names):
+            raise ConfigError(f"the library lists primitives {list(self.names)} but reports "
+                              f"{[r.name for r in self.reports]}", "primitives")
+        if payload_betas is not None and [float(b) for b in payload_betas] != [float(b) for b in self.betas]:
+            raise ConfigError("the primitives' betas differ from the library's config", "betas")
+        for r in self.reports:
+            nums = [r.spectral_radius, r.dq1_deg, r.speed_mps, r.stride_time_s, *r.z_star]
+            if not all(np.isfinite(nums)) or not (r.speed_mps > 0 and r.stride_time_s > 0 and abs(r.dq1_deg) <= 180
+                                                  and 0 <= r.spectral_radius < 1):
+                raise ConfigError(f"primitive {r.name}: its report is not a walking gait's (speed {r.speed_mps}, "
+                                  f"stride {r.stride_time_s} s, dq1 {r.dq1_deg} deg, radius {r.spectral_radius})",
+                                  r.name)
 
 
 def shipped_library_path() -> Path:

@@ -21,6 +21,7 @@ import hashlib
 import json
 import math
 import pickle
+import re
 from dataclasses import dataclass
 from importlib import resources
 
@@ -163,6 +164,10 @@ class GaitOptConfig(Section):
         if len(set(self.names)) != len(self.names):
             raise ConfigError(f"{prefix}names: primitive names must be unique, got {self.names}",
                               prefix + "names", self.names)
+        for n in self.names:
+            if not re.fullmatch(r"[A-Za-z0-9_.+-]{1,32}", n):
+                raise ConfigError(f"{prefix}names: {n!r} is not a primitive name (1 to 32 letters, digits or _ . + -)",
+                                  prefix + "names", self.names)
         if len(self.rounds) != len(self.domain_margin) or not self.rounds:
             raise ConfigError(f"{prefix}rounds: one count >= 1 per domain_margin stage, got {self.rounds}",
                               prefix + "rounds", self.rounds)

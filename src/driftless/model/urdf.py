@@ -111,10 +111,27 @@ def params_from_urdf(path: str | Path, gravity: float = RobotParams().gravity) -
         raise ConfigError(f"{p}: not a URDF of this biped's structure: {exc}", str(p)) from None
 
 
+def _structure(ref_urdf: str) -> tuple[set[str], set[str], set[str]]:
+    """(joint names, link names, links that carry mass) of a URDF that ``urdf_string`` wrote."""
+    root = ET.fromstring(ref_urdf)
+    massive = {ln.get("name") for ln in root.findall("link") if ln.find("inertial") is not None}
+    return {j.get("name") for j in root.findall("joint")}, {ln.get("name") for ln in root.findall("link")}, massive
+
+
 def _params(p, joints, links, ref, gravity) -> RobotParams:
+    ref_joints, ref_links, massive = _structure(urdf_string(RobotParams()))
     missing = [j.name for j in ref.joints if j.name not in joints]
     if missing:
         raise ConfigError(f"missing joint(s) {missing} (expected {[j.name for j in ref.joints]})")
+    extra_j, extra_l = sorted(set(joints) - ref_joints), sorted(set(links) - ref_links)
+    if extra_j or extra_l:
+        what = "; ".join(x for x in (f"joint(s) {extra_j}" if extra_j else "", f"link(s) {extra_l}" if extra_l else "")
+                         if x)
+        raise ConfigError(f"it has {what} that this biped lacks (9 joints, the links of driftless urdf)")
+    for name in sorted(ref_links - massive):
+        inert = links[name].find("inertial") if name in links else None
+        if inert is not None and inert.find("mass") is not None and float(inert.find("mass").get("value", "0")) != 0:
+            raise ConfigError(f"link {name} carries mass, but in this structure it is a massless frame")
     parent = "stance_toe"
     origins, bodies = {}, {}
     for j in ref.joints:
@@ -162,6 +179,16 @@ def _params(p, joints, links, ref, gravity) -> RobotParams:
             if not np.allclose(c, j.body.com, atol=1e-9):
                 raise ConfigError(f"link {j.child} has its CoM at {list(c)}, but this structure puts it at "
                                   f"{list(j.body.com)}")
+    for e in ET.fromstring(urdf_string(params, int(side))).findall("joint"):  # the fixed frames too
+        got = joints[e.get("name")]
+        for tag in ("parent", "child"):
+            if (got.find(tag).get("link") if got.find(tag) is not None else None) != e.find(tag).get("link"):
+                raise ConfigError(f"joint {e.get('name')}'s {tag} is not {e.find(tag).get('link')}")
+        o = got.find("origin")
+        xyz = _floats(o.get("xyz") if o is not None else "0 0 0", 3, f"{e.get('name')} origin")
+        if got.get("type") != e.get("type") or not np.allclose(xyz, _floats(e.find("origin").get("xyz"), 3, ""),
+                                                                 atol=1e-9):
+            raise ConfigError(f"joint {e.get('name')} is not where (or what) this structure puts it")
     return params
 
 
@@ -196,6 +223,13 @@ def load_robot(path: str | Path | None) -> RobotParams:
     """
     if path is None:
         return RobotParams()
-    if Path(path).suffix.lower() == ".urdf":
+    p = Path(path)
+    if p.suffix.lower() == ".urdf":
         return params_from_urdf(path)
+    if p.is_file() and p.read_bytes()[:200].lstrip(b"\xef\xbb\xbf \t\r\n").startswith(b"<"):
+        head = p.read_bytes()[:2000]
+        if b"<mujoco" in head:
+            raise ConfigError(f"{p}: an MJCF (MuJoCo) model; --robot takes robot parameters (.toml) or a URDF of "
+                              "this biped (.urdf, as driftless urdf writes it)", str(p))
+        return params_from_urdf(path)  # XML: a URDF, whatever its suffix
     return RobotParams.from_toml(path)

@@ -331,6 +331,8 @@ class Certificate:
                 for p, q, r in v[:3]) + (f" (and {len(v) - 3} more)" if len(v) > 3 else ""))
         if not self.mu_is_bound:
             why.append("the S-procedure gave no finite bound of mu(kappa)")
+        if not why:
+            why.append("M-bar is not inside the certified domain D")
         return f"Theorem 1 does not hold for this library: {'; '.join(why)}, so N_d = {self.N_d} guarantees nothing"
 
     def summary(self) -> dict:
@@ -379,7 +381,14 @@ class Certificate:
         kwargs = {n: data[n] for n in names}
         kwargs["primitives"] = tuple(PrimitiveCertificate(**p) for p in data["primitives"])
         kwargs["config"] = CertificateConfig.from_dict(data["config"])
-        return cls(**kwargs)
+        cert = cls(**kwargs)
+        p = cert.primitives
+        contained = sets.union_contained([c.z_star for c in p], [c.S for c in p], cert.omega,
+                                         np.array([c.c for c in p]))
+        if bool(contained) != bool(cert.mbar_in_domain):
+            raise ConfigError("certificate: mbar_in_domain disagrees with the certificate's own sets (forged or "
+                              "damaged)", "mbar_in_domain", cert.mbar_in_domain)
+        return cert
 
 
 def _assemble(primitives: Sequence[PrimitiveCertificate], epsilon: float,

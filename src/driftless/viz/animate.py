@@ -22,12 +22,38 @@ from matplotlib.animation import FFMpegWriter, FuncAnimation, PillowWriter
 from matplotlib.figure import Figure
 
 
+GIF_MAX_FPS = 50  # a GIF's frame delay is a whole number of centiseconds, and 1 cs is played as 10
+
+
 @dataclass(frozen=True)
 class Animation:
     gif: Path | None
     mp4: Path | None
     frames: int
     strides: int
+
+
+def check_animation(out: str | Path, fps: int, max_frames: int) -> Path:
+    """The GIF or MP4 options, checked before any work.
+
+    Args:
+        out: the .gif or .mp4 file; fps: frames per second; max_frames: the most frames.
+    Returns:
+        The output path.
+    Raises:
+        ConfigError: a bad number, a GIF faster than GIF_MAX_FPS, an MP4 without ffmpeg.
+    """
+    for name, v in (("--max-frames", max_frames), ("--fps", fps)):
+        if isinstance(v, bool) or not isinstance(v, int) or not 1 <= v <= 100_000:
+            raise ConfigError(f"animate: {name} must be an integer in [1, 100000], got {v!r}", name, v)
+    out = check_output_path(out, (".gif", ".mp4"))
+    if out.suffix.lower() == ".gif" and fps > GIF_MAX_FPS:
+        raise ConfigError(f"animate: --fps {fps}: a GIF plays at most {GIF_MAX_FPS} frames per second (its frame "
+                          "delay is in hundredths of a second, and browsers slow delays under 0.02 s to 0.1 s); "
+                          f"give --fps {GIF_MAX_FPS} or less, or write an .mp4", "--fps", fps)
+    if out.suffix.lower() == ".mp4" and not shutil.which("ffmpeg"):
+        raise ConfigError(f"{out}: writing MP4 needs ffmpeg, which is not installed; write a .gif", str(out))
+    return out
 
 
 def animate(execution: Execution, plan, env, names, out: str | Path, fps: int = 20, max_frames: int = 400,
@@ -48,12 +74,7 @@ def animate(execution: Execution, plan, env, names, out: str | Path, fps: int = 
     """
     matplotlib.use("Agg")
 
-    for name, v in (("--max-frames", max_frames), ("--fps", fps)):
-        if isinstance(v, bool) or not isinstance(v, int) or not 1 <= v <= 100_000:
-            raise ConfigError(f"animate: {name} must be an integer in [1, 100000], got {v!r}", name, v)
-    out = check_output_path(out, (".gif", ".mp4"))
-    if out.suffix.lower() == ".mp4" and not shutil.which("ffmpeg"):
-        raise ConfigError(f"{out}: writing MP4 needs ffmpeg, which is not installed; write a .gif", str(out))
+    out = check_animation(out, fps, max_frames)
     w = walk_frames(execution, max_strides)
     sk, torso, com = w.skeleton, w.torso, w.com
     labels = [f"stride {k + 1}/{w.strides}: {names[w.primitives[k]]}" for k in w.stride]
