@@ -62,11 +62,11 @@ def _env(cache: Path) -> dict:
     return env
 
 
-def run_cli(args, cache: Path, timeout: float = TIMEOUT_S) -> Run:
+def run_cli(args, cache: Path, timeout: float = TIMEOUT_S, cwd: Path = REPO, env: dict | None = None) -> Run:
     args = [str(a) for a in args]
     t0 = time.perf_counter()
     try:
-        p = subprocess.run([sys.executable, "-m", "driftless.cli", *args], cwd=REPO, env=_env(cache),
+        p = subprocess.run([sys.executable, "-m", "driftless.cli", *args], cwd=cwd, env=env or _env(cache),
                            capture_output=True, text=True, errors="replace", timeout=timeout)
         return Run(args, p.returncode, p.stdout, p.stderr, time.perf_counter() - t0, False)
     except subprocess.TimeoutExpired as exc:
@@ -431,3 +431,390 @@ def test_zz_corrupt_compiled_cache(own_cache, warm, tmp_path):
         assert len(r.stderr_lines) == 1, "exit 2 must come with one line" + r.describe()
     else:
         assert json.loads(r.stdout)["strides"] > 0, r.describe()
+
+
+# --- issue 27: the second round ---------------------------------------------------------------------
+# Each class: the instance the issue names, and a new one of the same kind.
+
+def _lib_file(tmp_path, edit=None, rehash=False, name="lib.json") -> Path:
+    """A copy of the shipped library, edited (``edit(doc)``) and, with ``rehash``, given matching
+    hashes again (an adversary's file: only its content can give it away)."""
+    from driftless.gaits.library import shipped_library_path
+    doc = json.loads(shipped_library_path().read_text())
+    if edit:
+        edit(doc)
+    if rehash:
+        doc["payload_hash"], doc["config_hash"] = _hash(doc["payload"]), _hash(doc["config"])
+    path = tmp_path / name
+    path.write_text(json.dumps(doc, indent=1))
+    return path
+
+
+def _unchanged(path: Path, before: bytes, r: Run):
+    assert path.read_bytes() == before, f"{path.name} was changed" + r.describe()
+
+
+@pytest.mark.parametrize("case", ["execute_out_is_the_plan", "plan_out_is_the_library", "figure_is_a_symlink_to_the_plan",
+                                  "replay_is_a_hard_link_to_the_plan", "gaits_out_is_the_config"])
+def test_27_1_an_output_that_is_an_input_is_refused(case, cache, warm, tmp_path):
+    plan = tmp_path / "P.json"
+    shutil.copy(warm, plan)
+    lib = _lib_file(tmp_path, name="L.json")
+    cfg = tmp_path / "run.json"
+    cfg.write_text("")
+    args, victim = {
+        "execute_out_is_the_plan": (["execute", plan, "--out", plan, "--reduced"], plan),
+        "plan_out_is_the_library": (["plan", "--env", ENV_FILE, "--library", lib, "--out", lib], lib),
+        "figure_is_a_symlink_to_the_plan": (["execute", plan, "--figure", tmp_path / "f.png", "--reduced"], plan),
+        "replay_is_a_hard_link_to_the_plan": (["execute", plan, "--replay", tmp_path / "w.html"], plan),
+        "gaits_out_is_the_config": (["gaits", "--config", cfg, "--out", cfg], cfg),
+    }[case]
+    if case == "figure_is_a_symlink_to_the_plan":
+        (tmp_path / "f.png").symlink_to(plan)
+    if case == "replay_is_a_hard_link_to_the_plan":
+        os.link(plan, tmp_path / "w.html")
+    before = victim.read_bytes()
+    r = run_cli([*args, "--quiet"], cache)
+    check_hostile(r, tmp_path, limit_s=20, max_lines=1)
+    assert "would replace it" in r.stderr, r.describe()
+    _unchanged(victim, before, r)
+
+
+@pytest.mark.parametrize("where,value", [(("start", "heading_deg"), 1e17), (("start", "heading_deg"), 1e300),
+                                         (("goal", "x"), 1e15), (("bounds",), [-1e15, 1e15, -10.0, 10.0]),
+                                         (("obstacles", 0, "radius"), 1e300)],
+                         ids=["heading_1e17", "heading_1e300", "goal_1e15", "bounds_1e15", "radius_1e300"])
+def test_27_2_numbers_of_an_environment_have_a_range(where, value, cache, tmp_path):
+    import tomllib
+    doc = tomllib.loads(ENV_FILE.read_text())
+    doc["obstacles"][0] = {"type": "circle", "center": [0.0, 30.0], "radius": 1.0}
+    t = doc
+    for k in where[:-1]:
+        t = t[k]
+    t[where[-1]] = value
+    env = tmp_path / "far.json"
+    env.write_text(json.dumps(doc))
+    toml = tmp_path / "far.toml"
+    toml.write_text(_to_toml(doc))
+    r = run_cli(["plan", "--env", toml, "--out", tmp_path / "p.json", "--quiet"], cache)
+    check_hostile(r, tmp_path, limit_s=30, max_lines=1)
+    assert ".".join(str(w) for w in where if not isinstance(w, int)).split(".")[-1] in r.stderr, r.describe()
+    assert "must lie in" in r.stderr and not (tmp_path / "p.json").exists(), r.describe()
+
+
+def _to_toml(doc: dict) -> str:
+    """A small TOML writer for environment files (scalars, lists, tables, arrays of tables)."""
+    def v(x):
+        return json.dumps(x) if not isinstance(x, float) or math.isfinite(x) else repr(x)
+    lines = [f"{k} = {v(x)}" for k, x in doc.items() if not isinstance(x, (dict, list)) or
+             (isinstance(x, list) and not (x and isinstance(x[0], dict)))]
+    for k, x in doc.items():
+        if isinstance(x, dict):
+            lines += [f"[{k}]"] + [f"{a} = {v(b)}" for a, b in x.items()]
+        elif isinstance(x, list) and x and isinstance(x[0], dict):
+            for t in x:
+                lines += [f"[[{k}]]"] + [f"{a} = {v(b)}" for a, b in t.items()]
+    return "\n".join(lines) + "\n"
+
+
+def _urdf(tmp_path, edit) -> Path:
+    from driftless.model.params import RobotParams
+    from driftless.model.urdf import urdf_string
+    path = tmp_path / "robot.urdf"
+    path.write_text(edit(urdf_string(RobotParams())))
+    return path
+
+
+HEAVY = ('<link name="box"><inertial><mass value="50"/><inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/>'
+         '</inertial></link><joint name="box_fixed" type="fixed"><parent link="torso"/><child link="box"/>'
+         '<origin xyz="0 0 0.3"/></joint></robot>')
+ARM = ('<link name="arm"/><joint name="shoulder" type="revolute"><parent link="torso"/><child link="arm"/>'
+       '<axis xyz="0 1 0"/></joint></robot>')
+
+
+@pytest.mark.parametrize("edit", [
+    lambda u: u.replace("</robot>", HEAVY),
+    lambda u: u.replace("</robot>", ARM),
+    lambda u: u.replace('<link name="pelvis"/>', '<link name="pelvis"><inertial><mass value="10"/><inertia ixx="1" '
+                        'iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial></link>'),
+    lambda u: u.replace('name="swing_toe_fixed" type="fixed">', 'name="swing_toe_fixed" type="fixed">').replace(
+        '<child link="swing_toe"/>\n    <origin xyz="0.0 0.0 -0.4"', '<child link="swing_toe"/>\n    <origin xyz="0.1 0.0 -0.4"'),
+], ids=["50kg_link_on_the_torso", "revolute_arm", "mass_on_a_massless_frame", "moved_swing_toe"])
+def test_27_3_a_urdf_of_another_structure_is_refused(edit, cache, tmp_path):
+    from driftless.model.params import RobotParams
+    from driftless.model.urdf import urdf_string
+    robot = _urdf(tmp_path, edit)
+    assert robot.read_text() != urdf_string(RobotParams()), "the edit changed nothing: the case tests nothing"
+    r = run_cli(["urdf", "--robot", robot, "--out", tmp_path / "again.urdf"], cache)
+    check_hostile(r, tmp_path, limit_s=30, max_lines=1)
+    assert "not a URDF of this biped's structure" in r.stderr, r.describe()
+
+
+def _set_primitive(i, key, value):
+    def edit(doc):
+        doc["payload"]["primitives"][i][key] = value
+    return edit
+
+
+def _two_of_three(doc):
+    doc["payload"]["primitives"] = doc["payload"]["primitives"][:2]
+
+
+def _no_primitives(doc):
+    doc["config"]["names"], doc["config"]["betas"], doc["payload"]["primitives"] = [], [], []
+
+
+def _beta_changed(doc):
+    doc["config"]["betas"][1] *= 1.5
+    doc["payload"]["primitives"][1]["beta"] *= 1.5
+
+
+LIB_CASES = [  # (edit, rehash, command): an edited file, or a forgery with consistent hashes
+    ("speed_-5", _set_primitive(0, "speed_mps", -5.0), False, "show"),
+    ("dq1_90", _set_primitive(1, "dq1_deg", 90.0), False, "plan"),
+    ("two_of_three", _two_of_three, False, "certify"),
+    ("two_of_three_rehashed", _two_of_three, True, "show"),
+    ("speed_-5_rehashed", _set_primitive(0, "speed_mps", -5.0), True, "plan"),
+    ("beta_rehashed_z_star_stale", _beta_changed, True, "plan"),
+    ("config_betas_edited", lambda d: d["config"]["betas"].reverse(), False, "show"),
+]
+
+
+@pytest.mark.parametrize("edit,rehash,command", [c[1:] for c in LIB_CASES], ids=[c[0] for c in LIB_CASES])
+def test_27_4_a_users_library_is_checked(edit, rehash, command, cache, warm, tmp_path):
+    lib = _lib_file(tmp_path, edit, rehash)
+    args = {"show": ["gaits", "show", lib], "plan": ["plan", "--env", ENV_FILE, "--library", lib, "--out",
+                                                       tmp_path / "p.json"], "certify": ["certify", "--library", lib]}
+    r = run_cli([*args[command], "--quiet"], cache)
+    check_hostile(r, tmp_path, limit_s=60, max_lines=1)
+    assert lib.name in r.stderr or "library" in r.stderr, r.describe()
+    assert not (tmp_path / "p.json").exists()
+
+
+@pytest.mark.parametrize("command", ["show", "plan"])
+def test_27_6_a_library_with_no_primitives_is_refused(command, cache, warm, tmp_path):
+    lib = _lib_file(tmp_path, _no_primitives, rehash=True)
+    args = {"show": ["gaits", "show", lib], "plan": ["plan", "--env", ENV_FILE, "--library", lib, "--out",
+                                                       tmp_path / "p.json"]}[command]
+    r = run_cli([*args, "--quiet"], cache)
+    check_hostile(r, tmp_path, limit_s=30, max_lines=1)
+    assert "no primitives" in r.stderr, r.describe()
+
+
+
+
+def _at_goal_env(tmp_path) -> Path:
+    import tomllib
+    doc = tomllib.loads(ENV_FILE.read_text())
+    doc["goal"]["x"], doc["goal"]["y"] = doc["start"]["x"] + 0.1, doc["start"]["y"]
+    env = tmp_path / "at_goal.toml"
+    env.write_text(_to_toml(doc))
+    return env
+
+
+def test_27_5_a_plan_that_starts_at_its_goal_is_walked_and_reported(cache, warm, tmp_path):
+    """A 0-stride plan: execute --replan (either engine) and robustness --policy replan finish,
+    at the goal; reproduce writes its report without the replay."""
+    env = _at_goal_env(tmp_path)
+    plan = tmp_path / "p.json"
+    r = run_cli(["plan", "--env", env, "--out", plan, "--json", "--quiet"], cache)
+    check_hostile(r, tmp_path, expect_rc=(0,))
+    assert json.loads(r.stdout)["strides"] == 0
+    for args in (["execute", plan, "--replan", "--json"], ["execute", plan, "--replan", "--engine", "mujoco", "--json"],
+                 ["robustness", "--env", env, "--trials", "2", "--policy", "replan", "--push-ns", "1", "--json"]):
+        r = run_cli([*args, "--quiet"], cache)
+        check_hostile(r, tmp_path, expect_rc=(0,), max_lines=0)
+        out = json.loads(r.stdout)
+        assert out.get("reached_goal", out.get("reached")) in (True, 2), r.describe()
+    cfg = tmp_path / "quick.toml"
+    cfg.write_text("[report]\ntrials = 1\npush_ns = [0.0]\nmass_errors = [0.0]\npolar_directions = 0\nmujoco = false\n"
+                   "[drift]\nsequences = 2\nlength = 5\n")
+    out = tmp_path / "report"
+    r = run_cli(["reproduce", "--out", out, "--env", env, "--config", cfg, "--quiet"], cache, timeout=600)
+    check_hostile(r, tmp_path, expect_rc=(0,), limit_s=600, max_lines=1)
+    assert (out / "report.html").is_file() and not (out / "walk.html").exists(), r.describe()
+
+
+def test_27_5_an_edited_0_stride_plan_file_is_walked_too(cache, warm, tmp_path):
+    doc = json.loads(warm.read_text())
+    _zero_stride(doc)
+    doc["payload_hash"] = _hash(doc["payload"])
+    plan = tmp_path / "zero.json"
+    plan.write_text(json.dumps(doc))
+    r = run_cli(["execute", plan, "--replan", "--json", "--quiet"], cache)
+    check_hostile(r, tmp_path, expect_rc=(0, 2), max_lines=1)
+    if r.rc == 0:
+        assert json.loads(r.stdout)["strides"] == 0
+    else:
+        assert "traceback" not in r.stderr.lower() and "IndexError" not in r.stderr, r.describe()
+
+
+@pytest.mark.parametrize("value", ["", "   "], ids=["empty", "blank"])
+def test_27_7_an_empty_cache_path_is_refused(value, cache, tmp_path):
+    env = _env(cache) | {"DRIFTLESS_CACHE": value}
+    r = run_cli(["plan", "--env", ENV_FILE, "--out", tmp_path / "p.json", "--quiet"], cache, cwd=tmp_path, env=env)
+    check_hostile(r, tmp_path, max_lines=1)
+    assert "DRIFTLESS_CACHE" in r.stderr and not list(tmp_path.glob("*.so")), r.describe()
+
+
+@pytest.mark.parametrize("value", [".", "sub/cache"], ids=["dot", "relative"])
+def test_27_7_a_relative_cache_path_is_resolved_and_works_again(value, cache, warm, tmp_path):
+    work = tmp_path / "work"
+    work.mkdir()
+    shutil.copytree(cache, work / value, dirs_exist_ok=True)  # warm: no compile of a minute here
+    env = _env(cache) | {"DRIFTLESS_CACHE": value}
+    for k in range(2):
+        r = run_cli(["plan", "--env", ENV_FILE, "--out", tmp_path / f"p{k}.json", "--quiet"], cache, cwd=work, env=env)
+        check_hostile(r, tmp_path, expect_rc=(0,), max_lines=0)
+    assert (tmp_path / "p1.json").read_bytes() == (tmp_path / "p0.json").read_bytes()
+
+
+def test_27_7_a_cache_path_that_is_a_file_is_refused(cache, tmp_path):
+    f = tmp_path / "cachefile"
+    f.write_text("x")
+    r = run_cli(["plan", "--env", ENV_FILE, "--out", tmp_path / "p.json", "--quiet"], cache,
+                env=_env(cache) | {"DRIFTLESS_CACHE": str(f)})
+    check_hostile(r, tmp_path, max_lines=1, limit_s=15)
+    assert str(f) in r.stderr and f.read_text() == "x", r.describe()
+
+
+@pytest.mark.parametrize("sig", ["SIGTERM", "SIGKILL"])
+def test_27_8_a_signal_during_a_compile_leaves_nothing_behind(sig, tmp_path):
+    """A fresh cache, so the first command compiles for tens of seconds; a signal 3 s in. SIGTERM:
+    one line, exit 143, the build folder removed on the way out. SIGKILL: the next run removes the
+    dead process's build folder. Nothing is left in the system's temporary folder either."""
+    import signal
+    import tempfile
+    cache = tmp_path / "fresh"
+    tmp = tmp_path / "systmp"
+    tmp.mkdir()
+    env = _env(cache) | {"TMPDIR": str(tmp)}
+    p = subprocess.Popen([sys.executable, "-m", "driftless.cli", "plan", "--env", str(ENV_FILE), "--out",
+                          str(tmp_path / "p.json"), "--quiet"], cwd=REPO, env=env, stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 60
+    while time.time() < deadline and not list(cache.glob(".build-*")):
+        time.sleep(0.05)
+    assert list(cache.glob(".build-*")), "no build started within 60 s: the case tests nothing"
+    time.sleep(1.0)
+    p.send_signal(getattr(signal, sig))
+    out, err = p.communicate(timeout=60)
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    if sig == "SIGTERM":
+        assert p.returncode == 143 and len(lines) == 1 and "terminated" in lines[0] and "Traceback" not in err, err
+        assert not list(cache.glob(".build-*")), "the build folder was left"
+    else:
+        assert p.returncode == -9
+        r = run_cli(["certify", "--quiet"], cache, env=env, timeout=300)  # the next run (it may compile)
+        assert r.rc in (0, 3), r.describe()
+        assert not [d for d in cache.glob(".build-*") if d.name.startswith(f".build-{p.pid}-")], \
+            "the killed process's build folder was not removed"
+    assert not [f for f in tmp.rglob("*") if f.suffix in (".c", ".so", ".o", ".s")], list(tmp.rglob("*"))
+    assert not part_files(cache) and not part_files(tmp_path)
+    assert tempfile.gettempdir()  # (the system's own temporary folder was this test's TMPDIR)
+
+
+@pytest.mark.parametrize("fps", ["60", "51"])
+def test_27_9_a_gif_faster_than_it_can_play_is_refused(fps, cache, warm, tmp_path):
+    out = tmp_path / "w.gif"
+    r = run_cli(["animate", warm, "--out", out, "--fps", fps, "--quiet"], cache)
+    check_hostile(r, tmp_path, limit_s=15, max_lines=1)
+    assert "--fps" in r.stderr and "50" in r.stderr and not out.exists(), r.describe()
+
+
+def test_27_10_gaits_show_reads_its_file_after_an_option_and_refuses_what_it_cannot_do(cache, tmp_path):
+    lib = _lib_file(tmp_path)
+    for args in (["gaits", "show", "--json", lib], ["gaits", "show", lib, "--json"]):
+        r = run_cli(args, cache)
+        check_hostile(r, tmp_path, expect_rc=(0,), max_lines=0)
+        assert [p["name"] for p in json.loads(r.stdout)] == ["R1", "R2", "R3"]
+    for extra in (["--out", tmp_path / "g.json"], ["--seed", "3"], ["--uncertified-ok"]):
+        r = run_cli(["gaits", "show", lib, *extra], cache)
+        check_hostile(r, tmp_path, max_lines=1, limit_s=15)
+        assert extra[0] in r.stderr and not (tmp_path / "g.json").exists(), r.describe()
+
+
+@pytest.mark.parametrize("names", ['["", "a b", "R3"]', '["R1", "R1 ", "R3"]', '["R1", "' + "x" * 100 + '", "R3"]'],
+                         ids=["empty_and_space", "trailing_space", "100_characters"])
+def test_27_11_blank_or_odd_primitive_names_are_refused(names, cache, tmp_path):
+    cfg = tmp_path / "names.toml"
+    cfg.write_text(f"[gaits]\nnames = {names}\n")
+    r = run_cli(["drift", "--config", cfg, "--sequences", "1", "--length", "1", "--seed", "0", "--quiet"], cache)
+    check_hostile(r, tmp_path, max_lines=1, limit_s=15)
+    assert "names" in r.stderr and "primitive name" in r.stderr, r.describe()
+
+
+def test_27_12_unwritable_outputs_fail_at_once_naming_the_users_path(cache, warm, tmp_path):
+    for args, path in ((["gaits", "--out", "/sys/lib.json"], "/sys/lib.json"),
+                       (["reproduce", "--out", "/sys/report"], "/sys/report"),
+                       (["execute", warm, "--reduced", "--out", "/sys/ex.json"], "/sys/ex.json")):
+        r = run_cli([*args, "--quiet"], cache)
+        check_hostile(r, tmp_path, max_lines=1, limit_s=10)
+        assert path in r.stderr and ".part" not in r.stderr, r.describe()
+
+
+def test_27_12_a_cache_that_is_a_file_fails_at_once(cache, tmp_path):
+    f = tmp_path / "cache.json"
+    f.write_text("{}")
+    for args in (["certify"], ["gaits", "--out", tmp_path / "l.json"]):
+        r = run_cli([*args, "--cache", f, "--quiet"], cache)
+        check_hostile(r, tmp_path, max_lines=1, limit_s=10)
+        assert str(f) in r.stderr and "File exists" not in r.stderr, r.describe()
+
+
+def test_27_12_a_forged_certificate_is_recomputed_with_a_notice(own_cache, tmp_path):
+    first = run_cli(["certify", "--json", "--quiet"], own_cache)
+    for c in (own_cache / "artifacts").glob("certificate-*.json"):
+        doc = json.loads(c.read_text())
+        doc["payload"]["mbar_in_domain"], doc["payload"]["N_d"] = False, 50
+        doc["payload_hash"] = _hash(doc["payload"])  # consistent hashes: only the content gives it away
+        c.write_text(json.dumps(doc, indent=1))
+    r = run_cli(["certify", "--json", "--quiet"], own_cache)
+    check_hostile(r, tmp_path, expect_rc=(0, 3))
+    assert json.loads(r.stdout)["N_d"] == json.loads(first.stdout)["N_d"] != 50, r.describe()
+    assert ": , so" not in r.stderr and "forged or damaged" in r.stderr, r.describe()
+
+
+@pytest.mark.parametrize("what", ["config", "environment"])
+def test_27_12_a_byte_order_mark_is_read_past(what, cache, warm, tmp_path):
+    bom = b"\xef\xbb\xbf"
+    if what == "config":
+        f = tmp_path / "run.toml"
+        f.write_bytes(bom + b"[drift]\nsequences = 1\n")
+        args = ["drift", "--config", f, "--length", "1", "--seed", "0"]
+    else:
+        f = tmp_path / "env.toml"
+        f.write_bytes(bom + ENV_FILE.read_bytes())
+        args = ["plan", "--env", f, "--out", tmp_path / "p.json"]
+    r = run_cli([*args, "--quiet"], cache)
+    check_hostile(r, tmp_path, expect_rc=(0,), max_lines=0)
+
+
+@pytest.mark.parametrize("where", ["option", "config_value", "path"])
+def test_27_12_a_long_argument_is_not_echoed_whole(where, cache, tmp_path):
+    long = "x" * 100_000
+    if where == "option":
+        args = ["push", "--primitive", long, "--quiet"]
+    elif where == "config_value":
+        cfg = tmp_path / "long.toml"
+        cfg.write_text(f'[planner]\nmax_iter = "{long}"\n')
+        args = ["drift", "--config", cfg, "--sequences", "1", "--length", "1", "--seed", "0", "--quiet"]
+    else:
+        args = ["plan", "--env", long, "--out", tmp_path / "p.json", "--quiet"]
+    r = run_cli(args, cache)
+    check_hostile(r, tmp_path, max_lines=1, limit_s=30)
+    assert len(r.stderr) < 1000, f"{len(r.stderr)} characters on stderr" + r.describe()
+
+
+@pytest.mark.parametrize("kind", ["mjcf_as_robot", "json_as_config"])
+def test_27_12_a_file_of_another_kind_is_named_for_what_it_is(kind, cache, tmp_path):
+    if kind == "mjcf_as_robot":
+        run_cli(["mjcf", "--out", tmp_path / "robot.xml"], cache)
+        args, said = ["certify", "--robot", tmp_path / "robot.xml", "--quiet"], "MJCF"
+    else:
+        cfg = tmp_path / "run.toml"
+        cfg.write_text('{"drift": {"sequences": 1}}\n')
+        args, said = ["drift", "--config", cfg, "--quiet"], "JSON"
+    r = run_cli(args, cache)
+    check_hostile(r, tmp_path, max_lines=1, limit_s=30)
+    assert said in r.stderr, r.describe()

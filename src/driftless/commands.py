@@ -138,9 +138,10 @@ def _gait_table(lib) -> str:
 @with_engine
 def cmd_gaits(args) -> int:
     if args.action == "show":
-        if args.out:
-            raise ConfigError("gaits show writes nothing: --out is for optimising a library (driftless gaits --out "
-                              "FILE); to keep the table, redirect gaits show --json", "--out", args.out)
+        for opt, given in (("--out", args.out), ("--seed", args.seed is not None), ("--uncertified-ok", args.uncertified_ok)):
+            if given:
+                raise ConfigError(f"gaits show: {opt} is an option of optimising a library (driftless gaits --out FILE); "
+                                  "gaits show only reads one (to keep its table, redirect gaits show --json)", opt)
         lib = load_library(args.file)
         _emit([r.to_dict() for r in lib.reports], args.json, _gait_table(lib))
         return 0

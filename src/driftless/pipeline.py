@@ -225,8 +225,9 @@ class Pipeline:
         out = np.array([sm.fixed_point(z) for sm, z in zip(self.stride_maps, lib.fixed_points)])
         for name, z, mine in zip(lib.names, lib.fixed_points, out):
             if np.max(np.abs(z - mine)) > FIXED_POINT_AGREEMENT:
-                raise ConfigError(f"the gait library's z* of {name}, {np.round(z, 6).tolist()}, is not its gait's fixed "
-                                  f"point ({np.round(mine, 6).tolist()}): the library file was edited", "library")
+                where = f"{self.library_path}: " if isinstance(self.library_path, (str, Path)) else ""
+                raise ConfigError(f"{where}the gait library's z* of {name}, {np.round(z, 6).tolist()}, is not its gait's "
+                                  f"fixed point ({np.round(mine, 6).tolist()}): the library was edited", "library")
         return out
 
     @cached_property

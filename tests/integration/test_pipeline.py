@@ -120,3 +120,17 @@ def test_readme_library_example_runs_as_written(pipe, monkeypatch, capsys):
     assert np.allclose(r.z_next, namespace["lib"].reports[1].z_star, atol=1e-8)  # z*_2 is a fixed point
     assert plan.found and ex.final_drift_m < 1e-3 and not ex.fell
     assert capsys.readouterr().out.split() == [str(plan.strides), str(ex.final_drift_m)]
+
+
+def test_keys_that_moved_out_of_execute_are_read_where_they_went(tmp_path):
+    """A config of before the split ([execute] replan_z, event_feedback) still means what it meant,
+    with one notice per key; the closed loop's keys stay in [execute]."""
+    from driftless.config import RunConfig
+    f = tmp_path / "old.toml"
+    f.write_text("[execute]\nkp = 90.0\nreplan_z = 0.07\nevent_feedback = true\nfeedback_r = 0.5\n")
+    notices = []
+    cfg = RunConfig.load(f, notice=notices.append)
+    assert cfg.execute.kp == 90.0 and cfg.supervisor.replan_z == 0.07
+    assert cfg.feedback.event_feedback and cfg.feedback.feedback_r == 0.5
+    assert len(notices) == 3 and all("\n" not in n and "is now [" in n for n in notices)
+    assert RunConfig.load(None).supervisor == RunConfig().supervisor

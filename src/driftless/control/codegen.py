@@ -104,7 +104,7 @@ def _build(cc: str, flags, src: str, lib: Path):
         c.write_text(src)
         out = Path(tmp, "lib.so")
         r = subprocess.run([cc, *flags, "-shared", "-fPIC", str(c), "-o", str(out), "-lm"], capture_output=True,
-                           text=True)
+                           text=True, env={**os.environ, "TMPDIR": tmp})  # the compiler's own files, in here too
         if r.returncode != 0:
             first = next((ln for ln in r.stderr.splitlines() if ln.strip()), "no message")
             raise DriftlessError(f"compiling {lib.name} with {cc} failed: {first}")

@@ -32,6 +32,7 @@ from ..model.robot import BipedModel
 from ..model.simulate import pinocchio_dynamics, simulate_phase
 from .outcome import Frame, PushRecord, StrideOutcome, WalkState
 from .push import Push
+from .walker import OwnState
 
 BACKENDS = ("compiled", "pinocchio")
 
@@ -73,7 +74,7 @@ def pelvis_velocity_jump(model: BipedModel, q, impulse, frame: Frame) -> np.ndar
     return np.linalg.solve(model.mass_matrix(q), J.T @ P)
 
 
-class ModelWalker:
+class ModelWalker(OwnState):
     """Walks primitives on our full-order model (module docstring). Implements ``walk.Walker``.
 
     Args:
@@ -96,14 +97,6 @@ class ModelWalker:
         self.friction, self.rtol, self.atol, self.n_samples = friction, rtol, atol, n_samples
         self.min_touchdown_progress = min_touchdown_progress
         self.foreign = law.model.params != plant.params  # a plant that is not the controller's model
-        self._state: WalkState | None = None
-
-    @property
-    def state(self) -> WalkState:
-        """The pre-impact state that ends the last stride (or that ``reset`` set)."""
-        if self._state is None:
-            raise ValueError("the walker has no state yet: call reset(gait, z, pose) first")
-        return self._state
 
     def reset(self, gait: GaitParams, z, pose=(0.0, 0.0, 0.0)) -> WalkState:
         """Start on S cap Z of ``gait`` at z, placed as a plan's root node (``initial_state``)."""

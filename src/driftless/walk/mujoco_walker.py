@@ -41,6 +41,7 @@ from .model_walker import initial_state
 from .mujoco_plant import OTHER_LEG, MujocoBiped
 from .outcome import Frame, PushRecord, StrideOutcome, WalkState
 from .push import Push
+from .walker import OwnState
 from .settings import ExecConfig, MujocoConfig
 
 
@@ -96,7 +97,7 @@ class _PushWindow:
                           self.done * self.dt)
 
 
-class MujocoWalker:
+class MujocoWalker(OwnState):
     """Walks primitives in MuJoCo under the HZD law of the controller's model (module docstring).
     Implements ``walk.Walker``; MuJoCo's state carries on from stride to stride.
 
@@ -114,14 +115,6 @@ class MujocoWalker:
         self.min_progress = loop.min_touchdown_progress
         self.kin = law.model if plant_params == law.model.params else BipedModel(plant_params)
         self.plant = MujocoBiped(plant_params)
-        self._state: WalkState | None = None
-
-    @property
-    def state(self) -> WalkState:
-        """The measured pre-impact state that ends the last stride (or ``reset``'s)."""
-        if self._state is None:
-            raise ValueError("the walker has no state yet: call reset(gait, z, pose) first")
-        return self._state
 
     @property
     def stance(self) -> str:

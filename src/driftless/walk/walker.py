@@ -20,6 +20,19 @@ from .outcome import StrideOutcome, WalkState
 from .push import Push
 
 
+class OwnState:
+    """The state a walker owns: set by its ``reset`` and strides, read as ``state``."""
+
+    _state: WalkState | None = None
+
+    @property
+    def state(self) -> WalkState:
+        """The pre-impact state that ends the last stride (or ``reset``'s)."""
+        if self._state is None:
+            raise ValueError("the walker has no state yet: call reset(gait, z, pose) first")
+        return self._state
+
+
 @runtime_checkable
 class Walker(Protocol):
     """A plant walking the library's primitives under the HZD law."""
