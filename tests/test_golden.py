@@ -4,8 +4,21 @@ captured from the code before the walker/policy rework (issue 26) and compared k
 Each case runs the CLI in a fresh process. Wall times are left out; every other number must be
 equal to the last bit. Arrays of an execution record (``execute --out``) are compared by the
 SHA-256 of their canonical JSON (floats in JSON round-trip exactly), so a change names the key.
-``DRIFTLESS_GOLDEN_CAPTURE=1`` rewrites ``tests/data/golden/golden.json`` from the code under
-test (do that only when a result is meant to change, and say why in the commit).
+``DRIFTLESS_GOLDEN_CAPTURE=name,name`` rewrites those cases of ``tests/data/golden/golden.json``
+from the code under test (``all``: every case; do it only when a result is meant to change, and
+say why here and in the commit).
+
+Changed on purpose since the capture: ``execute_mujoco`` (issue 30): the MuJoCo walker's loop runs
+in C and measures qd exactly instead of by central differences (~1e-9); a stride lands within 1e-8
+of the Python loop's, but over the open-loop walk's 65 strides each stride multiplies a difference
+by about 60 (a touchdown is found on the 0.5 ms step grid), so the walk is re-captured;
+``tests/walk/test_mujoco_walker.py`` checks the first strides against the Python loop's.
+
+Where the integrator itself changed, a key is compared to a stated tolerance instead (``TOLERANT``):
+the plants of the robustness study run on the compiled DOP853 of the foreign closed loop since
+issue 30 instead of SciPy's DOP853 on Pinocchio (the same method at the same tolerances; the two
+agree to 1e-12 in z per stride, tests/walk/test_model_walker.py), which moves the final CoM errors
+by about 1e-10 m and nothing else.
 """
 
 from __future__ import annotations
@@ -25,6 +38,7 @@ FIG5 = str(ROOT / "environments" / "fig5.toml")
 VOLATILE = {"wall_s"}
 RECORD_ARRAYS = ("planned_xy", "executed_xy", "path_xy", "drift_m", "z")
 PLAN_ARRAYS = ("poses", "z", "primitives", "tree_xy")
+TOLERANT = {("robustness", "final_error_m"): 1e-8}  # relative
 
 CASES = {
     "drift": ["drift", "--sequences", "50", "--length", "100", "--seed", "0", "--json"],
@@ -59,15 +73,28 @@ def _run(name: str, tmp: Path) -> dict:
     return out
 
 
+def _close(a, b, rtol: float) -> bool:
+    """Equal to the bit, or (rtol > 0) numbers within rtol, key by key for tables."""
+    if rtol == 0 or a is None or b is None:
+        return a == b
+    if isinstance(a, dict):
+        return isinstance(b, dict) and a.keys() == b.keys() and all(_close(a[k], b[k], rtol) for k in a)
+    return abs(a - b) <= rtol * abs(a)
+
+
 @pytest.fixture(scope="module")
 def results(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("golden")
     got = {}
     for name in CASES:  # in order: the executions read the plan
         got[name] = _run(name, tmp)
-    if os.environ.get("DRIFTLESS_GOLDEN_CAPTURE"):
+    which = os.environ.get("DRIFTLESS_GOLDEN_CAPTURE")
+    if which:
+        old = json.loads(GOLDEN.read_text()) if GOLDEN.is_file() else {}
+        names = set(CASES) if which == "all" else set(which.split(","))
         GOLDEN.parent.mkdir(parents=True, exist_ok=True)
-        GOLDEN.write_text(json.dumps(got, indent=1, sort_keys=True) + "\n")
+        GOLDEN.write_text(json.dumps(old | {k: v for k, v in got.items() if k in names}, indent=1, sort_keys=True)
+                          + "\n")
     return got
 
 
@@ -75,5 +102,6 @@ def results(tmp_path_factory):
 def test_results_are_the_same_bits(results, name):
     want = json.loads(GOLDEN.read_text())[name]
     got = results[name]
-    diff = {k: (want.get(k), got.get(k)) for k in set(want) | set(got) if want.get(k) != got.get(k)}
+    diff = {k: (want.get(k), got.get(k)) for k in set(want) | set(got)
+            if not _close(want.get(k), got.get(k), TOLERANT.get((name, k), 0.0))}
     assert not diff, f"{name}: changed keys (golden, now): {diff}"

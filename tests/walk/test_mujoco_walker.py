@@ -54,24 +54,83 @@ def test_state_map_round_trip_and_plates(walker, mirrored):
         assert np.allclose(d.cvel[foot], 0, atol=1e-6)  # the stance plate keeps still
 
 
+def _steps(w, lib, mirrored, n, cop_margin=None):
+    """The C loop set up on R1's first step from z*_1 (in right stance, mirrored, when asked), then
+    ``n`` simulation steps; returns (the normal force on the stance plate before the last step,
+    the loop)."""
+    import ctypes
+
+    from driftless.walk import Frame
+    from driftless.walk.mujoco_loop import BUDGET, SAMPLE
+    g = lib.gaits[0]
+    w.reset(g, np.array(lib.reports[0].z_star), (0.0, 0.0, 0.0))
+    if mirrored:
+        w.frame = Frame(w.frame.p, True)
+        w.plant.set_state(w.q, w.qd, w.frame, w.kin, 0.3, CFG.fd_step)
+    step = w.law.begin_step(g, g, w.q, w.qd, -1.0 if mirrored else 1.0)
+    walk = w._begin(step, None)
+    L = w._loop
+    if cop_margin is not None:
+        L.cop_margin = cop_margin
+    for _ in range(n):
+        before = w.plant.plate_force(w.stance)
+        assert walk(w.plant.m._address, w.plant.d._address, w.plant.scratch._address, ctypes.byref(L), 1) in (BUDGET,
+                                                                                                            SAMPLE)
+    return before, L
+
+
 @pytest.mark.parametrize("mirrored", [False, True], ids=["left_stance", "right_stance"])
 def test_torque_map_does_the_models_work(walker, mirrored):
-    """The motor commands do the same power on MuJoCo's joints as u on the model's q3..q9."""
-    w, _ = walker
-    rng = np.random.default_rng(7)
-    stance = "right" if mirrored else "left"
-    swing = "left" if mirrored else "right"
-    q, qd, frame = _random_state(walker, rng, mirrored)
-    w.plant.set_state(q, qd, frame, w.kin, 0.0, CFG.fd_step)
-    u = rng.uniform(-20, 20, 7)
-    u[0] = 0.0  # u3 is saturated by the plate's load (tested below)
-    w.plant.apply(u, stance, CFG.cop_margin, CFG.foot_hold_kp)
-    pl = w.plant
+    """At a state where the plates keep still (just placed), the motor commands the C loop writes do
+    the same power on MuJoCo's joints as the u it applied does on the model's q3..q9; the stance
+    foot's yaw and pitch get no torque."""
+    from driftless.walk.mujoco_loop import as_array
+    w, lib = walker
+    _, L = _steps(w, lib, mirrored, 1, cop_margin=1.0)
+    pl, stance = w.plant, w.stance
+    swing = "left" if stance == "right" else "right"
     model_joints = [f"{stance}_ankle_roll", f"{stance}_knee", f"{stance}_hip_pitch", f"{stance}_hip_roll",
                     f"{swing}_hip_roll", f"{swing}_hip_pitch", f"{swing}_knee"]
-    power = sum(pl.d.ctrl[pl.act[j]] * pl.d.qvel[pl.vadr[j]] for j in model_joints)
-    assert np.isclose(power, u @ qd[2:], rtol=1e-6, atol=1e-6)
+    qvel = pl.scratch.qvel  # the velocities the loop measured the state at
+    power = sum(pl.d.ctrl[pl.act[j]] * qvel[pl.vadr[j]] for j in model_joints)
+    u, qd = as_array(L.u), as_array(L.qd)
+    assert np.isclose(power, u @ qd[2:], rtol=1e-7, atol=1e-7) and np.max(np.abs(u)) > 1.0
     assert pl.d.ctrl[pl.act[f"{stance}_ankle_pitch"]] == 0 and pl.d.ctrl[pl.act[f"{stance}_ankle_yaw"]] == 0
+
+
+@pytest.mark.parametrize("mirrored", [False, True], ids=["left_stance", "right_stance"])
+def test_the_loop_measures_the_state_as_the_coordinate_map_does(walker, mirrored):
+    """The C loop's exact qd (the tibia's angular velocity, the joint rates) is the central
+    difference of the coordinate map along MuJoCo's velocity, to the differences' accuracy, and
+    its q is the map's."""
+    from driftless.walk.mujoco_loop import as_array
+    w, lib = walker
+    _, L = _steps(w, lib, mirrored, 5)
+    pl = w.plant
+    saved = pl.d.qpos.copy(), pl.d.qvel.copy()
+    pl.d.qpos[:], pl.d.qvel[:] = pl.scratch.qpos, pl.scratch.qvel  # the state the loop measured last
+    q, qd = pl.model_state(w.stance, CFG.fd_step)
+    pl.d.qpos[:], pl.d.qvel[:] = saved
+    assert np.allclose(as_array(L.q), q, atol=1e-12) and np.allclose(as_array(L.qd), qd, atol=1e-7)
+    assert np.max(np.abs(qd)) > 0.1
+
+
+def test_stance_roll_torque_keeps_the_centre_of_pressure_on_the_plate(walker):
+    """With the CoP margin cut to 0.01 % of the plate, the loop saturates the ankle roll at 0.01 % of
+    half-width times the plate's load; with the default margin it applies the law's u3 as it is."""
+    from driftless.model.mjcf import PLATE_HALF_M
+    from driftless.walk.mujoco_loop import as_array
+    w, lib = walker
+    bit = False
+    for margin in (1e-4, CFG.cop_margin):
+        force, L = _steps(w, lib, False, 10, cop_margin=margin)
+        limit = margin * PLATE_HALF_M * force
+        law, applied = as_array(L.u_law)[0], as_array(L.u)[0]
+        tau = abs(w.plant.d.ctrl[w.plant.act[f"{w.stance}_ankle_roll"]])
+        assert force > 100 and tau == pytest.approx(abs(applied), abs=1e-12)
+        assert applied == pytest.approx(np.clip(law, -limit, limit), abs=1e-12)
+        bit = bit or abs(law) > limit
+    assert bit, "the saturation never acted: the case tests nothing"
 
 
 def test_r1_walks_five_strides_in_mujoco(walker):
@@ -92,20 +151,23 @@ def test_r1_walks_five_strides_in_mujoco(walker):
     assert all(0.01 < o.impact_error < 1.5 and np.isfinite(o.max_abs_y) for o in out[1:])
 
 
-def test_stance_roll_torque_keeps_the_centre_of_pressure_on_the_plate(walker):
-    import mujoco
+def test_the_c_loop_walks_the_python_loops_strides():
+    """The loop in C measures qd exactly where the Python loop before it took central differences
+    (error ~1e-9): from the fig5 plan's root, its first stride lands where the Python loop's did to
+    1e-8, and the next ones within what a touchdown found one 0.5 ms step earlier or later moves
+    (each stride multiplies a difference by about 60: the touchdown is found on the step grid)."""
+    import json
+    from pathlib import Path
 
-    from driftless.model.mjcf import PLATE_HALF_M
-    w, lib = walker
-    state = w.reset(lib.gaits[0], np.array(lib.reports[0].z_star), (0.0, 0.0, 0.0))
-    pl = w.plant
-    for _ in range(20):
-        mujoco.mj_step(pl.m, pl.d)  # let the stance plate load
-    force = pl.plate_force(w.stance)
-    assert force > 100
-    for u3 in (-500.0, -5.0, 5.0, 500.0):
-        applied = pl.apply(np.array([u3, 0, 0, 0, 0, 0, 0]), w.stance, CFG.cop_margin, CFG.foot_hold_kp)
-        tau = abs(pl.d.ctrl[pl.act[f"{w.stance}_ankle_roll"]])
-        assert tau <= CFG.cop_margin * PLATE_HALF_M * force + 1e-9
-        assert np.isclose(tau, min(abs(u3), CFG.cop_margin * PLATE_HALF_M * force)) and abs(applied[0]) == tau
-    assert state is not None
+    from driftless.pipeline import Pipeline, RunConfig
+    from driftless.planning import load_environment
+    root = Path(__file__).resolve().parents[2]
+    ref = json.loads((root / "tests" / "data" / "golden" / "mujoco_python_loop_strides.json").read_text())
+    pipe = Pipeline(RunConfig(), progress=False)
+    plan = pipe.plan(load_environment(root / "environments" / "fig5.toml"), "awaf")
+    w = pipe.walker_spec("mujoco").build()
+    w.reset(pipe.library.gaits[int(plan.primitives[0])], plan.z[0], tuple(plan.poses[0]))
+    for k, tol in ((1, 1e-8), (2, 1e-6), (3, 1e-4)):
+        o = w.stride(pipe.library.gaits[int(plan.primitives[k - 1])])
+        assert np.max(np.abs(o.z_next - ref["z"][k])) < tol, (k, o.z_next, ref["z"][k])
+        assert np.max(np.abs(o.com_end[:2] - ref["executed_xy"][k])) < tol

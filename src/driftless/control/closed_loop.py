@@ -4,6 +4,12 @@ swing toe), with one DOP853 step of it (``dop853.py``).
 The same CasADi RNEA as the zero dynamics gives M(q) (its Jacobian in qdd) and h(q, qd); the
 IO-linearising law of ``hzd.py`` is then formed symbolically and the whole right-hand side compiled
 to C. ``hzd.IOLinearizingController`` with Pinocchio is the reference it is tested against.
+
+A plant that is not the controller's model (``foreign_closed_loop_function``): the law's u* comes
+from the controller's numbers, the motion from the plant's, whose parameters are an input
+(``symbolic.param_vector``). One library per controller serves every plant of the structure, so a
+perturbed plant runs the same compiled DOP853 steps as the model, with no Pinocchio call within a
+step (its impacts stay Pinocchio's).
 """
 
 from __future__ import annotations
@@ -14,37 +20,63 @@ from ..model.chain import THETA_GRAD
 from ..model.robot import B_MATRIX, BipedModel
 from .codegen import compile_functions
 from .gait import path_terms
-from .symbolic import rnea
-from .zero_dynamics import _unpack_path, n_path_params
 from .dop853 import step_function
+from .symbolic import N_PARAMS, rnea, symbolic_chain
+from .zero_dynamics import _unpack_path, n_path_params
 
 _COMPILED: dict = {}
 
 
-def closed_loop_function(model: BipedModel, M: int) -> ca.Function:
-    x = ca.SX.sym("x", 18)
-    P = ca.SX.sym("P", n_path_params(M))
-    hc_on, kp, kd = ca.SX.sym("hc_on"), ca.SX.sym("kp"), ca.SX.sym("kd")
-    q, qd = x[:9], x[9:]
+def _dynamics(chain, q, qd):
+    """(M, h, dF/dqdd, F at qdd = 0, swing toe) of the chain's inverse dynamics."""
+    acc = ca.SX.sym("acc", 9)
+    tau, F, toe = rnea(chain, q, qd, acc)
+    return ca.jacobian(tau, acc), ca.substitute(tau, acc, ca.DM.zeros(9)), ca.jacobian(F, acc), \
+        ca.substitute(F, acc, ca.DM.zeros(9)), toe
+
+
+def _law(chain, M: int, q, qd, P, hc_on, kp, kd):
+    """u* + PD of the outputs under ``chain``'s dynamics, and the outputs y."""
     alpha, th_p, th_m, th_c, y0, dy0, hs = _unpack_path(P, M)
     th = ca.dot(ca.DM(THETA_GRAD), q)
     thd = ca.dot(ca.DM(THETA_GRAD), qd)
     h, h1, h2 = path_terms(th, alpha, th_p, th_m, th_c, y0, dy0, hs, hc_on)
-    acc = ca.SX.sym("acc", 9)
-    tau, F, toe = rnea(model.chain, q, qd, acc)
-    Mm = ca.jacobian(tau, acc)
-    hv = ca.substitute(tau, acc, ca.DM.zeros(9))
-    JF = ca.jacobian(F, acc)
-    F0 = ca.substitute(F, acc, ca.DM.zeros(9))
+    Mm, hv, JF, F0, toe = _dynamics(chain, q, qd)
     H = ca.horzcat(ca.DM.zeros(7, 2), ca.DM.eye(7)) - h1 @ ca.DM(THETA_GRAD).T
     y = q[2:] - h
     yd = H @ qd
     X = ca.solve(Mm, ca.horzcat(ca.DM(B_MATRIX), hv))
     A = H @ X[:, :7]
     u = ca.solve(A, H @ X[:, 7] + h2 * thd**2 - kp * y - kd * yd)
+    return u, y, (X, JF, F0, toe)
+
+
+def closed_loop_function(model: BipedModel, M: int) -> ca.Function:
+    """The closed loop with the controller's model as the plant: (x, P, hc_on, kp, kd) -> (xd,
+    ground force, u, y, swing toe)."""
+    x = ca.SX.sym("x", 18)
+    P = ca.SX.sym("P", n_path_params(M))
+    hc_on, kp, kd = ca.SX.sym("hc_on"), ca.SX.sym("kp"), ca.SX.sym("kd")
+    q, qd = x[:9], x[9:]
+    u, y, (X, JF, F0, toe) = _law(model.chain, M, q, qd, P, hc_on, kp, kd)
     qdd = X[:, :7] @ u - X[:, 7]
     grf = JF @ qdd + F0
     return ca.Function("closed_loop", [x, P, hc_on, kp, kd], [ca.vertcat(qd, qdd), grf, u, y, toe])
+
+
+def foreign_closed_loop_function(controller: BipedModel, M: int) -> ca.Function:
+    """The controller's law on a plant of the same structure whose parameters are the last input:
+    (x, P, hc_on, kp, kd, theta) -> (xd, ground force, u, y, swing toe), theta the plant's
+    ``symbolic.param_vector``."""
+    x = ca.SX.sym("x", 18)
+    P = ca.SX.sym("P", n_path_params(M))
+    hc_on, kp, kd, theta = ca.SX.sym("hc_on"), ca.SX.sym("kp"), ca.SX.sym("kd"), ca.SX.sym("theta", N_PARAMS)
+    q, qd = x[:9], x[9:]
+    u, y, _ = _law(controller.chain, M, q, qd, P, hc_on, kp, kd)
+    Mp, hp, JF, F0, toe = _dynamics(symbolic_chain(theta), q, qd)
+    qdd = ca.solve(Mp, ca.DM(B_MATRIX) @ u - hp)
+    grf = JF @ qdd + F0
+    return ca.Function("closed_loop", [x, P, hc_on, kp, kd, theta], [ca.vertcat(qd, qdd), grf, u, y, toe])
 
 
 def compiled_closed_loop(model: BipedModel, M: int) -> dict[str, ca.Function]:
@@ -61,4 +93,19 @@ def compiled_closed_loop(model: BipedModel, M: int) -> dict[str, ca.Function]:
     if key not in _COMPILED:
         f = closed_loop_function(model, M)
         _COMPILED[key] = compile_functions(f"closed_loop_{model.params_hash}_d{M}", [f, step_function(f)])
+    return _COMPILED[key]
+
+
+def compiled_foreign_closed_loop(controller: BipedModel, M: int) -> dict[str, ca.Function]:
+    """``foreign_closed_loop_function`` and its DOP853 step, compiled once per controller.
+
+    Args:
+        controller: the controller's model; M: the Bezier degree.
+    Returns:
+        dict with "closed_loop" (x, P, hc_on, kp, kd, theta) and "dop853_step" (its inputs and theta).
+    """
+    key = ("foreign", controller.params_hash, M)
+    if key not in _COMPILED:
+        f = foreign_closed_loop_function(controller, M)
+        _COMPILED[key] = compile_functions(f"foreign_loop_{controller.params_hash}_d{M}", [f, step_function(f)])
     return _COMPILED[key]

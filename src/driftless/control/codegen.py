@@ -98,12 +98,12 @@ def _intact(lib: Path) -> bool:
         return False
 
 
-def _build(cc: str, flags, src: str, lib: Path):
+def _build(cc: str, flags, src: str, lib: Path, extra: tuple = ()):
     with _build_dir(lib.parent) as tmp:
         c = Path(tmp, "functions.c")
         c.write_text(src)
         out = Path(tmp, "lib.so")
-        r = subprocess.run([cc, *flags, "-shared", "-fPIC", str(c), "-o", str(out), "-lm"], capture_output=True,
+        r = subprocess.run([cc, *flags, "-shared", "-fPIC", str(c), *extra, "-o", str(out), "-lm"], capture_output=True,
                            text=True, env={**os.environ, "TMPDIR": tmp})  # the compiler's own files, in here too
         if r.returncode != 0:
             first = next((ln for ln in r.stderr.splitlines() if ln.strip()), "no message")
@@ -186,33 +186,35 @@ def _compiler() -> str | None:
     return shutil.which(os.environ.get("CC", "gcc")) or shutil.which("cc")
 
 
-def _library(cc: str, name: str, src: str, flags=None) -> Path:
-    """The cached, verified shared library of C source ``src``, built if missing or damaged."""
+def _library(cc: str, name: str, src: str, flags=None, extra: tuple = ()) -> Path:
+    """The cached, verified shared library of C source ``src``, built if missing or damaged (with
+    the default flags and ``extra`` ones: include folders, libraries to link)."""
     flags = default_flags(cc) if flags is None else tuple(flags)
     cpu = cpu_identity() if "-march=native" in flags else ""
-    key = hashlib.sha256((src + " ".join(flags) + ca.__version__ + cpu).encode()).hexdigest()[:16]
+    key = hashlib.sha256((src + " ".join(flags + tuple(extra)) + ca.__version__ + cpu).encode()).hexdigest()[:16]
     lib = cache_dir() / f"{name}_{key}.so"
     if not _intact(lib):
         if lib.exists():
             print(f"driftless: compiled library {lib.name} in the cache is damaged or unverified; rebuilding it",
                   file=sys.stderr)
-        _build(cc, flags, src, lib)
+        _build(cc, flags, src, lib, tuple(extra))
     return lib
 
 
-def compile_c(name: str, src: str):
+def compile_c(name: str, src: str, extra_flags: tuple = ()):
     """Compile hand-written C source to a cached, verified shared library and load it with ctypes.
 
     Args:
         name: the library's base name.
         src: the C source.
+        extra_flags: more compiler flags (include folders, libraries to link).
     Returns:
         ctypes.CDLL, or None without a C compiler (the caller falls back to numpy).
     Raises:
         DriftlessError: the compiler failed.
     """
     cc = _compiler()
-    return None if cc is None else ctypes.CDLL(str(_library(cc, name, src)))
+    return None if cc is None else ctypes.CDLL(str(_library(cc, name, src, extra=tuple(extra_flags))))
 
 
 class FastCall:

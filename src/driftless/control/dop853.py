@@ -37,11 +37,12 @@ def step_function(closed_loop: ca.Function) -> ca.Function:
     """One DOP853 step of ``closed_loop`` (x, P, hc_on, kp, kd) -> (xd, grf, u, y, toe).
 
     Args:
-        closed_loop: the closed loop's CasADi function.
+        closed_loop: the closed loop's CasADi function; inputs after its first five (a plant's
+            parameters) become inputs of the step, after mu.
     Returns:
-        CasADi Function (x, f0, h, P, hc_on, kp, kd, rtol, atol, mu) -> (x_new, f_new, err, events,
-        grf, u, y) with f0 = xd(x), f_new = xd(x_new), err SciPy's DOP853 error norm of the step
-        and events (toe height, F_z, mu F_z - |F_xy|) at x_new.
+        CasADi Function (x, f0, h, P, hc_on, kp, kd, rtol, atol, mu, *extra) -> (x_new, f_new, err,
+        events, grf, u, y) with f0 = xd(x), f_new = xd(x_new), err SciPy's DOP853 error norm of the
+        step and events (toe height, F_z, mu F_z - |F_xy|) at x_new.
     """
     S = dop.N_STAGES
     A, B, E3, E5 = dop.A[:S, :S], dop.B, dop.E3, dop.E5
@@ -49,19 +50,21 @@ def step_function(closed_loop: ca.Function) -> ca.Function:
     P = ca.MX.sym("P", closed_loop.size1_in(1))
     on, kp, kd = ca.MX.sym("hc_on"), ca.MX.sym("kp"), ca.MX.sym("kd")
     rtol, atol, mu = ca.MX.sym("rtol"), ca.MX.sym("atol"), ca.MX.sym("mu")
+    extra = [ca.MX.sym(closed_loop.name_in(i), closed_loop.size1_in(i)) for i in range(5, closed_loop.n_in())]
     K = [f0]
     for s in range(1, S):
         dx = sum(float(A[s, j]) * K[j] for j in range(s) if A[s, j] != 0)
-        K.append(closed_loop(x + h * dx, P, on, kp, kd)[0])
+        K.append(closed_loop(x + h * dx, P, on, kp, kd, *extra)[0])
     xn = x + h * sum(float(B[j]) * K[j] for j in range(S) if B[j] != 0)
-    fn, grf, u, y, toe = closed_loop(xn, P, on, kp, kd)
+    fn, grf, u, y, toe = closed_loop(xn, P, on, kp, kd, *extra)
     K.append(fn)
     scale = atol + ca.fmax(ca.fabs(x), ca.fabs(xn)) * rtol
     n5 = ca.sumsqr(sum(float(E5[j]) * K[j] for j in range(S + 1) if E5[j] != 0) / scale)
     n3 = ca.sumsqr(sum(float(E3[j]) * K[j] for j in range(S + 1) if E3[j] != 0) / scale)
     err = ca.if_else(n5 + n3 == 0, 0, ca.fabs(h) * n5 / ca.sqrt((n5 + 0.01 * n3) * 18))
     events = ca.vertcat(toe[2], grf[2], mu * grf[2] - ca.sqrt(grf[0] ** 2 + grf[1] ** 2))
-    return ca.Function("dop853_step", [x, f0, h, P, on, kp, kd, rtol, atol, mu], [xn, fn, err, events, grf, u, y])
+    return ca.Function("dop853_step", [x, f0, h, P, on, kp, kd, rtol, atol, mu, *extra],
+                       [xn, fn, err, events, grf, u, y])
 
 
 _CALLS: dict = {}
@@ -94,24 +97,27 @@ class Stepper:
     """DOP853 with compiled steps for one step's closed loop (fixed P, h_c switch and gains).
 
     Args:
-        functions: the compiled ``closed_loop`` and ``dop853_step`` (``closed_loop.compiled_closed_loop``).
+        functions: the compiled ``closed_loop`` and ``dop853_step`` (``closed_loop.compiled_closed_loop``,
+            or ``compiled_foreign_closed_loop`` with the plant's parameters in ``extra``).
         P: the path parameters; hc_on: 1 while h_c acts; kp, kd: the PD gains.
         friction: mu_s of the friction-margin event.
         rtol, atol: tolerances, as SciPy's.
+        extra: the closed loop's further constant inputs (a plant's parameter vector).
     """
 
     def __init__(self, functions: dict, P, hc_on: float, kp: float, kd: float, friction: float,
-                 rtol: float, atol: float):
+                 rtol: float, atol: float, extra: tuple = ()):
         self._cl, self._st = _fast_calls(functions)
         self.P, self.on, self.kp, self.kd = np.asarray(P, float), float(hc_on), float(kp), float(kd)
         self.friction, self.rtol, self.atol = friction, rtol, atol
+        self.extra = tuple(np.asarray(e, float) for e in extra)
         self.evaluations = 0
 
     def _load(self):
         """Put the constant inputs into the (shared) call buffers; each call then sets only (x, f0, h)."""
-        self._cl(np.zeros(18), self.P, self.on, self.kp, self.kd)
+        self._cl(np.zeros(18), self.P, self.on, self.kp, self.kd, *self.extra)
         self._st(np.zeros(18), np.zeros(18), 0.0, self.P, self.on, self.kp, self.kd, self.rtol, self.atol,
-                 self.friction)
+                 self.friction, *self.extra)
 
     def rhs(self, x):
         """(xd, grf, u, y, toe) at x, copied."""

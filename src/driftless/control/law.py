@@ -7,10 +7,11 @@ stride, for the gait the stride runs (``stride_gait``), and once per step, after
 that step's law (``begin_step``: h_c matched to the post-impact state). A ``StepLaw`` then gives
 the law in the form each plant needs:
 
-- ``stepper``: the compiled DOP853 steps of the closed loop, for a plant that is the controller's
-  model (the law and the plant's dynamics compiled together, ``closed_loop.closed_loop_function``);
+- ``stepper``: the compiled DOP853 steps of the closed loop, the law and the plant's dynamics
+  compiled together: the controller's model (``closed_loop.closed_loop_function``), or a plant of
+  the same structure with other numbers, given as an input (``foreign_closed_loop_function``);
 - ``control``: u(q, qd) of the compiled closed loop of the controller's model, for a plant whose
-  dynamics are another's (Pinocchio's, of a perturbed robot);
+  dynamics SciPy integrates (Pinocchio's, of a perturbed robot: the reference of the foreign loop);
 - ``evaluate``: (u, y) at a measured state, for a plant measured step by step (MuJoCo);
 - ``reference``: the same law in Python (``hzd.IOLinearizingController``), the reference the
   compiled one is tested against.
@@ -26,13 +27,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..model.robot import BipedModel
-from .closed_loop import compiled_closed_loop
+from .closed_loop import compiled_closed_loop, compiled_foreign_closed_loop
 from .codegen import FastCall
 from .dop853 import Stepper
 from .event_feedback import EventFeedback
 from .gait import GaitParams
 from .hzd import IOLinearizingController, StepOutputs
 from .surface import Surface, build_surface
+from .symbolic import param_vector
 
 
 class HZDLaw:
@@ -112,17 +114,22 @@ class StepLaw:
     def _compiled(self) -> dict:
         return compiled_closed_loop(self.law.model, self.outputs.gait.degree)
 
-    def stepper(self, hc_on: float, friction: float, rtol: float, atol: float) -> Stepper:
-        """Compiled DOP853 steps of the closed loop with the controller's model as the plant.
+    def stepper(self, hc_on: float, friction: float, rtol: float, atol: float, plant=None) -> Stepper:
+        """Compiled DOP853 steps of the closed loop.
 
         Args:
             hc_on: 1.0 on [theta+, theta_c], 0.0 after.
             friction: mu_s of the friction event; rtol, atol: the tolerances.
+            plant: the RobotParams of a plant that is not the controller's model (None: it is).
         Returns:
             Stepper.
         """
-        return Stepper(self._compiled(), self.outputs.path_params(), hc_on, self.law.kp, self.law.kd, friction,
-                       rtol, atol)
+        if plant is None:
+            return Stepper(self._compiled(), self.outputs.path_params(), hc_on, self.law.kp, self.law.kd, friction,
+                           rtol, atol)
+        fns = compiled_foreign_closed_loop(self.law.model, self.outputs.gait.degree)
+        return Stepper(fns, self.outputs.path_params(), hc_on, self.law.kp, self.law.kd, friction, rtol, atol,
+                       (param_vector(plant),))
 
     def control(self, hc_on: float):
         """u(q, qd, M, h) of the controller's compiled closed loop, whatever the plant's M, h.

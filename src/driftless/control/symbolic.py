@@ -2,14 +2,51 @@
 
 A recursive Newton-Euler pass in world coordinates over ``model/chain.py``'s chain; it must equal
 Pinocchio's RNEA at random states (tested). Returns joint torques for the pinned chain and the
-force the ground applies on the stance toe (the root), plus the swing-toe position.
+force the ground applies on the stance toe (the root), plus the swing-toe position. The chain's
+numbers may be symbols (``symbolic_params``): the dynamics of any robot of this structure, its
+parameters an input of the compiled function.
 """
 
 from __future__ import annotations
 
-import casadi as ca
+import dataclasses
+from types import SimpleNamespace
 
-from ..model.chain import Chain
+import casadi as ca
+import numpy as np
+
+from ..model.chain import Chain, build_chain
+from ..model.params import RobotParams
+
+# The parameters of a robot of this structure as one vector (a plant's, an input of compiled code).
+PARAM_FIELDS = tuple(f.name for f in dataclasses.fields(RobotParams))
+PARAM_SIZES = tuple(3 if f.name.endswith("_inertia") else 1 for f in dataclasses.fields(RobotParams))
+N_PARAMS = sum(PARAM_SIZES)
+
+
+def param_vector(params: RobotParams) -> np.ndarray:
+    """RobotParams as the vector ``symbolic_params`` reads, in ``PARAM_FIELDS`` order."""
+    return np.concatenate([np.atleast_1d(np.asarray(getattr(params, n), float)) for n in PARAM_FIELDS])
+
+
+def symbolic_params(theta) -> SimpleNamespace:
+    """RobotParams' fields as slices of the symbol vector ``theta`` (N_PARAMS long), for
+    ``build_chain``."""
+    out, i = {}, 0
+    for name, n in zip(PARAM_FIELDS, PARAM_SIZES):
+        out[name] = theta[i] if n == 1 else tuple(theta[i + k] for k in range(n))
+        i += n
+    return SimpleNamespace(**out)
+
+
+def symbolic_chain(theta) -> Chain:
+    """The left-stance chain of the robot whose parameters are the symbols ``theta``."""
+    return build_chain(symbolic_params(theta))
+
+
+def _vec(v):
+    """A 3-vector of numbers (as the DM the numeric chain has always given) or of symbols."""
+    return ca.DM(v) if all(isinstance(x, (int, float)) for x in v) else ca.vertcat(*v)
 
 
 def _rot(axis, q):
@@ -28,7 +65,7 @@ def _rot(axis, q):
 def rnea(chain: Chain, q, qd, qdd):
     """Inverse dynamics of the pinned chain: (tau (n), ground force on the toe (3), swing toe (3))."""
     n = len(chain.joints)
-    g = ca.DM([0.0, 0.0, -chain.gravity])
+    g = _vec([0.0, 0.0, -chain.gravity])
     R = ca.DM.eye(3)
     p = ca.DM.zeros(3)
     w = ca.DM.zeros(3)
@@ -36,7 +73,7 @@ def rnea(chain: Chain, q, qd, qdd):
     a = ca.DM.zeros(3)  # acceleration of the current joint origin
     frames = []
     for i, j in enumerate(chain.joints):
-        r = R @ ca.DM(j.origin)
+        r = R @ _vec(j.origin)
         a = a + ca.cross(dw, r) + ca.cross(w, ca.cross(w, r))
         p = p + r
         axis_w = R @ ca.DM(j.axis)
@@ -56,10 +93,10 @@ def rnea(chain: Chain, q, qd, qdd):
         N = N_next + (ca.cross(p_next - p, F_next) if p_next is not None else 0)
         if j.body is not None:
             b = j.body
-            rc = R @ ca.DM(b.com)
+            rc = R @ _vec(b.com)
             ac = a + ca.cross(dw, rc) + ca.cross(w, ca.cross(w, rc))
             f = b.mass * (ac - g)
-            Iw = R @ ca.diag(ca.DM(b.inertia)) @ R.T
+            Iw = R @ ca.diag(_vec(b.inertia)) @ R.T
             nb = Iw @ dw + ca.cross(w, Iw @ w)
             F = F + f
             N = N + nb + ca.cross(rc, f)
@@ -68,5 +105,5 @@ def rnea(chain: Chain, q, qd, qdd):
     link, off = chain.frames["swing_toe"]
     k = [jj.child for jj in chain.joints].index(link)
     Rk, pk = frames[k][0], frames[k][1]
-    toe = pk + Rk @ ca.DM(off)
+    toe = pk + Rk @ _vec(off)
     return ca.vertcat(*tau), F_next, toe

@@ -3,12 +3,12 @@
 
 Independent of the reduced map: Pinocchio dynamics (or their compiled CasADi twin), an adaptive
 integrator in time, touchdown found by an event on the swing-toe height, the impact solved in
-extended coordinates. The plant is either the controller's model (the law and the dynamics are
-compiled together and integrated by DOP853 with compiled steps, ``control.dop853``) or another
-robot, a plant that is not the model: its Pinocchio dynamics, impacts and kinematics under the
-compiled u* of the controller's model, integrated by SciPy's DOP853. ``backend="pinocchio"`` runs
-the nominal plant that way too, with the law in Python: the reference the compiled loop is tested
-against.
+extended coordinates. The plant is the controller's model or another robot of the same structure
+(a plant that is not the model: its dynamics, impacts and kinematics under the controller's u*).
+Either way the law and the plant's dynamics are compiled together and integrated by DOP853 with
+compiled steps (``control.dop853``; a foreign plant's parameters are an input of the compiled
+loop). ``backend="pinocchio"`` is the reference: SciPy's DOP853 on Pinocchio's dynamics, with the
+law in Python (nominal plant) or the controller's compiled u* (a foreign plant).
 
 A swing-toe touchdown is an impact when theta has covered at least ``min_touchdown_progress`` of
 the step's range [theta+, theta-] (earlier: a fall, "clearance"), the toe moves down into the
@@ -156,12 +156,14 @@ class ModelWalker(OwnState):
 
     def _phases(self, step: StepLaw) -> list[dict]:
         """The integrator's closed loop on [theta+, theta_c] and after."""
-        if self.backend == "pinocchio":
+        if self.backend == "pinocchio" and not self.foreign:
             dyn = pinocchio_dynamics(self.plant, step.reference())
             return [dict(dynamics=dyn), dict(dynamics=dyn)]
-        if self.foreign:
+        if self.backend == "pinocchio":
             return [dict(dynamics=pinocchio_dynamics(self.plant, step.control(on))) for on in (1.0, 0.0)]
-        return [dict(dynamics=None, stepper=step.stepper(on, self.friction, self.rtol, self.atol)) for on in (1.0, 0.0)]
+        plant = self.plant.params if self.foreign else None
+        return [dict(dynamics=None, stepper=step.stepper(on, self.friction, self.rtol, self.atol, plant))
+                for on in (1.0, 0.0)]
 
     def _step(self, step: StepLaw, q, qd, frame, t0, records, k, push: Push | None):
         """One step until touchdown: (its last StepRecord, max |y|, the PushRecord or None)."""

@@ -17,6 +17,7 @@ from ..model.mirror import S_MIRROR, zyx_euler
 from ..model.mjcf import LEGS, PLATE_HALF_M, floating_mjcf
 from ..model.params import RobotParams
 from ..model.robot import BipedModel
+from .mujoco_loop import Loop
 from .outcome import Frame
 
 OTHER_LEG = {"left": "right", "right": "left"}
@@ -69,6 +70,27 @@ class MujocoBiped:
         self.plate = {leg: m.geom(f"{leg}_plate").id for leg in LEGS}
         self.leg_length = params.tibia_length + params.femur_length
         self.mass = float(m.body_subtreemass[self.body["torso"]])
+
+    def loop(self) -> Loop:
+        """A ``mujoco_loop.Loop`` with this plant's addresses and signs (the coordinate and motor
+        maps of ``model_q`` and ``apply``, for both stances)."""
+        L = Loop()
+        a, v, act = self.qadr, self.vadr, self.act
+        for st, stance in enumerate(LEGS):
+            swing, r = OTHER_LEG[stance], -1.0 if stance == "right" else 1.0
+            joints = [(stance, "knee", -1.0), (stance, "hip_pitch", -1.0), (stance, "hip_roll", -r),
+                      (swing, "hip_roll", r), (swing, "hip_pitch", 1.0), (swing, "knee", 1.0)]
+            for k, (leg, j, sign) in enumerate(joints):
+                L.q_adr[6 * st + k], L.v_adr[6 * st + k], L.q_sign[6 * st + k] = a[f"{leg}_{j}"], v[f"{leg}_{j}"], sign
+            motors = [(stance, "ankle_roll", -r), (stance, "knee", -1.0), (stance, "hip_pitch", -1.0),
+                      (stance, "hip_roll", -r), (swing, "hip_roll", r), (swing, "hip_pitch", 1.0), (swing, "knee", 1.0)]
+            for k, (leg, j, sign) in enumerate(motors):
+                L.act[7 * st + k], L.act_sign[7 * st + k] = act[f"{leg}_{j}"], sign
+            for k, j in enumerate(("ankle_roll", "ankle_pitch", "ankle_yaw")):
+                L.hold_act[3 * st + k], L.hold_qadr[3 * st + k] = act[f"{stance}_{j}"], a[f"{stance}_{j}"]
+            L.tibia[st], L.foot[st], L.plate[st] = self.body[f"{stance}_tibia"], self.body[f"{stance}_foot"], self.plate[stance]
+        L.torso, L.plate_half, L.leg_length = self.body["torso"], PLATE_HALF_M, self.leg_length
+        return L
 
     # --- the coordinate map ----------------------------------------------------------------------
 
@@ -214,42 +236,6 @@ class MujocoBiped:
         for j in ("ankle_roll", "ankle_pitch", "ankle_yaw"):
             self.m.dof_damping[self.vadr[f"{OTHER_LEG[stance]}_{j}"]] = kd
             self.m.dof_damping[self.vadr[f"{stance}_{j}"]] = 0.0
-
-    def apply(self, u, stance: str, cop_margin: float, foot_hold_kp: float) -> np.ndarray:
-        """Motor commands from the model's u (7,: u3..u9) for ``stance``, and the swing foot's hold
-        (level, yawed with its tibia; its D term is ``hold_swing_foot``'s damping).
-
-        The plate carries a roll torque only while the centre of pressure stays on it: u3 is
-        saturated at ``cop_margin`` of the plate's half-width times its load, as a real ankle
-        controller keeps the ZMP in the foot.
-
-        Args:
-            u: the law's inputs; stance: "left" or "right"; cop_margin: the fraction of the
-            half-width; foot_hold_kp: the swing foot's P gain (N m/rad).
-        Returns:
-            The u applied (7,), u3 saturated.
-        """
-        d, act = self.d, self.act
-        swing = OTHER_LEG[stance]
-        r = -1.0 if stance == "right" else 1.0
-        d.ctrl[:] = 0.0
-        limit = cop_margin * PLATE_HALF_M * self.plate_force(stance)
-        u3 = float(np.clip(u[0], -limit, limit))
-        d.ctrl[act[f"{stance}_ankle_roll"]] = -r * u3
-        d.ctrl[act[f"{stance}_knee"]] = -u[1]
-        d.ctrl[act[f"{stance}_hip_pitch"]] = -u[2]
-        d.ctrl[act[f"{stance}_hip_roll"]] = -r * u[3]
-        d.ctrl[act[f"{swing}_hip_roll"]] = r * u[4]
-        d.ctrl[act[f"{swing}_hip_pitch"]] = u[5]
-        d.ctrl[act[f"{swing}_knee"]] = u[6]
-        Rt = d.xmat[self.body[f"{swing}_tibia"]].reshape(3, 3)
-        target = xyz_angles(Rt.T @ _rz(np.arctan2(Rt[1, 0], Rt[0, 0])))
-        for j, tgt in zip(("ankle_roll", "ankle_pitch", "ankle_yaw"), target):
-            err = (tgt - d.qpos[self.qadr[f"{swing}_{j}"]] + np.pi) % (2 * np.pi) - np.pi
-            d.ctrl[act[f"{swing}_{j}"]] = foot_hold_kp * err
-        applied = np.array(u, float)
-        applied[0] = u3
-        return applied
 
     def push_force(self, impulse: np.ndarray, duration_s: float):
         """Apply ``impulse`` (world, N s) on the pelvis, spread over ``duration_s``: a force on the

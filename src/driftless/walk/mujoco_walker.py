@@ -24,13 +24,12 @@ simulation that becomes unstable.
 
 from __future__ import annotations
 
+import ctypes
 from dataclasses import dataclass, field
 
-import mujoco
 import numpy as np
 
 from ..control.gait import GaitParams
-from ..control.hzd import theta_of
 from ..control.law import HZDLaw, StepLaw
 from ..errors import GaitFailure
 from ..model.impact import impact
@@ -38,11 +37,14 @@ from ..model.params import RobotParams
 from ..model.robot import BipedModel
 from ..model.simulate import StepRecord
 from .model_walker import initial_state
-from .mujoco_plant import OTHER_LEG, MujocoBiped
+from .mujoco_loop import BUDGET, FALL, PUSH, SAMPLE, SLIP, TIMEOUT, TOUCHDOWN, UNSTABLE, as_array, compiled_loop
+from .mujoco_plant import MujocoBiped
 from .outcome import Frame, PushRecord, StrideOutcome, WalkState
 from .push import Push
-from .walker import OwnState
 from .settings import ExecConfig, MujocoConfig
+from .walker import OwnState
+
+BUDGET_ALL = 1 << 30  # steps a call of the C loop may take (it returns at every event anyway)
 
 
 @dataclass
@@ -115,6 +117,12 @@ class MujocoWalker(OwnState):
         self.min_progress = loop.min_touchdown_progress
         self.kin = law.model if plant_params == law.model.params else BipedModel(plant_params)
         self.plant = MujocoBiped(plant_params)
+        self._loop = self.plant.loop()
+        c = config
+        L = self._loop
+        L.touchdown_n, L.cop_margin, L.foot_hold_kp = c.touchdown_n, c.cop_margin, c.foot_hold_kp
+        L.fall_height, L.slip_m, L.lift_s, L.step_timeout_s = c.fall_height_fraction, c.slip_m, c.lift_s, c.step_timeout_s
+        L.sample_every = c.sample_every
 
     @property
     def stance(self) -> str:
@@ -135,6 +143,7 @@ class MujocoWalker(OwnState):
         self.q, self.qd = imp.q, imp.qd
         self.plant.set_state(self.q, self.qd, self.frame, self.kin, self.frame.yaw(self.kin.heading(self.q)),
                              self.config.fd_step)
+        self._loop.forces_known = 0
         self._com_start = st.frame.point(self.kin.com(st.q))
         self._state = st
         return st
@@ -174,60 +183,65 @@ class MujocoWalker(OwnState):
                              pushed, impact_error)
 
     def _step(self, step: StepLaw, t0: float, push: Push | None):
-        """One step from the current post-impact state until touchdown.
+        """One step from the current post-impact state until touchdown, in the C loop
+        (``mujoco_loop``); Python takes the samples, a push's force and the loop's events.
 
         Returns:
             (q, qd) pre-impact, in the step's coordinates, and the step's ``_StepRun``.
         """
-        cfg, pl, stance = self.config, self.plant, self.stance
-        surf = step.surface
-        span = surf.theta_minus - surf.theta_plus
-        earliest = surf.theta_plus + self.min_progress * span
-        push_at = None if push is None else surf.theta_plus + push.phase * span
-        evaluate = step.evaluator()
-        swing, rec, window = OTHER_LEG[stance], _StepRun(), None
-        pl.hold_swing_foot(stance, cfg.foot_hold_kd)
+        cfg, pl, L = self.config, self.plant, self._loop
         dt = pl.m.opt.timestep
-        settle = max(1, int(round(cfg.impact_settle_s / dt)))
-        unloaded, n, toe0 = 0.0, 0, None  # toe0: where the stance plate rests once the impact has settled
+        walk = self._begin(step, push)
+        rec, window, budget = _StepRun(), None, BUDGET_ALL
+        ptrs = (pl.m._address, pl.d._address, pl.scratch._address)
         while True:
-            q, qd = pl.model_state(stance, cfg.fd_step)
-            if n == settle:
-                rec.settled = qd.copy()
-                toe0 = pl.d.xpos[pl.body[f"{stance}_foot"]].copy()
-            th = theta_of(q)
-            if th >= earliest and pl.plate_force(swing) > cfg.touchdown_n:
+            event = walk(*ptrs, ctypes.byref(L), budget)
+            if event == TOUCHDOWN:
                 if window is not None:
                     rec.push = window.finish(pl)
-                return q, qd, rec
-            u, y = evaluate(q, qd, th)
-            rec.ymax = max(rec.ymax, float(np.max(np.abs(y))))
-            applied = pl.apply(u, stance, cfg.cop_margin, cfg.foot_hold_kp)
-            if push_at is not None and th >= push_at:
-                window, push_at = _PushWindow(push, cfg.push_steps, dt, pl), None
-            t_before = pl.d.time
-            mujoco.mj_step(pl.m, pl.d)
-            if pl.d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number:
-                raise GaitFailure("integration", f"mujoco: the simulation became unstable at t = {t_before:.3f} s")
-            if window is not None and rec.push is None:
-                rec.push = window.after_step(pl)
-                window = None if rec.push is not None else window
-            n += 1
-            if n % cfg.sample_every == 0:
-                rec.record(self.frame, t_before - t0, q, qd, applied, pl.ground_force(stance), y)
-            self._check_fall(toe0, n * dt)
-            unloaded = unloaded + dt if pl.plate_force(stance) < 1e-6 else 0.0
-            if unloaded > cfg.lift_s and n * dt > cfg.lift_s:
-                raise GaitFailure("liftoff", f"mujoco: the stance foot lifted off the ground at t = {pl.d.time:.3f} s")
+                rec.ymax = L.ymax
+                rec.settled = as_array(L.qd_settled).copy() if L.settled else None
+                return as_array(L.q).copy(), as_array(L.qd).copy(), rec
+            if event == PUSH:
+                window, budget = _PushWindow(push, cfg.push_steps, dt, pl), 1
+                continue
+            if event in (SAMPLE, BUDGET):
+                if event == SAMPLE:
+                    rec.record(self.frame, L.t_before - t0, as_array(L.q).copy(), as_array(L.qd).copy(),
+                               as_array(L.u).copy(), pl.ground_force(self.stance), as_array(L.y).copy())
+                if window is not None:
+                    rec.push = window.after_step(pl)
+                    window, budget = (None, BUDGET_ALL) if rec.push is not None else (window, 1)
+                continue
+            raise self._failure(event)
 
-    def _check_fall(self, toe0, t_step):
-        cfg, pl = self.config, self.plant
-        hip_z = pl.d.xpos[pl.body["torso"]][2]
-        if hip_z < cfg.fall_height_fraction * pl.leg_length:
-            raise GaitFailure("fall", f"mujoco: the hips fell to {hip_z:.2f} m at t = {pl.d.time:.3f} s")
-        slide = 0.0 if toe0 is None else float(np.linalg.norm(pl.d.xpos[pl.body[f"{self.stance}_foot"]][:2] - toe0[:2]))
-        if slide > cfg.slip_m:
-            raise GaitFailure("slip", f"mujoco: the stance foot slipped {slide * 1e3:.0f} mm at t = {pl.d.time:.3f} s")
-        if t_step > cfg.step_timeout_s:
-            raise GaitFailure("no_impact", f"mujoco: no touchdown within {cfg.step_timeout_s:g} s of a step "
-                              f"(t = {pl.d.time:.3f} s)")
+    def _begin(self, step: StepLaw, push: Push | None):
+        """Set the C loop up for ``step`` (the law's numbers, the touchdown rule, a push's phase);
+        returns the loop's function."""
+        cfg, pl, L = self.config, self.plant, self._loop
+        surf = step.surface
+        span = surf.theta_minus - surf.theta_plus
+        P = step.outputs.path_params()
+        L.stance, L.n, L.hc, L.unloaded, L.settled, L.ymax = int(self.frame.mirrored), 0, 1, 0.0, 0, 0.0
+        L.P[:len(P)] = P
+        L.kp, L.kd, L.theta_c = self.law.kp, self.law.kd, step.theta_c
+        L.earliest = surf.theta_plus + self.min_progress * span
+        L.push_at = float("nan") if push is None else surf.theta_plus + push.phase * span
+        L.settle = max(1, int(round(cfg.impact_settle_s / pl.m.opt.timestep)))
+        pl.hold_swing_foot(self.stance, cfg.foot_hold_kd)
+        return compiled_loop(self.law.model, step.outputs.gait.degree)
+
+    def _failure(self, event: int) -> GaitFailure:
+        """The fall a loop's event reports."""
+        cfg, pl, t = self.config, self.plant, self.plant.d.time
+        L = self._loop
+        if event == UNSTABLE:
+            return GaitFailure("integration", f"mujoco: the simulation became unstable at t = {L.t_before:.3f} s")
+        if event == FALL:
+            return GaitFailure("fall", f"mujoco: the hips fell to {pl.d.xpos[pl.body['torso']][2]:.2f} m at t = {t:.3f} s")
+        if event == SLIP:
+            return GaitFailure("slip", f"mujoco: the stance foot slipped {L.slide * 1e3:.0f} mm at t = {t:.3f} s")
+        if event == TIMEOUT:
+            return GaitFailure("no_impact", f"mujoco: no touchdown within {cfg.step_timeout_s:g} s of a step (t = "
+                               f"{t:.3f} s)")
+        return GaitFailure("liftoff", f"mujoco: the stance foot lifted off the ground at t = {t:.3f} s")

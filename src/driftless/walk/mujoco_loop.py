@@ -1,0 +1,222 @@
+"""The MuJoCo walker's control loop in C: one call runs simulation steps with the HZD law until
+something needs Python (a touchdown, a push, a sample, a fall), with no Python between steps
+(docs/mujoco.md).
+
+Each step is today's controller step, in the same order: the model's (q, qd) from MuJoCo's state
+(q1..q3 the ZYX angles of the stance tibia, the other six joint angles with their signs, mirrored
+for right stance; qd from the tibia's angular velocity and the joint rates: exact, where the loop in
+Python took central differences of the map), the touchdown test on the swing plate's normal force,
+the switch of h_c at theta_c, the law (the CasADi-generated C of the controller's closed loop,
+compiled into the same library), the motor map with the stance ankle-roll saturation and the swing
+foot's hold, ``mj_step``, and the fall tests. The state of the loop (steps taken, the settle
+measurement, the unloaded time, h_c's switch) lives in a ``Loop`` structure that Python owns.
+
+The library is compiled once per controller and Bezier degree against the MuJoCo the ``mujoco``
+package ships (its headers and ``libmujoco``), and cached like every compiled library.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import os
+
+import casadi as ca
+import mujoco
+import numpy as np
+
+from ..control.closed_loop import closed_loop_function
+from ..control.codegen import compile_c
+from ..model.robot import BipedModel
+
+# events a call of ``walk`` returns with
+TOUCHDOWN, PUSH, SAMPLE, BUDGET, UNSTABLE, FALL, SLIP, LIFTOFF, TIMEOUT = range(1, 10)
+MAX_P = 128  # room for the path parameters of Bezier degrees up to 12
+_LOADED: dict = {}  # (controller's hash, degree) -> the loaded loop
+
+
+class Loop(ctypes.Structure):
+    """The loop's settings (per plant, per step) and its state and last outputs."""
+
+    _fields_ = [
+        ("q_adr", ctypes.c_int * 12), ("q_sign", ctypes.c_double * 12),  # [stance][k]: q4..q9 from qpos
+        ("v_adr", ctypes.c_int * 12),  # ... and qd4..qd9 from qvel, same signs
+        ("tibia", ctypes.c_int * 2), ("foot", ctypes.c_int * 2), ("plate", ctypes.c_int * 2), ("torso", ctypes.c_int),
+        ("act", ctypes.c_int * 14), ("act_sign", ctypes.c_double * 14),  # [stance][k]: u3..u9 -> ctrl
+        ("hold_act", ctypes.c_int * 6), ("hold_qadr", ctypes.c_int * 6),  # [swing][roll, pitch, yaw]
+        ("plate_half", ctypes.c_double), ("leg_length", ctypes.c_double),
+        ("stance", ctypes.c_int), ("P", ctypes.c_double * MAX_P), ("kp", ctypes.c_double), ("kd", ctypes.c_double),
+        ("theta_c", ctypes.c_double), ("earliest", ctypes.c_double), ("touchdown_n", ctypes.c_double),
+        ("cop_margin", ctypes.c_double), ("foot_hold_kp", ctypes.c_double), ("fall_height", ctypes.c_double),
+        ("slip_m", ctypes.c_double), ("lift_s", ctypes.c_double), ("step_timeout_s", ctypes.c_double),
+        ("settle", ctypes.c_int), ("sample_every", ctypes.c_int), ("push_at", ctypes.c_double),
+        ("n", ctypes.c_int), ("hc", ctypes.c_int), ("unloaded", ctypes.c_double), ("settled", ctypes.c_int),
+        ("toe0", ctypes.c_double * 2), ("force", ctypes.c_double * 2), ("forces_known", ctypes.c_int),
+        ("q", ctypes.c_double * 9), ("qd", ctypes.c_double * 9), ("u", ctypes.c_double * 7),
+        ("y", ctypes.c_double * 7), ("theta", ctypes.c_double), ("t_before", ctypes.c_double),
+        ("qd_settled", ctypes.c_double * 9), ("ymax", ctypes.c_double), ("slide", ctypes.c_double),
+        ("u_law", ctypes.c_double * 7),
+    ]
+
+
+_LOOP_C = r"""
+#include <math.h>
+#include <string.h>
+#include <mujoco/mujoco.h>
+
+typedef struct {
+  int q_adr[12]; double q_sign[12]; int v_adr[12];
+  int tibia[2], foot[2], plate[2], torso;
+  int act[14]; double act_sign[14]; int hold_act[6], hold_qadr[6];
+  double plate_half, leg_length;
+  int stance; double P[%(MAX_P)d]; double kp, kd, theta_c, earliest, touchdown_n, cop_margin, foot_hold_kp;
+  double fall_height, slip_m, lift_s, step_timeout_s; int settle, sample_every; double push_at;
+  int n, hc; double unloaded; int settled; double toe0[2]; double force[2]; int forces_known;
+  double q[9], qd[9], u[7], y[7], theta, t_before, qd_settled[9], ymax, slide;
+  double u_law[7];
+} Loop;
+
+static double wrap(double a) { double r = fmod(a + M_PI, 2 * M_PI); if (r < 0) r += 2 * M_PI; return r - M_PI; }
+
+static void zyx(const double* R, double* out) {  /* R row-major: R = Rz(a) R_-y(b) Rx(c) */
+  double s = R[6] < -1 ? -1 : (R[6] > 1 ? 1 : R[6]);
+  out[0] = atan2(R[3], R[0]); out[1] = asin(s); out[2] = atan2(R[7], R[8]);
+}
+
+static void plate_forces(const mjModel* m, const mjData* d, const Loop* L, double* f) {
+  double r[6];
+  f[0] = f[1] = 0.0;
+  for (int i = 0; i < d->ncon; i++) {
+    const mjContact* c = d->contact + i;
+    for (int leg = 0; leg < 2; leg++)
+      if (c->geom[0] == L->plate[leg] || c->geom[1] == L->plate[leg]) { mj_contactForce(m, d, i, r); f[leg] += r[0]; }
+  }
+}
+
+static void measure(const mjModel* m, const mjData* d, mjData* s, Loop* L) {
+  int st = L->stance, mir = st == 1;
+  mju_copy(s->qpos, d->qpos, m->nq); mju_copy(s->qvel, d->qvel, m->nv);
+  mj_kinematics(m, s); mj_comPos(m, s); mj_comVel(m, s);
+  double R[9]; const double* X = s->xmat + 9 * L->tibia[st];
+  for (int i = 0; i < 9; i++) R[i] = X[i];
+  if (mir) { R[1] = -R[1]; R[3] = -R[3]; R[5] = -R[5]; R[7] = -R[7]; }
+  zyx(R, L->q);
+  const double* cv = s->cvel + 6 * L->tibia[st];
+  double w[3] = {cv[0], cv[1], cv[2]};
+  if (mir) { w[0] = -w[0]; w[2] = -w[2]; }  /* an axial vector under y -> -y */
+  double a = L->q[0], b = L->q[1], sa = sin(a), ca = cos(a), sb = sin(b), cb = cos(b);
+  /* w = a' e_z + b' (sin a, -cos a, 0) + c' (cos a cos b, sin a cos b, sin b) */
+  double cdot = (ca * w[0] + sa * w[1]) / cb;
+  L->qd[2] = cdot; L->qd[1] = sa * w[0] - ca * w[1]; L->qd[0] = w[2] - sb * cdot;
+  for (int k = 0; k < 6; k++) {
+    L->q[3 + k] = L->q_sign[6 * st + k] * d->qpos[L->q_adr[6 * st + k]];
+    L->qd[3 + k] = L->q_sign[6 * st + k] * d->qvel[L->v_adr[6 * st + k]];
+  }
+}
+
+static void apply(const mjModel* m, mjData* d, Loop* L, const double* u) {
+  int st = L->stance, sw = 1 - st;
+  mju_zero(d->ctrl, m->nu);
+  double lim = L->cop_margin * L->plate_half * L->force[st];
+  double u3 = u[0] < -lim ? -lim : (u[0] > lim ? lim : u[0]);
+  for (int k = 0; k < 7; k++) {
+    double v = k == 0 ? u3 : u[k];
+    d->ctrl[L->act[7 * st + k]] = L->act_sign[7 * st + k] * v;
+    L->u[k] = v;
+  }
+  const double* Rt = d->xmat + 9 * L->tibia[sw];
+  double psi = atan2(Rt[3], Rt[0]), c = cos(psi), s = sin(psi), M[9], e[3];
+  for (int j = 0; j < 3; j++) {  /* M = Rz(-psi) Rt */
+    M[j] = c * Rt[j] + s * Rt[3 + j]; M[3 + j] = -s * Rt[j] + c * Rt[3 + j]; M[6 + j] = Rt[6 + j];
+  }
+  zyx(M, e);
+  double tgt[3] = {-e[2], -e[1], -e[0]};
+  for (int j = 0; j < 3; j++)
+    d->ctrl[L->hold_act[3 * sw + j]] = L->foot_hold_kp * wrap(tgt[j] - d->qpos[L->hold_qadr[3 * sw + j]]);
+}
+
+int walk(const mjModel* m, mjData* d, mjData* s, Loop* L, int budget) {
+  static const casadi_real* arg[8]; static casadi_real* res[8]; static casadi_int iw[%(IW)d]; static casadi_real w[%(W)d];
+  double x[18], xd[18], grf[3], toe[3], hc, kp = L->kp, kd = L->kd, dt = m->opt.timestep;
+  int st = L->stance, sw = 1 - st;
+  if (!L->forces_known) { plate_forces(m, d, L, L->force); L->forces_known = 1; }
+  for (;;) {
+    measure(m, d, s, L);
+    if (L->n == L->settle) {
+      for (int i = 0; i < 9; i++) L->qd_settled[i] = L->qd[i];
+      L->toe0[0] = d->xpos[3 * L->foot[st]]; L->toe0[1] = d->xpos[3 * L->foot[st] + 1]; L->settled = 1;
+    }
+    L->theta = -L->q[1] - L->q[3] / 2;
+    if (L->theta >= L->earliest && L->force[sw] > L->touchdown_n) return %(TOUCHDOWN)d;
+    if (L->hc && L->theta >= L->theta_c) L->hc = 0;
+    hc = L->hc;
+    for (int i = 0; i < 9; i++) { x[i] = L->q[i]; x[9 + i] = L->qd[i]; }
+    arg[0] = x; arg[1] = L->P; arg[2] = &hc; arg[3] = &kp; arg[4] = &kd;
+    res[0] = xd; res[1] = grf; res[2] = L->u; res[3] = L->y; res[4] = toe;
+    closed_loop(arg, res, iw, w, 0);
+    for (int k = 0; k < 7; k++) if (fabs(L->y[k]) > L->ymax) L->ymax = fabs(L->y[k]);
+    for (int k = 0; k < 7; k++) L->u_law[k] = L->u[k];
+    apply(m, d, L, L->u_law);
+    if (L->push_at == L->push_at && L->theta >= L->push_at) { L->push_at = NAN; return %(PUSH)d; }
+    L->t_before = d->time;
+    mj_step(m, d);
+    if (d->warning[mjWARN_BADQACC].number) return %(UNSTABLE)d;
+    L->n += 1;
+    plate_forces(m, d, L, L->force);
+    if (d->xpos[3 * L->torso + 2] < L->fall_height * L->leg_length) return %(FALL)d;
+    L->slide = 0.0;
+    if (L->settled) {
+      double dx = d->xpos[3 * L->foot[st]] - L->toe0[0], dy = d->xpos[3 * L->foot[st] + 1] - L->toe0[1];
+      L->slide = sqrt(dx * dx + dy * dy);
+    }
+    if (L->slide > L->slip_m) return %(SLIP)d;
+    if (L->n * dt > L->step_timeout_s) return %(TIMEOUT)d;
+    L->unloaded = L->force[st] < 1e-6 ? L->unloaded + dt : 0.0;
+    if (L->unloaded > L->lift_s && L->n * dt > L->lift_s) return %(LIFTOFF)d;
+    if (L->n %% L->sample_every == 0) return %(SAMPLE)d;
+    if (--budget == 0) return %(BUDGET)d;
+  }
+}
+"""
+
+
+def _mujoco_flags() -> tuple[str, ...]:
+    """Compile and link against the MuJoCo of the ``mujoco`` package (its headers and library)."""
+    root = os.path.dirname(mujoco.__file__)
+    lib = next(f for f in sorted(os.listdir(root)) if f.startswith("libmujoco.so"))
+    return ("-I" + os.path.join(root, "include"), os.path.join(root, lib), "-Wl,-rpath," + root)
+
+
+def compiled_loop(controller: BipedModel, degree: int):
+    """The C loop of a controller's law for Bezier degree ``degree``, compiled (cached).
+
+    Args:
+        controller: the controller's model; degree: M of its gaits.
+    Returns:
+        ctypes function walk(m, d, scratch, Loop*, budget) -> event.
+    """
+    key = (controller.params_hash, degree)
+    if key not in _LOADED:
+        _LOADED[key] = _build(controller, degree)
+    return _LOADED[key]
+
+
+def _build(controller: BipedModel, degree: int):
+    f = closed_loop_function(controller, degree)
+    gen = ca.CodeGenerator("closed_loop.c", {"with_header": False})
+    gen.add(f)
+    sz_arg, sz_res, sz_iw, sz_w = f.sz_arg(), f.sz_res(), f.sz_iw(), f.sz_w()
+    if sz_arg > 8 or sz_res > 8:
+        raise ValueError("the closed loop takes more arguments than the C loop passes")
+    src = gen.dump() + _LOOP_C % dict(MAX_P=MAX_P, IW=max(sz_iw, 1), W=max(sz_w, 1), TOUCHDOWN=TOUCHDOWN, PUSH=PUSH,
+                                      SAMPLE=SAMPLE, UNSTABLE=UNSTABLE, FALL=FALL, SLIP=SLIP, LIFTOFF=LIFTOFF,
+                                      TIMEOUT=TIMEOUT, BUDGET=BUDGET)
+    lib = compile_c(f"mujoco_loop_{controller.params_hash}_d{degree}", src, _mujoco_flags())
+    fn = lib.walk
+    fn.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p, ctypes.POINTER(Loop), ctypes.c_int]
+    fn.restype = ctypes.c_int
+    return fn
+
+
+def as_array(field) -> np.ndarray:
+    """A ctypes array field as a numpy view."""
+    return np.ctypeslib.as_array(field)
