@@ -30,6 +30,8 @@ NOT_TUNING = {
     ("driftless.model.mjcf", "TIMESTEP_S"): "the MJCF's simulation step",
     ("driftless.model.mjcf", "CONTACT"): "the MJCF's contact model (docs/mujoco.md)",
     ("driftless.model.mjcf", "LEGS"): "which side each leg's hip is on",
+    ("driftless.walk.mujoco_loop", "MAX_P"): "the C loop's room for path parameters (a buffer's size)",
+    ("driftless.walk.mujoco_walker", "BUDGET_ALL"): "'no bound' on the C loop's steps (a sentinel)",
 }
 
 

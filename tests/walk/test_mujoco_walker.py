@@ -61,7 +61,7 @@ def _steps(w, lib, mirrored, n, cop_margin=None):
     import ctypes
 
     from driftless.walk import Frame
-    from driftless.walk.mujoco_loop import BUDGET, SAMPLE
+    from driftless.walk.mujoco_loop import Event
     g = lib.gaits[0]
     w.reset(g, np.array(lib.reports[0].z_star), (0.0, 0.0, 0.0))
     if mirrored:
@@ -74,8 +74,8 @@ def _steps(w, lib, mirrored, n, cop_margin=None):
         L.cop_margin = cop_margin
     for _ in range(n):
         before = w.plant.plate_force(w.stance)
-        assert walk(w.plant.m._address, w.plant.d._address, w.plant.scratch._address, ctypes.byref(L), 1) in (BUDGET,
-                                                                                                            SAMPLE)
+        assert walk(w.plant.m._address, w.plant.d._address, w.plant.scratch._address, ctypes.byref(L), 1) in (Event.BUDGET,
+                                                                                                            Event.SAMPLE)
     return before, L
 
 

@@ -18,6 +18,7 @@ package ships (its headers and ``libmujoco``), and cached like every compiled li
 from __future__ import annotations
 
 import ctypes
+import enum
 import os
 
 import casadi as ca
@@ -28,8 +29,22 @@ from ..control.closed_loop import closed_loop_function
 from ..control.codegen import compile_c
 from ..model.robot import BipedModel
 
-# events a call of ``walk`` returns with
-TOUCHDOWN, PUSH, SAMPLE, BUDGET, UNSTABLE, FALL, SLIP, LIFTOFF, TIMEOUT = range(1, 10)
+
+
+class Event(enum.IntEnum):
+    """What a call of ``walk`` returns with."""
+
+    TOUCHDOWN = 1  # the swing plate landed (the step not taken)
+    PUSH = 2  # the push's phase is reached (the step not taken: the push's force first)
+    SAMPLE = 3  # a step taken, and a sample is due
+    BUDGET = 4  # the steps asked for are taken
+    UNSTABLE = 5
+    FALL = 6
+    SLIP = 7
+    LIFTOFF = 8
+    TIMEOUT = 9
+
+
 MAX_P = 128  # room for the path parameters of Bezier degrees up to 12
 _LOADED: dict = {}  # (controller's hash, degree) -> the loaded loop
 
@@ -207,9 +222,8 @@ def _build(controller: BipedModel, degree: int):
     sz_arg, sz_res, sz_iw, sz_w = f.sz_arg(), f.sz_res(), f.sz_iw(), f.sz_w()
     if sz_arg > 8 or sz_res > 8:
         raise ValueError("the closed loop takes more arguments than the C loop passes")
-    src = gen.dump() + _LOOP_C % dict(MAX_P=MAX_P, IW=max(sz_iw, 1), W=max(sz_w, 1), TOUCHDOWN=TOUCHDOWN, PUSH=PUSH,
-                                      SAMPLE=SAMPLE, UNSTABLE=UNSTABLE, FALL=FALL, SLIP=SLIP, LIFTOFF=LIFTOFF,
-                                      TIMEOUT=TIMEOUT, BUDGET=BUDGET)
+    src = gen.dump() + _LOOP_C % (dict(MAX_P=MAX_P, IW=max(sz_iw, 1), W=max(sz_w, 1)) |
+                                  {e.name: int(e) for e in Event})
     lib = compile_c(f"mujoco_loop_{controller.params_hash}_d{degree}", src, _mujoco_flags())
     fn = lib.walk
     fn.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p, ctypes.POINTER(Loop), ctypes.c_int]

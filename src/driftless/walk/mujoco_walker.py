@@ -37,14 +37,14 @@ from ..model.params import RobotParams
 from ..model.robot import BipedModel
 from ..model.simulate import StepRecord
 from .model_walker import initial_state
-from .mujoco_loop import BUDGET, FALL, PUSH, SAMPLE, SLIP, TIMEOUT, TOUCHDOWN, UNSTABLE, as_array, compiled_loop
+from .mujoco_loop import Event, as_array, compiled_loop
 from .mujoco_plant import MujocoBiped
 from .outcome import Frame, PushRecord, StrideOutcome, WalkState
 from .push import Push
 from .settings import ExecConfig, MujocoConfig
 from .walker import OwnState
 
-BUDGET_ALL = 1 << 30  # steps a call of the C loop may take (it returns at every event anyway)
+BUDGET_ALL = 1 << 30  # steps a call of the C loop may take: unbounded (it returns at every event anyway)
 
 
 @dataclass
@@ -196,17 +196,17 @@ class MujocoWalker(OwnState):
         ptrs = (pl.m._address, pl.d._address, pl.scratch._address)
         while True:
             event = walk(*ptrs, ctypes.byref(L), budget)
-            if event == TOUCHDOWN:
+            if event == Event.TOUCHDOWN:
                 if window is not None:
                     rec.push = window.finish(pl)
                 rec.ymax = L.ymax
                 rec.settled = as_array(L.qd_settled).copy() if L.settled else None
                 return as_array(L.q).copy(), as_array(L.qd).copy(), rec
-            if event == PUSH:
+            if event == Event.PUSH:
                 window, budget = _PushWindow(push, cfg.push_steps, dt, pl), 1
                 continue
-            if event in (SAMPLE, BUDGET):
-                if event == SAMPLE:
+            if event in (Event.SAMPLE, Event.BUDGET):
+                if event == Event.SAMPLE:
                     rec.record(self.frame, L.t_before - t0, as_array(L.q).copy(), as_array(L.qd).copy(),
                                as_array(L.u).copy(), pl.ground_force(self.stance), as_array(L.y).copy())
                 if window is not None:
@@ -235,13 +235,13 @@ class MujocoWalker(OwnState):
         """The fall a loop's event reports."""
         cfg, pl, t = self.config, self.plant, self.plant.d.time
         L = self._loop
-        if event == UNSTABLE:
+        if event == Event.UNSTABLE:
             return GaitFailure("integration", f"mujoco: the simulation became unstable at t = {L.t_before:.3f} s")
-        if event == FALL:
+        if event == Event.FALL:
             return GaitFailure("fall", f"mujoco: the hips fell to {pl.d.xpos[pl.body['torso']][2]:.2f} m at t = {t:.3f} s")
-        if event == SLIP:
+        if event == Event.SLIP:
             return GaitFailure("slip", f"mujoco: the stance foot slipped {L.slide * 1e3:.0f} mm at t = {t:.3f} s")
-        if event == TIMEOUT:
+        if event == Event.TIMEOUT:
             return GaitFailure("no_impact", f"mujoco: no touchdown within {cfg.step_timeout_s:g} s of a step (t = "
                                f"{t:.3f} s)")
         return GaitFailure("liftoff", f"mujoco: the stance foot lifted off the ground at t = {t:.3f} s")
