@@ -101,6 +101,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true")
     _common(p)
 
+    p = sub.add_parser("navigate", help="walk an environment (moving obstacles too) with the receding-horizon "
+                       "planner: H strides planned ahead at every stride ([horizon])")
+    p.add_argument("--env", required=True)
+    p.add_argument("--engine", default="model", help="model (default) or mujoco")
+    p.add_argument("--seed", type=int, default=None, help="draws the movers' speeds, starts and wandering "
+                   "(default: the file's own)")
+    p.add_argument("--replay", help="write the 3D replay page of the walk (.html)")
+    p.add_argument("--json", action="store_true")
+    _common(p)
+
     p = sub.add_parser("execute", help="run a plan on the full-order (or reduced) dynamics")
     p.add_argument("plan")
     g = p.add_mutually_exclusive_group()

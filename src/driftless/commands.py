@@ -8,7 +8,10 @@ import functools
 import json
 import os
 import sys
+import time
 from pathlib import Path
+
+import numpy as np
 
 from .artifacts import atomic_write_text, check_output_path, check_writable, save_artifact
 from .cache import stage_key
@@ -21,6 +24,8 @@ from .gaits import load_library
 from .model.mjcf import floating_mjcf, pinned_mjcf
 from .model.urdf import load_robot, urdf_string
 from .pipeline import Pipeline
+from .policy.navigator import root_plan
+from .schema import SEED_MAX
 from .planning import load_environment, load_plan, save_plan
 from .sweep import Engine
 from .viz.animate import animate, check_animation
@@ -223,6 +228,38 @@ def cmd_drift(args) -> int:
                       for m in ("nwa", "awaf")] +
                      [f"{d['sequences']} sequences x {d['length']} strides, seed {d['seed']}, dwell {d['dwell']}"])
     _emit(out, args.json, text)
+    return 0
+
+
+def cmd_navigate(args) -> int:
+    if args.engine not in ENGINES:
+        raise ConfigError(f"navigate: --engine must be one of {', '.join(ENGINES)}, got {args.engine!r}", "--engine",
+                          args.engine)
+    if args.replay:
+        check_output_path(args.replay, (".html",))
+    if args.seed is not None and (isinstance(args.seed, bool) or not 0 <= args.seed <= SEED_MAX):
+        raise ConfigError(f"navigate: --seed must be an integer in 0..{SEED_MAX}, got {args.seed}", "--seed", args.seed)
+    env = load_environment(args.env, args.seed)
+    pipe = _pipe(args)
+    _warn_theorem1(pipe)
+    t0 = time.perf_counter()
+    ex = pipe.navigate(env, args.engine)
+    wall = time.perf_counter() - t0
+    if args.replay and ex.strides:
+        write_replay(ex, root_plan(env, pipe.fixed_points[0]), env, pipe.library.names, args.replay)
+    ms = 1e3 * np.asarray(ex.replan_s)
+    s = {"reached": ex.reached_goal, "collision": ex.collision, "fell": ex.fell, "strides": ex.strides,
+         "min_clearance_m": ex.min_clearance_m, "time_s": float(ex.path_t[-1]) if len(ex.path_t) else 0.0,
+         "replans": ex.replan_count, "plan_ms": {"median": float(np.median(ms)) if len(ms) else None,
+                                                 "max": float(np.max(ms)) if len(ms) else None},
+         "engine": args.engine, "seed": args.seed, "movers": len(env.movers), "wall_s": wall}
+    _emit(s, args.json, f"{'reached the goal' if ex.reached_goal else 'did not reach the goal'} in {s['strides']} strides "
+          f"({s['time_s']:.1f} s of walking), collision {s['collision']}, fell {s['fell']}, least room "
+          f"{s['min_clearance_m']:.3f} m; {s['replans']} plans, {s['plan_ms']['median'] or 0:.1f} ms median, "
+          f"{s['plan_ms']['max'] or 0:.1f} ms max" + (f" ({ex.failure})" if ex.failure else ""))
+    if ex.fell:
+        print(f"driftless navigate: error: the robot fell after {ex.strides} strides: {ex.failure}", file=sys.stderr)
+        return 2
     return 0
 
 

@@ -1,7 +1,7 @@
 """The run configuration: one typed dataclass of typed sections, loaded from one TOML file.
 
 ``RunConfig.load(path, robot)`` reads the tables ``[gaits]``, ``[reduced]``, ``[certificate]``,
-``[fit]``, ``[drift]``, ``[planner]``, ``[execute]``, ``[feedback]``, ``[supervisor]``,
+``[fit]``, ``[drift]``, ``[planner]``, ``[horizon]``, ``[execute]``, ``[feedback]``, ``[supervisor]``,
 ``[mujoco]``, ``[robustness]``, ``[push]``, ``[report]`` (each optional) and the robot parameters,
 and checks every value once (``driftless.schema``). Each stage owns its section's defaults
 (``GaitOptConfig`` in ``gaits``, ``CertificateConfig`` in ``stability``, ``FitConfig`` in ``arcs``,
@@ -32,6 +32,7 @@ from .experiments.robustness import RobustnessConfig
 from .gaits.optimize import GaitOptConfig
 from .model.params import RobotParams
 from .model.urdf import load_robot
+from .planning.horizon import HorizonConfig
 from .planning.settings import PlannerConfig
 from .policy.settings import SupervisorConfig
 from .schema import SEED_MAX, Section, bounded, read_toml
@@ -122,7 +123,8 @@ class ReportConfig(Section):
 
 def _sections() -> dict[str, type]:
     return {"gaits": GaitOptConfig, "reduced": ReducedConfig, "certificate": CertificateConfig,
-            "fit": FitConfig, "drift": DriftConfig, "planner": PlannerConfig, "execute": ExecConfig,
+            "fit": FitConfig, "drift": DriftConfig, "planner": PlannerConfig, "horizon": HorizonConfig,
+            "execute": ExecConfig,
             "feedback": FeedbackConfig, "supervisor": SupervisorConfig, "mujoco": MujocoConfig,
             "robustness": RobustnessConfig, "push": PushConfig, "report": ReportConfig}
 
@@ -162,6 +164,7 @@ class RunConfig:
     fit: FitConfig = field(default_factory=FitConfig)
     drift: DriftConfig = field(default_factory=DriftConfig)
     planner: PlannerConfig = field(default_factory=PlannerConfig)
+    horizon: HorizonConfig = field(default_factory=HorizonConfig)
     execute: ExecConfig = field(default_factory=ExecConfig)
     feedback: FeedbackConfig = field(default_factory=FeedbackConfig)
     supervisor: SupervisorConfig = field(default_factory=SupervisorConfig)

@@ -37,6 +37,7 @@ from .model.params import RobotParams
 from .model.robot import BipedModel
 from .planning.rrt import plan as rrt_plan
 from .policy import POLICIES, OpenLoop, SupervisorInputs, run
+from .policy.navigator import Navigation, RecedingHorizon, root_plan
 from .stability import Certificate, certify
 from .sweep import Engine
 from .viz.replay import write_replay
@@ -386,6 +387,31 @@ class Pipeline:
             raise DriftlessError(f"no {actions} plan found in '{env.name}' within {plan.iterations} iterations; "
                                  "nothing to execute")
         return plan, supervision
+
+    def navigation(self) -> Navigation:
+        """What the receding-horizon navigator plans with (``policy.navigator``): AWAF, the sway
+        margin, each primitive's stride time on its orbit, the certificate's dwell, ``[horizon]``
+        and ``[planner]`` sensing."""
+        pc = self.cfg.planner
+        return Navigation(self.awaf, self.sway_margin, tuple(r.stride_time_s for r in self.library.reports),
+                          max(pc.dwell, self.dwell), self.cfg.horizon, pc.sensing, pc.sensing_range_m)
+
+    def navigate(self, env, engine: str = "model"):
+        """Walk ``env`` with the receding-horizon navigator (``driftless navigate``): a walk from
+        the start, planned H strides ahead at every stride.
+
+        Args:
+            env: the scene (moving or not); engine: "model" or "mujoco".
+        Returns:
+            Execution (mode "full+horizon" or "mujoco+horizon").
+        """
+        policy = RecedingHorizon(self.library.gaits, self.navigation())
+        root = root_plan(env, self.fixed_points[0])
+        t0 = time.perf_counter()
+        walker = self.walker_spec(engine).build()
+        out = run(root, env, walker, policy, None, ("mujoco" if engine == "mujoco" else "full") + "+horizon")
+        self.timings[f"navigate_{engine}"] = time.perf_counter() - t0
+        return out
 
     def with_config(self, **changes) -> "Pipeline":
         """The same pipeline with some sections changed (as ``RunConfig.replace``); stages that do

@@ -175,6 +175,10 @@ def _check_type(name: str, value, typ):
             what = "numbers" if all(a is float for a in args) else "values"
             raise ConfigError(f"{name}: expected a list of {len(args)} {what}, got {shown(value)}", name, value)
         return tuple(_check_type(f"{name}[{i}]", v, a) for i, (v, a) in enumerate(zip(value, args)))
+    if typ is dict:  # a table checked by its reader (e.g. an obstacle's motion, by its kind)
+        if not isinstance(value, dict):
+            raise ConfigError(f"{name}: expected a table, got {shown(value)}", name, value)
+        return value
     if dataclasses.is_dataclass(typ):
         if isinstance(value, typ):  # already built (and checked) from its table
             return value

@@ -40,6 +40,6 @@ def execute_reduced(plan: Plan, env: Environment | None, waf: ArcMap) -> Executi
     xy = np.array(xy)
     m = len(xy) - 1
     drift = np.linalg.norm(xy[1:] - plan.poses[1:m + 1, :2], axis=1)
-    collision, reached = judge(env, xy, xy[-1], failure)
+    collision, reached, _ = judge(env, xy, xy[-1], failure)
     return Execution("reduced", m, plan.poses[:, :2], xy, xy, drift, collision, reached, bool(failure), failure,
                      np.array(zs), np.asarray(plan.primitives[:m], dtype=np.int64))

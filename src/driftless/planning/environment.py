@@ -21,6 +21,11 @@ An environment is a TOML file::
     center = [10.0, 10.0]
     radius = 1.5
 
+An obstacle may move (``[obstacles.motion]``, ``planning.motion``): rigidly, its centre or centroid
+on a path in time. The planners of static scenes see the standing obstacles only (``blocked``,
+``solid``); ``at(t)`` is the scene at a time, ``clearance_at`` judges a walk against the obstacles
+where they are when it passes.
+
 The bounds are walls: the free space is the set of CoM positions at least ``robot_radius`` inside the
 bounds and outside every obstacle inflated by ``robot_radius``. Every problem found while loading is
 a ConfigError naming the field. Every number has a declared range (``schema``): coordinates within
@@ -38,9 +43,11 @@ from pathlib import Path
 
 import numpy as np
 import shapely
+import shapely.affinity
 
 from ..errors import ConfigError
 from ..schema import Section, load_dataclass, read_toml, required
+from .motion import Motion, check_motion
 
 COORD_MAX_M = 1e6  # |x|, |y| of every point of an environment (m)
 HEADING_MAX_DEG = 1e4  # |heading_deg| of the start; reduced to (-180, 180]
@@ -72,19 +79,21 @@ class _Goal(Section):
 
 @dataclass(frozen=True)
 class _Polygon(Section):
-    """``type = "polygon"``: its vertices (m)."""
+    """``type = "polygon"``: its vertices (m), and how it moves (``planning.motion``)."""
 
     type: str = required()
     points: tuple[tuple[float, float], ...] = required(-COORD_MAX_M, COORD_MAX_M)
+    motion: dict | None = None
 
 
 @dataclass(frozen=True)
 class _Circle(Section):
-    """``type = "circle"``: its centre and radius (m)."""
+    """``type = "circle"``: its centre and radius (m), and how it moves (``planning.motion``)."""
 
     type: str = required()
     center: tuple[float, float] = required(-COORD_MAX_M, COORD_MAX_M)
     radius: float = required(0.0, COORD_MAX_M, lo_open=True)
+    motion: dict | None = None
 
 
 @dataclass(frozen=True)
@@ -115,9 +124,17 @@ class PolygonObstacle:
 
     Args:
         points: vertices (x, y) in metres, world frame, in order; checked by ``shape``.
+        motion: how it moves (``planning.motion.Motion``; its displacement from here), or None.
     """
 
     points: tuple[tuple[float, float], ...]
+    motion: Motion | None = field(default=None, compare=False)
+
+    @property
+    def reference(self) -> tuple[float, float]:
+        """The point a motion moves: the centroid (m)."""
+        c = shapely.Polygon(self.points).centroid
+        return float(c.x), float(c.y)
 
     def shape(self, name: str = "obstacle") -> shapely.Polygon:
         """The polygon, checked: at least 3 points, non-zero area, no self-intersection.
@@ -146,9 +163,10 @@ class PolygonObstacle:
         """The obstacle as in an environment file.
 
         Returns:
-            {"type": "polygon", "points": [[x, y], ...]} (metres).
+            {"type": "polygon", "points": [[x, y], ...], "motion": {...}} (metres; no motion key
+            when it stands still).
         """
-        return {"type": "polygon", "points": [list(p) for p in self.points]}
+        return {"type": "polygon", "points": [list(p) for p in self.points]} | _motion_dict(self)
 
 
 @dataclass(frozen=True)
@@ -158,10 +176,17 @@ class CircleObstacle:
     Args:
         center: centre (x, y), metres, world frame.
         radius: radius, metres; must be positive (checked by ``shape``).
+        motion: how it moves (``planning.motion.Motion``; its displacement from here), or None.
     """
 
     center: tuple[float, float]
     radius: float
+    motion: Motion | None = field(default=None, compare=False)
+
+    @property
+    def reference(self) -> tuple[float, float]:
+        """The point a motion moves: the centre (m)."""
+        return tuple(self.center)
 
     def shape(self, name: str = "obstacle") -> shapely.Polygon:
         """The disk as a polygon (32 segments per quarter circle).
@@ -182,15 +207,28 @@ class CircleObstacle:
         """The obstacle as in an environment file.
 
         Returns:
-            {"type": "circle", "center": [x, y], "radius": r} (metres).
+            {"type": "circle", "center": [x, y], "radius": r, "motion": {...}} (metres; no motion
+            key when it stands still).
         """
-        return {"type": "circle", "center": list(self.center), "radius": self.radius}
+        return {"type": "circle", "center": list(self.center), "radius": self.radius} | _motion_dict(self)
 
 
 Obstacle = PolygonObstacle | CircleObstacle
 
 
-def _obstacle(table, name: str) -> Obstacle:
+def _motion_dict(ob) -> dict:
+    return {} if ob.motion is None else {"motion": ob.motion.to_dict()}
+
+
+def moved(ob: Obstacle, offset) -> Obstacle:
+    """The obstacle displaced by ``offset`` (m), standing still there."""
+    dx, dy = float(offset[0]), float(offset[1])
+    if isinstance(ob, CircleObstacle):
+        return CircleObstacle((ob.center[0] + dx, ob.center[1] + dy), ob.radius)
+    return PolygonObstacle(tuple((x + dx, y + dy) for x, y in ob.points))
+
+
+def _obstacle(table, name: str, index: int, bounds, trial_seed) -> Obstacle:
     if not isinstance(table, dict):
         raise ConfigError(f"{name}: expected a table, got {table!r}", name, table)
     if "type" not in table:
@@ -198,12 +236,20 @@ def _obstacle(table, name: str) -> Obstacle:
     kind = table["type"]
     if kind == "polygon":
         t = load_dataclass(_Polygon, table, f"{name}.")
-        return PolygonObstacle(tuple(tuple(float(v) for v in p) for p in t.points))
-    if kind == "circle":
+        ob = PolygonObstacle(tuple(tuple(float(v) for v in p) for p in t.points))
+    elif kind == "circle":
         t = load_dataclass(_Circle, table, f"{name}.")
-        return CircleObstacle(tuple(float(v) for v in t.center), float(t.radius))
-    raise ConfigError(f"{name}.type: unknown obstacle type {kind!r} (known: circle, polygon)",
-                      f"{name}.type", kind)
+        ob = CircleObstacle(tuple(float(v) for v in t.center), float(t.radius))
+    else:
+        raise ConfigError(f"{name}.type: unknown obstacle type {kind!r} (known: circle, polygon)",
+                          f"{name}.type", kind)
+    if t.motion is None:
+        return ob
+    check_motion(t.motion, f"{name}.motion")
+    if isinstance(ob, PolygonObstacle):
+        ob.shape(name)  # a valid polygon has a centroid to move
+    motion = Motion(dict(t.motion), ob.reference, tuple(bounds), index, trial_seed)
+    return dataclasses.replace(ob, motion=motion)
 
 
 def _reduced_deg(h: float) -> float:
@@ -246,6 +292,7 @@ class Environment:
     inflated: tuple[shapely.Geometry, ...] = field(init=False, repr=False, compare=False)
     blocked: shapely.Geometry = field(init=False, repr=False, compare=False)
     solid: shapely.Geometry = field(init=False, repr=False, compare=False)  # the obstacles, not inflated
+    _shapes: tuple = field(init=False, repr=False, compare=False)  # each obstacle's shape where it is drawn
 
     def __post_init__(self):
         xmin, xmax, ymin, ymax = self.bounds
@@ -258,20 +305,69 @@ class Environment:
                               f"{list(self.bounds)}", "robot_radius", self.robot_radius)
         _positive(self.tolerance, "goal.tolerance")
         shapes = [o.shape(f"obstacles[{i}]") for i, o in enumerate(self.obstacles)]
-        inflated = tuple(g.buffer(self.robot_radius, quad_segs=16) for g in shapes)
-        blocked = shapely.union_all(inflated)
+        at0 = [g if o.motion is None else shapely.affinity.translate(g, *o.motion.offset(0.0))
+               for g, o in zip(shapes, self.obstacles)]
+        inflated = tuple(g.buffer(self.robot_radius, quad_segs=16) for g in at0)
+        still = [g for g, o in zip(shapes, self.obstacles) if o.motion is None]
+        blocked = shapely.union_all([g.buffer(self.robot_radius, quad_segs=16) for g in still])
         shapely.prepare(blocked)
-        object.__setattr__(self, "inflated", inflated)
-        object.__setattr__(self, "blocked", blocked)
-        object.__setattr__(self, "solid", shapely.union_all(shapes))
+        object.__setattr__(self, "inflated", inflated)  # (movers where they are at t = 0)
+        object.__setattr__(self, "blocked", blocked)  # the standing obstacles only
+        object.__setattr__(self, "solid", shapely.union_all(still))
+        object.__setattr__(self, "_shapes", tuple(shapes))
         for what, (x, y) in (("start", self.start), ("goal", self.goal)):
             if not self._in_bounds(np.array([x, y])):
                 raise ConfigError(f"{what}: ({x}, {y}) lies outside the bounds {list(self.bounds)} "
                                   f"shrunk by robot_radius {self.robot_radius}", what, (x, y))
-            for i, g in enumerate(inflated):
-                if g.intersects(shapely.Point(x, y)):
+            for i, (g, o) in enumerate(zip(inflated, self.obstacles)):
+                if (o.motion is None or what == "start") and g.intersects(shapely.Point(x, y)):
+                    moving = " (a moving obstacle that starts on the robot)" if o.motion is not None else ""
                     raise ConfigError(f"{what}: ({x}, {y}) lies inside obstacles[{i}] inflated by "
-                                      f"robot_radius {self.robot_radius}", what, (x, y))
+                                      f"robot_radius {self.robot_radius}{moving}", what, (x, y))
+
+    @property
+    def movers(self) -> tuple[int, ...]:
+        """The indices of the obstacles that move."""
+        return tuple(i for i, o in enumerate(self.obstacles) if o.motion is not None)
+
+    def at(self, t: float) -> "Environment":
+        """The scene at time t (s): every mover standing where it is then.
+
+        Args:
+            t: seconds since the walk's start.
+        Returns:
+            Environment with no movers.
+        """
+        if not self.movers:
+            return self
+        obs = tuple(o if o.motion is None else moved(o, o.motion.offset(t)) for o in self.obstacles)
+        return dataclasses.replace(self, obstacles=obs)
+
+    def reseeded(self, trial_seed: int | None) -> "Environment":
+        """The same scene with its movers drawn as the trial ``trial_seed`` draws them (their
+        speeds, starts and wandering: ``planning.motion``)."""
+        obs = tuple(o if o.motion is None else dataclasses.replace(o, motion=o.motion.reseeded(trial_seed))
+                    for o in self.obstacles)
+        return dataclasses.replace(self, obstacles=obs)
+
+    def clearance_at(self, xy: np.ndarray, t: np.ndarray) -> np.ndarray:
+        """How far each point xy[i] keeps from the walls and every obstacle where it is at time
+        t[i], beyond the robot radius (m; < 0: a collision).
+
+        Args:
+            xy: (n, 2) points (m); t: (n,) times (s).
+        Returns:
+            (n,) metres.
+        """
+        xy, t = np.atleast_2d(np.asarray(xy, float)), np.atleast_1d(np.asarray(t, float))
+        xmin, xmax, ymin, ymax = self.bounds
+        d = np.minimum.reduce([xy[:, 0] - xmin, xmax - xy[:, 0], xy[:, 1] - ymin, ymax - xy[:, 1]])
+        for g, o in zip(self._shapes, self.obstacles):
+            q = xy if o.motion is None else xy - o.motion.offset(t)
+            inside = shapely.contains_xy(g, q[:, 0], q[:, 1])
+            dist = shapely.distance(g, shapely.points(q))
+            d = np.minimum(d, np.where(inside, -dist, dist))
+        return d - self.robot_radius
 
     @property
     def start_pose(self) -> np.ndarray:
@@ -433,11 +529,12 @@ class Environment:
         }
 
     @classmethod
-    def from_dict(cls, data: dict) -> "Environment":
+    def from_dict(cls, data: dict, trial_seed: int | None = None) -> "Environment":
         """Build and validate an environment from a parsed environment file.
 
         Args:
             data: the file's tables (layout of the module docstring).
+            trial_seed: how the movers' ranges and wandering are drawn (``planning.motion``).
 
         Returns:
             The Environment.
@@ -461,15 +558,16 @@ class Environment:
             heading_deg=_reduced_deg(float(f.start.heading_deg)),
             goal=(float(f.goal.x), float(f.goal.y)),
             tolerance=float(f.goal.tolerance),
-            obstacles=tuple(_obstacle(o, f"obstacles[{i}]") for i, o in enumerate(obstacles)),
+            obstacles=tuple(_obstacle(o, f"obstacles[{i}]", i, f.bounds, trial_seed) for i, o in enumerate(obstacles)),
         )
 
 
-def load_environment(path: str | Path) -> Environment:
+def load_environment(path: str | Path, trial_seed: int | None = None) -> Environment:
     """Read and validate an environment TOML file.
 
     Args:
         path: the TOML file.
+        trial_seed: how its movers' ranges and wandering are drawn (``planning.motion``).
 
     Returns:
         The Environment.
@@ -480,6 +578,6 @@ def load_environment(path: str | Path) -> Environment:
     """
     data = read_toml(path)
     try:
-        return Environment.from_dict(data)
+        return Environment.from_dict(data, trial_seed)
     except ConfigError as exc:
         raise ConfigError(f"{path}: {exc}", exc.field, exc.value) from None

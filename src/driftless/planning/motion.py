@@ -30,7 +30,7 @@ from ..schema import Section, bounded, load_dataclass, required
 SPEED_MAX = 10.0  # m/s: faster than any person; a mover above it is a mistake
 COORD_MAX = 1e6  # m, as an environment's coordinates
 SAMPLE_S = 0.05  # s between the samples of a mover's path
-HORIZON_S = 2000.0  # s of motion sampled (a walk of 1000 strides)
+HORIZON_S = 1000.0  # s of motion sampled (a walk of about 500 strides)
 KINDS = ("velocity", "waypoints", "pedestrian")
 
 

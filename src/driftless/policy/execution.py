@@ -69,7 +69,9 @@ class Execution:
     adopted; replan_s: the wall time of each replan (s); replan_count: replans made; repaired: how
     many were repairs; final_error_m: distance of the final CoM from the last plan's final CoM (NaN
     after a fall); pushes: {stride: Push}; outcomes: the walker's StrideOutcomes (their samples are
-    what viewers draw).
+    what viewers draw); path_t: the time of each path_xy sample (s); min_clearance_m: the least room
+    the CoM kept from walls and obstacles, where they were when it passed, beyond the robot radius
+    (m; < 0: a collision).
     """
 
     mode: str
@@ -91,6 +93,8 @@ class Execution:
     final_error_m: float = float("nan")
     pushes: dict = field(default_factory=dict)
     outcomes: tuple = field(default=(), repr=False)
+    path_t: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    min_clearance_m: float = float("nan")
 
     @property
     def final_drift_m(self) -> float:
@@ -115,15 +119,21 @@ class Execution:
                                  "z": self.z.tolist()}
 
 
-def judge(env: Environment | None, path: np.ndarray, xy_end: np.ndarray, failure: str) -> tuple[bool, bool]:
-    """(collision, reached): the sampled CoM path leaves free space (not inflated by the sway);
-    the final CoM lies within gamma of the goal and the walk did not fail. Without an
-    environment, neither."""
+def judge(env: Environment | None, path: np.ndarray, xy_end: np.ndarray, failure: str,
+          path_t: np.ndarray | None = None) -> tuple[bool, bool, float]:
+    """(collision, reached, min_clearance_m): the sampled CoM path leaves free space (not inflated
+    by the sway), or comes within the robot radius of a mover where the mover is at that sample's
+    time; the final CoM lies within gamma of the goal and the walk did not fail; the least room
+    kept (``Environment.clearance_at``; NaN without times). Without an environment, neither."""
     if env is None:
-        return False, False
+        return False, False, float("nan")
     collision = bool(len(path) > 1 and not np.all(env.segments_free(path[:-1], path[1:])))
+    room = float("nan")
+    if path_t is not None and len(path_t) == len(path) and len(path):
+        room = float(np.min(env.clearance_at(path, path_t)))
+        collision = collision or (bool(env.movers) and room < 0)
     reached = bool(not failure and np.hypot(*(xy_end - np.array(env.goal))) <= env.tolerance)
-    return collision, reached
+    return collision, reached, room
 
 
 def run(plan: Plan, env: Environment | None, walker: Walker, policy: Policy, pushes: dict | None = None,
@@ -145,7 +155,7 @@ def run(plan: Plan, env: Environment | None, walker: Walker, policy: Policy, pus
     prims = plan.primitives
     walker.reset(policy.gaits[int(prims[0]) if len(prims) else 0], plan.z[0], tuple(plan.poses[0]))
     xy, path, zs = [plan.poses[0, :2].copy()], [plan.poses[0, :2].copy()], [plan.z[0].copy()]
-    predicted, walked, outcomes, failure, fell = [], [], [], "", False
+    predicted, walked, outcomes, failure, fell, times, t = [], [], [], "", False, [0.0], 0.0
     for k in itertools.count():
         if policy.done:
             break
@@ -161,13 +171,15 @@ def run(plan: Plan, env: Environment | None, walker: Walker, policy: Policy, pus
         walked.append(p)
         outcomes.append(o)
         path.extend(o.com_path[:, :2])
+        times.extend(t + np.concatenate([np.asarray(r.t, float) for _, r in o.records]) if o.records else [])
+        t += o.duration
         xy.append(o.com_end[:2].copy())
         zs.append(o.z_next)
         predicted.append(policy.observe(k, p, o))
-    xy, path = np.array(xy), np.array(path)
+    xy, path, times = np.array(xy), np.array(path), np.array(times)
     drift = np.linalg.norm(xy[1:] - np.array(predicted).reshape(-1, 2), axis=1)
-    collision, reached = judge(env, path, xy[-1], failure)
+    collision, reached, room = judge(env, path, xy[-1], failure, times if len(times) == len(path) else None)
     err = float("nan") if fell else float(np.linalg.norm(xy[-1] - policy.final_target()))
     return Execution(mode, len(drift), plan.poses[:, :2], xy, path, drift, collision, reached, fell, failure,
                      np.array(zs), np.array(walked, dtype=np.int64), tuple(policy.found), tuple(policy.replan_s),
-                     policy.replans, policy.repaired, err, dict(pushes), tuple(outcomes))
+                     policy.replans, policy.repaired, err, dict(pushes), tuple(outcomes), times, room)

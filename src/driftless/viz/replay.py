@@ -9,7 +9,7 @@ the scene as MeshCat commands, so it opens from disk with no network and no serv
   it never simulates): tibias, femurs, pelvis and torso as solids, each leg in its own colour, the
   stance foot marked by a disc, the CoM as a ball;
 - the obstacles extruded from the ground (their inflation by the robot radius drawn as outlines),
-  the bounds, a 1 m grid and the goal region;
+  moving ones moving in time with the robot, the bounds, a 1 m grid and the goal region;
 - the plan's CoM at the stride starts (red points), the CoM points of the supervisor's replans
   (orange points), the executed CoM path (blue line) and each push (a purple arrow from the CoM at
   its stride's start along the impulse, 0.1 m per N s);
@@ -200,6 +200,11 @@ def _static_scene(s: _Scene, env, plan, w: WalkFrames, ex: Execution):
             ring = np.asarray(infl.exterior.coords)
             s.add_object(f"inflated/{i}", g.Line(g.PointsGeometry(np.column_stack([ring, np.full(len(ring), 0.005)]).T),
                                                  g.LineBasicMaterial(color=0xc04040)))
+            if ob.motion is not None:  # it moves in time with the robot
+                off = np.column_stack([ob.motion.offset(w.t), np.zeros(len(w.t))])
+                base = np.array([*ob.center, OBSTACLE_HEIGHT_M / 2]) if isinstance(ob, CircleObstacle) else np.zeros(3)
+                s.animate(f"obstacles/{i}", w.t, base + off)
+                s.animate(f"inflated/{i}", w.t, off - np.append(ob.motion.offset(0.0), 0.0))
         s.add("goal", _cylinder(0.01, env.tolerance, 32), g.MeshLambertMaterial(color=0x2ca02c, opacity=0.5,
                                                                              transparent=True))
         s.place("goal", _translation(*env.goal, 0.005) @ Y_TO_Z)
@@ -292,8 +297,8 @@ def write_replay(execution: Execution, plan, env, names, out: str | Path,
         DriftlessError: nothing to replay (no stride, or a fall in the first).
     """
     w = walk_frames(execution, max_strides, MAX_KEYS_PER_STRIDE)
-    page = replay_page(w, execution, plan, env, names, f"driftless: {plan.strides}-stride plan"
-                       + (f" in '{env.name}'" if env is not None else ""))
+    what = f"{plan.strides}-stride plan" if plan.strides else "walk"
+    page = replay_page(w, execution, plan, env, names, f"driftless: {what}" + (f" in '{env.name}'" if env is not None else ""))
     path = atomic_write_text(out, page)
     return ReplayPage(Path(path), w.strides, len(w.t), float(w.t[-1]), len(page.encode()))
 

@@ -1,0 +1,173 @@
+"""The receding-horizon search over walking arcs: the best H strides from the measured state among
+standing and moving obstacles (docs/architecture.md §10).
+
+From a pose, a reduced state z and a time, every primitive sequence of ``strides`` strides that
+keeps the dwell time (no switch before N_d strides on a primitive, counting the run walked so far)
+is predicted by the action model (AWAF), level by level so that sequences share their prefixes.
+A stride is kept when its action is defined (z within B_R), its chord stays in the standing
+obstacles' free space (inflated by the sway margin) and it clears the movers where they are while
+it lasts (``spacetime.strides_clearance``); a sequence that reaches the goal region ends there.
+Each kept sequence costs its end's walking distance to the goal (``cost_to_go``) plus a weight
+times the time it takes, less a reward for the room it keeps from movers up to ``clearance_m``; the
+search returns the cheapest. When no sequence is kept whole (a limit-cycle walker cannot stop and
+wait), the one that keeps farthest from movers before it fails is returned, marked not free.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..arc import ActionModel, advance
+from ..schema import Section, bounded
+from .cost_to_go import CostToGo
+from .environment import Environment
+from .spacetime import Prediction, strides_clearance
+
+
+@dataclass(frozen=True)
+class HorizonConfig(Section):
+    """``[horizon]``: the receding-horizon planner (``planning.horizon``, ``policy.navigator``).
+
+    strides: H, strides planned ahead at each stride; samples: instants of a stride's space-time
+    check; grid_m: the cost-to-go grid's spacing (m); time_weight: metres of cost per second a
+    sequence takes; clearance_m: room from movers beyond which more earns nothing (m);
+    clearance_weight: cost per metre of that room missing; max_strides: a walk gives up after this
+    many strides.
+    """
+
+    strides: int = bounded(4, 1, 8)
+    samples: int = bounded(12, 2, 200)
+    grid_m: float = bounded(0.1, 0.01, 10.0)
+    time_weight: float = bounded(0.1, 0.0, 100.0)
+    clearance_m: float = bounded(0.5, 0.0, 100.0)
+    clearance_weight: float = bounded(2.0, 0.0, 1000.0)
+    max_strides: int = bounded(400, 1, 100_000)
+
+
+@dataclass(frozen=True)
+class HorizonPlan:
+    """The search's answer: ``primitives`` (the sequence), ``poses`` (len + 1, 3), ``z`` (len + 1,
+    2), ``times`` (len + 1,) s; ``free``: it keeps every check; ``clearance``: the least room it
+    keeps from movers (m, beyond what it needs); ``cost``; ``sequences``: how many were scored."""
+
+    primitives: np.ndarray
+    poses: np.ndarray
+    z: np.ndarray
+    times: np.ndarray
+    free: bool
+    clearance: float
+    cost: float
+    sequences: int
+
+
+def _children(prims, runs, n_prims: int, dwell: int):
+    """Every (parent, primitive, run) the dwell time allows from nodes (prims, runs)."""
+    parent, prim, run = [], [], []
+    for i, (p, r) in enumerate(zip(prims, runs)):
+        for q in range(n_prims):
+            if p < 0 or q == p:
+                parent.append(i), prim.append(q), run.append(r + 1 if q == p else 1)
+            elif r >= dwell:
+                parent.append(i), prim.append(q), run.append(1)
+    return np.array(parent, dtype=np.int64), np.array(prim, dtype=np.int64), np.array(run, dtype=np.int64)
+
+
+def horizon_plan(space: Environment, awaf: ActionModel, pose, z, t0: float, movers: list[Prediction], required: float,
+                 durations, cost: CostToGo, config: HorizonConfig, dwell: int, root_primitive: int = -1,
+                 root_run: int = 0) -> HorizonPlan:
+    """The cheapest free sequence of ``config.strides`` strides from (pose, z) at t0 (module docstring).
+
+    Args:
+        space: the standing obstacles' free space (inflated by the sway margin) and the goal.
+        awaf: the action model; pose: (X, Y, Theta); z: the reduced state (rad/s, within B_R).
+        t0: now (s); movers: their predictions; required: robot radius plus sway margin (m).
+        durations: each primitive's stride time (s).
+        cost: the cost-to-go; config: the ``[horizon]`` settings.
+        dwell: N_d; root_primitive, root_run: the primitive walked now and its strides so far
+            (-1: free to choose).
+    Returns:
+        HorizonPlan.
+    """
+    n_prims = len(durations)
+    durations = np.asarray(durations, float)
+    goal, tol = np.asarray(space.goal, float), space.tolerance
+    # the tree, level by level: node arrays of each level
+    levels = [dict(pose=np.asarray(pose, float)[None, :], z=np.asarray(z, float)[None, :], t=np.array([t0]),
+                   prim=np.array([root_primitive]), run=np.array([root_run]), parent=np.array([-1]),
+                   alive=np.array([True]), room=np.array([np.inf]), done=np.array([False]))]
+    for _ in range(config.strides):
+        L = levels[-1]
+        open_ = np.flatnonzero(L["alive"] & ~L["done"])
+        if len(open_) == 0:
+            break
+        par, prim, run = _children(L["prim"][open_], L["run"][open_], n_prims, dwell)
+        par = open_[par]
+        pose1, z1, ok = np.empty((len(par), 3)), np.empty((len(par), 2)), np.zeros(len(par), bool)
+        for p in range(n_prims):
+            rows = np.flatnonzero(prim == p)
+            if len(rows) == 0:
+                continue
+            arc = awaf.batch(p, L["z"][par[rows]])
+            ok[rows] = np.asarray(arc.ok, bool)
+            pose1[rows] = advance(L["pose"][par[rows]], arc)
+            z1[rows] = np.where(ok[rows, None], arc.z_next, L["z"][par[rows]])
+        p0 = L["pose"][par, :2]
+        ok &= space.segments_free(p0, pose1[:, :2])
+        t1 = L["t"][par] + durations[prim]
+        room = strides_clearance(p0, pose1[:, :2], L["t"][par], durations[prim], movers, required, config.samples)
+        alive = ok & (room >= 0)
+        done = alive & (np.hypot(*(pose1[:, :2] - goal).T) <= tol)
+        levels.append(dict(pose=pose1, z=z1, t=t1, prim=prim, run=run, parent=par, alive=alive,
+                           room=np.minimum(room, L["room"][par]), done=done))
+    return _best(levels, cost, config)
+
+
+def _best(levels, cost: CostToGo, config: HorizonConfig) -> HorizonPlan:
+    """The cheapest kept leaf (a node that reached the goal, or one of the last level), or the
+    node that keeps farthest from movers when none is kept."""
+    cands = []  # (level, index, free)
+    for h, L in enumerate(levels[1:], 1):
+        last = h == len(levels) - 1
+        for i in np.flatnonzero(L["alive"] & (L["done"] | last)):
+            cands.append((h, i))
+    scored = len(cands)
+    if cands:
+        c = np.array([_cost(levels[h], i, cost, config) for h, i in cands])
+        h, i = cands[int(np.argmin(c))]
+        return _trace(levels, h, i, True, float(np.min(c)), scored)
+    # nothing is free: the stride (and its best continuation) that keeps the most room
+    best, pick = -np.inf, None
+    for h, L in enumerate(levels[1:], 1):
+        for i in range(len(L["pose"])):
+            key = L["room"][i] + 1e-3 * h
+            if key > best:
+                best, pick = key, (h, i)
+    if pick is None:  # not even one stride is defined (z far outside B_R)
+        L = levels[0]
+        return HorizonPlan(np.zeros(0, np.int64), L["pose"], L["z"], L["t"], False, -np.inf, np.inf, 0)
+    return _trace(levels, *pick, False, np.inf, 0)
+
+
+def _cost(L, i, cost: CostToGo, config: HorizonConfig) -> float:
+    go = 0.0 if L["done"][i] else float(cost(L["pose"][i, :2])[0])
+    missing = max(0.0, config.clearance_m - min(L["room"][i], config.clearance_m))
+    return go + config.time_weight * float(L["t"][i]) + config.clearance_weight * missing
+
+
+def _trace(levels, h, i, free: bool, c: float, scored: int) -> HorizonPlan:
+    prims, poses, zs, ts, room = [], [], [], [], levels[h]["room"][i]
+    while h > 0:
+        L = levels[h]
+        prims.append(int(L["prim"][i]))
+        poses.append(L["pose"][i])
+        zs.append(L["z"][i])
+        ts.append(L["t"][i])
+        i, h = int(L["parent"][i]), h - 1
+    L0 = levels[0]
+    poses.append(L0["pose"][0])
+    zs.append(L0["z"][0])
+    ts.append(L0["t"][0])
+    return HorizonPlan(np.array(prims[::-1], np.int64), np.array(poses[::-1]), np.array(zs[::-1]), np.array(ts[::-1]),
+                       free, float(room), c, scored)
