@@ -10,7 +10,9 @@ it lasts (``spacetime.strides_clearance``); a sequence that reaches the goal reg
 Each kept sequence costs its end's walking distance to the goal (``cost_to_go``) plus a weight
 times the time it takes, less a reward for the room it keeps from movers up to ``clearance_m``; the
 search returns the cheapest. When no sequence is kept whole (a limit-cycle walker cannot stop and
-wait), the one that keeps farthest from movers before it fails is returned, marked not free.
+wait), the one clear of walls and standing obstacles that keeps farthest from movers is returned,
+marked not free; when not even that exists, the first stride that keeps farthest from walls and
+standing obstacles (``Environment.segments_clearance``).
 """
 
 from __future__ import annotations
@@ -37,7 +39,7 @@ class HorizonConfig(Section):
     many strides.
     """
 
-    strides: int = bounded(4, 1, 8)
+    strides: int = bounded(5, 1, 8)
     samples: int = bounded(12, 2, 200)
     grid_m: float = bounded(0.1, 0.01, 10.0)
     time_weight: float = bounded(0.1, 0.0, 100.0)
@@ -96,10 +98,11 @@ def horizon_plan(space: Environment, awaf: ActionModel, pose, z, t0: float, move
     # the tree, level by level: node arrays of each level
     levels = [dict(pose=np.asarray(pose, float)[None, :], z=np.asarray(z, float)[None, :], t=np.array([t0]),
                    prim=np.array([root_primitive]), run=np.array([root_run]), parent=np.array([-1]),
-                   alive=np.array([True]), room=np.array([np.inf]), done=np.array([False]))]
+                   alive=np.array([True]), room=np.array([np.inf]), done=np.array([False]), still=np.array([True]),
+                   defined=np.array([True]))]
     for _ in range(config.strides):
         L = levels[-1]
-        open_ = np.flatnonzero(L["alive"] & ~L["done"])
+        open_ = np.flatnonzero(L["still"] & ~L["done"])  # (a sequence that touches a mover is kept as a fallback)
         if len(open_) == 0:
             break
         par, prim, run = _children(L["prim"][open_], L["run"][open_], n_prims, dwell)
@@ -113,47 +116,56 @@ def horizon_plan(space: Environment, awaf: ActionModel, pose, z, t0: float, move
             ok[rows] = np.asarray(arc.ok, bool)
             pose1[rows] = advance(L["pose"][par[rows]], arc)
             z1[rows] = np.where(ok[rows, None], arc.z_next, L["z"][par[rows]])
+        ok_arc = ok.copy()
         p0 = L["pose"][par, :2]
         ok &= space.segments_free(p0, pose1[:, :2])
         t1 = L["t"][par] + durations[prim]
-        room = strides_clearance(p0, pose1[:, :2], L["t"][par], durations[prim], movers, required, config.samples)
-        alive = ok & (room >= 0)
-        done = alive & (np.hypot(*(pose1[:, :2] - goal).T) <= tol)
-        levels.append(dict(pose=pose1, z=z1, t=t1, prim=prim, run=run, parent=par, alive=alive,
-                           room=np.minimum(room, L["room"][par]), done=done))
-    return _best(levels, cost, config)
+        room = np.minimum(strides_clearance(p0, pose1[:, :2], L["t"][par], durations[prim], movers, required,
+                                            config.samples), L["room"][par])
+        alive = ok & (room >= 0) & L["alive"][par]
+        done = ok & (np.hypot(*(pose1[:, :2] - goal).T) <= tol)
+        levels.append(dict(pose=pose1, z=z1, t=t1, prim=prim, run=run, parent=par, alive=alive, room=room, done=done,
+                           still=ok, defined=np.isfinite(pose1[:, 0]) & (z1 == z1).all(axis=1) & ok_arc))
+    return _best(levels, cost, config, space)
 
 
-def _best(levels, cost: CostToGo, config: HorizonConfig) -> HorizonPlan:
-    """The cheapest kept leaf (a node that reached the goal, or one of the last level), or the
-    node that keeps farthest from movers when none is kept."""
-    cands = []  # (level, index, free)
+def _best(levels, cost: CostToGo, config: HorizonConfig, space: Environment) -> HorizonPlan:
+    """The cheapest kept leaf (a node that reached the goal, or one of the last level), or, when
+    none is kept, the node clear of walls and standing obstacles that keeps farthest from movers."""
+    best, scored = None, 0
     for h, L in enumerate(levels[1:], 1):
-        last = h == len(levels) - 1
-        for i in np.flatnonzero(L["alive"] & (L["done"] | last)):
-            cands.append((h, i))
-    scored = len(cands)
-    if cands:
-        c = np.array([_cost(levels[h], i, cost, config) for h, i in cands])
-        h, i = cands[int(np.argmin(c))]
-        return _trace(levels, h, i, True, float(np.min(c)), scored)
-    # nothing is free: the stride (and its best continuation) that keeps the most room
-    best, pick = -np.inf, None
+        rows = np.flatnonzero(L["alive"] & (L["done"] | (h == len(levels) - 1)))
+        if len(rows) == 0:
+            continue
+        scored += len(rows)
+        c = _costs(L, rows, cost, config)
+        j = int(np.argmin(c))
+        if best is None or c[j] < best[0]:
+            best = (float(c[j]), h, int(rows[j]))
+    if best is not None:
+        return _trace(levels, best[1], best[2], True, best[0], scored)
+    # nothing is free: of the sequences that keep clear of walls and standing obstacles, the one that
+    # keeps the most room from movers (then the longest)
+    best, pick = (-np.inf, -1), None
     for h, L in enumerate(levels[1:], 1):
-        for i in range(len(L["pose"])):
-            key = L["room"][i] + 1e-3 * h
+        for i in np.flatnonzero(L["still"]):
+            key = (float(L["room"][i]), h)
             if key > best:
                 best, pick = key, (h, i)
-    if pick is None:  # not even one stride is defined (z far outside B_R)
-        L = levels[0]
-        return HorizonPlan(np.zeros(0, np.int64), L["pose"], L["z"], L["t"], False, -np.inf, np.inf, 0)
+    if pick is None:  # nothing keeps clear of the walls and standing obstacles: the first stride
+        L = levels[1] if len(levels) > 1 else None  # that keeps farthest from them (a push, a corner)
+        if L is None or not L["defined"].any():
+            L = levels[0]  # not even one stride is defined (z far outside B_R)
+            return HorizonPlan(np.zeros(0, np.int64), L["pose"], L["z"], L["t"], False, -np.inf, np.inf, 0)
+        wall = space.segments_clearance(np.repeat(levels[0]["pose"][:, :2], len(L["pose"]), axis=0), L["pose"][:, :2])
+        pick = (1, int(np.argmax(np.where(L["defined"], wall, -np.inf))))
     return _trace(levels, *pick, False, np.inf, 0)
 
 
-def _cost(L, i, cost: CostToGo, config: HorizonConfig) -> float:
-    go = 0.0 if L["done"][i] else float(cost(L["pose"][i, :2])[0])
-    missing = max(0.0, config.clearance_m - min(L["room"][i], config.clearance_m))
-    return go + config.time_weight * float(L["t"][i]) + config.clearance_weight * missing
+def _costs(L, rows, cost: CostToGo, config: HorizonConfig) -> np.ndarray:
+    go = np.where(L["done"][rows], 0.0, cost(L["pose"][rows, :2]))
+    missing = np.maximum(0.0, config.clearance_m - np.minimum(L["room"][rows], config.clearance_m))
+    return go + config.time_weight * L["t"][rows] + config.clearance_weight * missing
 
 
 def _trace(levels, h, i, free: bool, c: float, scored: int) -> HorizonPlan:

@@ -133,6 +133,10 @@ class Motion:
         """The largest speed along the sampled path (m/s)."""
         return float(np.max(np.linalg.norm(np.diff(self.offsets, axis=0), axis=1)) / SAMPLE_S)
 
+    def to_dict(self) -> dict:
+        """The table it was read from (an environment file's)."""
+        return dict(self.table)
+
     def reseeded(self, trial_seed: int | None) -> "Motion":
         """The same motion as a trial with ``trial_seed`` draws it."""
         return dataclasses.replace(self, trial_seed=trial_seed)

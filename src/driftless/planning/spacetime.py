@@ -31,6 +31,7 @@ class Prediction:
 
     shape: shapely.Geometry
     motion: object = None  # a planning.motion.Motion (full sensing)
+    circle: tuple | None = None  # (x, y, r) when the shape is a disk: distances in closed form
     t_seen: float = 0.0
     offset_seen: np.ndarray | None = None
     velocity_seen: np.ndarray | None = None
@@ -57,15 +58,15 @@ def predict(env: Environment, t: float, xy, sensing: str = "full", sensing_range
     for i in env.movers:
         ob, shape = env.obstacles[i], env._shapes[i]
         m = ob.motion
-        speed = m.top_speed()
+        disk = (*ob.center, ob.radius) if hasattr(ob, "radius") else None
         if sensing == "full":
-            out.append(Prediction(shape, m, speed=speed))
+            out.append(Prediction(shape, m, speed=m.top_speed(), circle=disk))
             continue
         off = m.offset(t)
         if shapely.distance(shapely.affinity.translate(shape, *off), shapely.Point(*xy)) > sensing_range_m:
             continue
         v = m.velocity(t)
-        out.append(Prediction(shape, None, float(t), off, v, float(np.hypot(*v))))
+        out.append(Prediction(shape, None, disk, float(t), off, v, float(np.hypot(*v))))
     return out
 
 
@@ -93,9 +94,12 @@ def strides_clearance(p0: np.ndarray, p1: np.ndarray, t0: np.ndarray, duration: 
     for m in movers:
         off = m.offset(times.ravel()).reshape(n, samples, 2)
         q = (pts - off).reshape(-1, 2)
-        d = shapely.distance(m.shape, shapely.points(q)).reshape(n, samples)
-        inside = shapely.contains_xy(m.shape, q[:, 0], q[:, 1]).reshape(n, samples)
-        d = np.where(inside, -d, d)
+        if m.circle is not None:
+            d = (np.hypot(q[:, 0] - m.circle[0], q[:, 1] - m.circle[1]) - m.circle[2]).reshape(n, samples)
+        else:
+            d = shapely.distance(m.shape, shapely.points(q)).reshape(n, samples)
+            inside = shapely.contains_xy(m.shape, q[:, 0], q[:, 1]).reshape(n, samples)
+            d = np.where(inside, -d, d)
         slack = 0.5 * dt * (v_robot + m.speed)
         out = np.minimum(out, np.min(d, axis=1) - required - slack)
     return out
