@@ -10,9 +10,10 @@ it lasts (``spacetime.strides_clearance``); a sequence that reaches the goal reg
 Each kept sequence costs its end's walking distance to the goal (``cost_to_go``) plus a weight
 times the time it takes, less a reward for the room it keeps from movers up to ``clearance_m``; the
 search returns the cheapest. When no sequence is kept whole (a limit-cycle walker cannot stop and
-wait), the one clear of walls and standing obstacles that keeps farthest from movers is returned,
-marked not free; when not even that exists, the first stride that keeps farthest from walls and
-standing obstacles (``Environment.segments_clearance``).
+wait), the deepest kept prefix is returned (the longest it can walk before it must leave the plan;
+the most room from movers among equals), marked not free; when no stride is kept, the one clear of
+walls and standing obstacles that keeps farthest from movers; when not even that exists, the first
+stride that keeps farthest from walls and standing obstacles (``Environment.segments_clearance``).
 """
 
 from __future__ import annotations
@@ -44,7 +45,7 @@ class HorizonConfig(Section):
     grid_m: float = bounded(0.1, 0.01, 10.0)
     time_weight: float = bounded(0.1, 0.0, 100.0)
     clearance_m: float = bounded(0.5, 0.0, 100.0)
-    clearance_weight: float = bounded(2.0, 0.0, 1000.0)
+    clearance_weight: float = bounded(5.0, 0.0, 1000.0)
     max_strides: int = bounded(400, 1, 100_000)
 
 
@@ -144,12 +145,13 @@ def _best(levels, cost: CostToGo, config: HorizonConfig, space: Environment) -> 
             best = (float(c[j]), h, int(rows[j]))
     if best is not None:
         return _trace(levels, best[1], best[2], True, best[0], scored)
-    # nothing is free: of the sequences that keep clear of walls and standing obstacles, the one that
-    # keeps the most room from movers (then the longest)
-    best, pick = (-np.inf, -1), None
+    # nothing is free to the horizon's end: the deepest sequence that is (a walker cannot stop: the
+    # longest time before it must leave the plan), the most room from movers among equals; with none
+    # free even for one stride, the sequence clear of walls and standing obstacles with the most room
+    best, pick = (-np.inf, -np.inf), None
     for h, L in enumerate(levels[1:], 1):
         for i in np.flatnonzero(L["still"]):
-            key = (float(L["room"][i]), h)
+            key = (h if L["alive"][i] else 0, float(L["room"][i]))
             if key > best:
                 best, pick = key, (h, i)
     if pick is None:  # nothing keeps clear of the walls and standing obstacles: the first stride

@@ -3,10 +3,11 @@ while the stride lasts? (docs/architecture.md §10)
 
 A stride of duration T goes from pose p0 at time t0 to p1; its CoM is taken along the chord at
 constant speed (the sway margin, added to the robot radius, covers the CoM's swing off the chord,
-as in the static planner). It is sampled at ``samples`` instants; at each, the distance from the
-CoM to the mover's shape where the mover is predicted to be then must exceed the robot radius
-plus the sway margin plus half the relative motion between two samples (so nothing passes
-between them). What the robot knows of a mover (``[planner] sensing``): ``full``, its motion;
+as in the static planner). It is cut at ``samples`` instants; between two, the CoM moves along a
+line and so does the mover's predicted position up to its path's bends, so the CoM relative to
+the mover sweeps a segment: its distance to the mover's shape (in closed form for a disk) must
+exceed the robot radius plus the sway margin plus, for a mover whose path bends, half the way it
+goes between two instants (the most a bend takes it off its chord). What the robot knows of a mover (``[planner] sensing``): ``full``, its motion;
 ``range``, only a mover within ``sensing_range_m`` of the robot, predicted at the velocity it has
 now.
 """
@@ -36,6 +37,7 @@ class Prediction:
     offset_seen: np.ndarray | None = None
     velocity_seen: np.ndarray | None = None
     speed: float = 0.0
+    linear: bool = False  # its predicted path is a straight line at constant velocity
 
     def offset(self, t) -> np.ndarray:
         """The predicted displacement (m) at times t (s), (n, 2)."""
@@ -60,13 +62,13 @@ def predict(env: Environment, t: float, xy, sensing: str = "full", sensing_range
         m = ob.motion
         disk = (*ob.center, ob.radius) if hasattr(ob, "radius") else None
         if sensing == "full":
-            out.append(Prediction(shape, m, speed=m.top_speed(), circle=disk))
+            out.append(Prediction(shape, m, disk, speed=m.top_speed(), linear=m.kind == "velocity"))
             continue
         off = m.offset(t)
         if shapely.distance(shapely.affinity.translate(shape, *off), shapely.Point(*xy)) > sensing_range_m:
             continue
         v = m.velocity(t)
-        out.append(Prediction(shape, None, disk, float(t), off, v, float(np.hypot(*v))))
+        out.append(Prediction(shape, None, disk, float(t), off, v, float(np.hypot(*v)), True))
     return out
 
 
@@ -79,8 +81,8 @@ def strides_clearance(p0: np.ndarray, p1: np.ndarray, t0: np.ndarray, duration: 
         movers: the predictions; required: robot radius plus sway margin (m).
         samples: instants per stride (>= 2).
     Returns:
-        (n,) the least, over samples and movers, of distance - required - half the relative
-        motion between samples; +inf without movers.
+        (n,) the least, over the stride and the movers, of distance - required - the bend slack
+        (module docstring); +inf without movers.
     """
     n = len(p0)
     out = np.full(n, np.inf)
@@ -90,16 +92,20 @@ def strides_clearance(p0: np.ndarray, p1: np.ndarray, t0: np.ndarray, duration: 
     pts = p0[:, None, :] + s[None, :, None] * (p1 - p0)[:, None, :]  # (n, k, 2)
     times = t0[:, None] + s[None, :] * duration[:, None]
     dt = duration / (samples - 1)
-    v_robot = np.linalg.norm(p1 - p0, axis=1) / np.maximum(duration, 1e-9)
     for m in movers:
-        off = m.offset(times.ravel()).reshape(n, samples, 2)
-        q = (pts - off).reshape(-1, 2)
+        q = pts - m.offset(times.ravel()).reshape(n, samples, 2)  # the CoM relative to the mover
+        a, b = q[:, :-1].reshape(-1, 2), q[:, 1:].reshape(-1, 2)  # the segments it sweeps
         if m.circle is not None:
-            d = (np.hypot(q[:, 0] - m.circle[0], q[:, 1] - m.circle[1]) - m.circle[2]).reshape(n, samples)
+            d = _point_segment_distance(np.array(m.circle[:2]), a, b) - m.circle[2]
         else:
-            d = shapely.distance(m.shape, shapely.points(q)).reshape(n, samples)
-            inside = shapely.contains_xy(m.shape, q[:, 0], q[:, 1]).reshape(n, samples)
-            d = np.where(inside, -d, d)
-        slack = 0.5 * dt * (v_robot + m.speed)
-        out = np.minimum(out, np.min(d, axis=1) - required - slack)
+            d = shapely.distance(m.shape, shapely.linestrings(np.stack([a, b], axis=1)))
+        slack = 0.0 if m.linear else 0.5 * dt * m.speed
+        out = np.minimum(out, d.reshape(n, samples - 1).min(axis=1) - required - slack)
     return out
+
+
+def _point_segment_distance(c: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Distance (m) from the point c to each segment a[i]-b[i] ((n, 2) each)."""
+    ab, ac = b - a, c - a
+    f = np.clip(np.einsum("ij,ij->i", ac, ab) / np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-300), 0.0, 1.0)
+    return np.hypot(*(a + f[:, None] * ab - c).T)
