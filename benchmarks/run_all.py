@@ -199,8 +199,7 @@ def bench_robustness():
     times, walls, repaired, replans, reached = [], [], 0, 0, 0
     for trial in range(4):
         t0 = time.perf_counter()
-        walk = trial_walk(pipe.walker_spec(), pipe.library.gaits, plan, env, study, sup, trial,
-                          sup.config.max_strides_factor)
+        walk = trial_walk(pipe.walker_spec(), pipe.library.gaits, plan, env, study, sup, trial)
         walls.append(time.perf_counter() - t0)
         times += list(walk.replan_s)
         repaired += walk.repaired

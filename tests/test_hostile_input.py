@@ -818,3 +818,60 @@ def test_27_12_a_file_of_another_kind_is_named_for_what_it_is(kind, cache, tmp_p
     r = run_cli(args, cache)
     check_hostile(r, tmp_path, max_lines=1, limit_s=30)
     assert said in r.stderr, r.describe()
+
+
+# --- issue 29: moving obstacles and navigate --------------------------------------------------------
+
+CROSSING = REPO / "environments" / "crossing.toml"
+
+
+def _moving_scene(tmp_path, motion, center=(3.5, -4.5)) -> Path:
+    """crossing.toml with its first mover replaced by one of ``motion`` drawn at ``center``."""
+    import tomllib
+    doc = tomllib.loads(CROSSING.read_text())
+    doc["obstacles"] = [o for o in doc["obstacles"] if "motion" not in o]
+    def v(x):
+        return "nan" if x == "nan" else "[" + ", ".join(v(a) for a in x) + "]" if isinstance(x, list) else json.dumps(x)
+    text = _to_toml(doc) + f'[[obstacles]]\ntype = "circle"\ncenter = {v(list(center))}\nradius = 0.3\n' + \
+        "[obstacles.motion]\n" + "".join(f"{k} = {v(x)}\n" for k, x in motion.items())
+    path = tmp_path / "scene.toml"
+    path.write_text(text)
+    return path
+
+
+@pytest.mark.parametrize("motion,center,field", [
+    ({"type": "waypoints", "points": [[3.5, 4.5]], "speed": 0.4}, (3.5, -4.5), "points"),
+    ({"type": "velocity", "velocity": ["nan", 0.0]}, (3.5, -4.5), "velocity"),
+    ({"type": "pedestrian", "speed": -0.4}, (3.5, -4.5), "speed"),
+    ({"type": "waypoints", "points": [[3.5, 4.5], [3.5, -4.5]], "speed": 0.4, "speed_range": [0.6, 0.3]},
+     (3.5, -4.5), "speed_range"),
+    ({"type": "velocity", "velocity": [0.5, 0.0]}, (0.2, 0.1), "starts on the robot"),
+], ids=["one_waypoint", "nan_velocity", "negative_speed", "range_backwards", "mover_on_the_robot"])
+def test_29_bad_motion_data_is_one_line(motion, center, field, cache, tmp_path):
+    """(``plan``, ``robustness`` and ``reproduce`` read scenes through the same ``load_environment``.)"""
+    scene = _moving_scene(tmp_path, motion, center)
+    r = run_cli(["navigate", "--env", scene, "--quiet"], cache)
+    check_hostile(r, tmp_path, limit_s=30, max_lines=1)
+    assert field in r.stderr and "obstacles[2]" in r.stderr, r.describe()
+
+
+@pytest.mark.parametrize("args,says", [
+    (["--engine", "warp"], "--engine"), (["--seed", "-1"], "--seed"), (["--seed", "x"], "--seed"),
+    (["--replay", "walk.txt"], "walk.txt"), (["--config", "missing.toml"], "missing.toml"),
+], ids=["engine", "negative_seed", "seed_not_int", "replay_not_html", "missing_config"])
+def test_29_bad_navigate_options_are_one_line(args, says, cache, tmp_path):
+    r = run_cli(["navigate", "--env", CROSSING, *args, "--quiet"], cache, cwd=tmp_path)
+    check_hostile(r, tmp_path, limit_s=30, max_lines=1)
+    assert says in r.stderr, r.describe()
+
+
+def test_29_a_first_horizon_is_not_executed_and_a_static_scene_not_studied(cache, warm, tmp_path):
+    plan = tmp_path / "h.json"
+    r = run_cli(["plan", "--env", CROSSING, "--out", plan, "--json", "--quiet"], cache)
+    assert r.rc == 0 and json.loads(r.stdout)["horizon"] is True, r.describe()
+    for args in (["execute", plan], ["animate", plan, "--out", tmp_path / "w.html"],
+                 ["plan", "--env", CROSSING, "--out", tmp_path / "n.json", "--actions", "nwa"],
+                 ["reproduce", "--out", tmp_path / "rep", "--moving-env", ENV_FILE]):
+        r = run_cli([*args, "--quiet"], cache)
+        check_hostile(r, tmp_path, limit_s=30, max_lines=1)
+        assert ("navigate" in r.stderr or "no moving obstacles" in r.stderr or "awaf" in r.stderr), r.describe()

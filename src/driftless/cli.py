@@ -36,10 +36,11 @@ def _engine_options(p: argparse.ArgumentParser):
 
 
 class _Parser(argparse.ArgumentParser):
-    """argparse, with usage errors cut short (an argument of 100 kB is not echoed whole)."""
+    """argparse, with a usage error on one line, cut short (an argument of 100 kB is not echoed
+    whole), pointing at ``-h`` instead of printing the usage."""
 
     def error(self, message):
-        super().error(_cut(message, 300))
+        self.exit(2, f"{self.prog}: error: {_cut(message, 300)} (see {self.prog} -h)\n")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -150,9 +151,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--length-error", type=float, help="each link length times U[1-F, 1+F] (default 0)")
     p.add_argument("--push-ns", type=float, help="impulse of each push on the pelvis (N s; default 0)")
     p.add_argument("--push-every", type=int, help="a push every K-th stride (default 8)")
-    p.add_argument("--policy", choices=["open-loop", "replan"],
+    p.add_argument("--policy", choices=["open-loop", "replan", "horizon"],
                    help="open-loop (default): the plan's primitives whatever happens; replan: a stride-level "
-                   "supervisor replans from the measured state ([supervisor] replan_* thresholds)")
+                   "supervisor replans from the measured state ([supervisor] replan_* thresholds); horizon: the "
+                   "receding-horizon navigator plans H strides at every stride ([horizon]); in a scene with "
+                   "moving obstacles each trial draws the movers too")
     p.add_argument("--json", action="store_true")
     _engine_options(p)
     _common(p)
@@ -160,6 +163,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("reproduce", help="run every stage and write the report")
     p.add_argument("--out", required=True)
     p.add_argument("--env", default=None, help="environment for the planning figure (default fig5)")
+    p.add_argument("--moving-env", default=None, help="scene with moving obstacles for the report's moving-obstacles "
+                   "study (default crossing; [report] moving_trials = 0 leaves the study out)")
     _engine_options(p)
     _common(p)
 

@@ -268,6 +268,8 @@ def cmd_plan(args) -> int:
     env = load_environment(args.env)
     pipe = _pipe(args, planner={"seed": args.seed, "max_iter": args.max_iter, "goal_bias": args.goal_bias})
     _warn_theorem1(pipe)
+    if env.movers:
+        return _plan_horizon(args, pipe, env)
     plan = pipe.plan(env, args.actions)
     save_plan(args.out, plan, env, pipe.library.config())
     out = {"found": plan.found, "strides": plan.strides, "iterations": plan.iterations, "nodes": plan.nodes,
@@ -283,9 +285,36 @@ def cmd_plan(args) -> int:
     return 0
 
 
+def _plan_horizon(args, pipe, env) -> int:
+    """``plan`` in a scene with movers: the receding-horizon planner's first H strides over AWAF."""
+    if args.actions != "awaf":
+        raise ConfigError(f"plan: a scene with moving obstacles is planned over awaf (the receding horizon); "
+                          f"--actions {args.actions} plans static scenes only", "--actions", args.actions)
+    plan, hp = pipe.first_horizon(env)
+    save_plan(args.out, plan, env, pipe.library.config())
+    out = {"found": plan.found, "strides": plan.strides, "iterations": plan.iterations, "nodes": plan.nodes,
+           "wall_s": plan.wall_s, "actions": "awaf", "horizon": True, "free": hp.free,
+           "clearance_m": hp.clearance if np.isfinite(hp.clearance) else None}
+    if not hp.free:
+        print(f"driftless plan: no free horizon of {pipe.cfg.horizon.strides} strides from the start (the "
+              f"best keeps {hp.clearance:.3f} m from the movers); wrote it to {args.out}", file=sys.stderr)
+        if args.json:
+            print(json.dumps(out, indent=1))
+        return 1
+    _emit(out, args.json, f"first horizon ({len(env.movers)} moving obstacles): {plan.strides} strides, "
+          f"{plan.nodes} sequences scored, {plan.wall_s * 1e3:.1f} ms, least room from movers "
+          f"{hp.clearance:.3f} m{', reaches the goal' if plan.found else ''}; wrote {args.out} (walk the scene "
+          f"with driftless navigate)")
+    return 0
+
+
 def _load_plan(args, pipe):
     lib = pipe.library
-    return load_plan(args.plan, lib.config(), len(lib.names))
+    plan, env = load_plan(args.plan, lib.config(), len(lib.names))
+    if plan.horizon:
+        raise DriftlessError(f"{args.plan}: the first horizon of a scene with moving obstacles, not a path to "
+                             f"the goal; walk the scene with driftless navigate --env")
+    return plan, env
 
 
 def cmd_execute(args) -> int:
@@ -392,7 +421,10 @@ def cmd_robustness(args) -> int:
     s = res.summary() | {"actions": study.actions}
     e = s["final_error_m"]
     err = "all fell" if e["mean"] is None else f"final error mean {e['mean'] * 1e3:.3g} mm, max {e['max'] * 1e3:.3g} mm"
-    _emit(s, args.json, f"{s['trials']} trials of a {s['strides']}-stride {study.actions} plan ({study.policy}): "
+    walked = ("walks navigated from the start (horizon)" if study.policy == "horizon" else
+              f"a {s['strides']}-stride {study.actions} plan ({study.policy})")
+    movers = f" among {s['movers']} moving obstacles" if s["movers"] else ""
+    _emit(s, args.json, f"{s['trials']} trials of {walked}{movers}: "
           f"reached {s['reached']} ({100 * s['reach_rate']:.0f} %), collisions {s['collisions']}, falls "
           f"{s['falls']}; {err}; {s['wall_s']:.1f} s")
     return 0
@@ -401,6 +433,10 @@ def cmd_robustness(args) -> int:
 @with_engine
 def cmd_reproduce(args) -> int:
     env = load_environment(args.env or _default_env())  # a bad file fails now, not after the stages
+    moving = load_environment(args.moving_env or _default_env("crossing"))
+    if not moving.movers:
+        raise ConfigError(f"reproduce: --moving-env {args.moving_env}: the scene '{moving.name}' has no moving "
+                          "obstacles", "--moving-env", args.moving_env)
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise DriftlessError(f"{args.out}: exists and is not a folder")
@@ -410,15 +446,16 @@ def cmd_reproduce(args) -> int:
     check_writable(existing, out)  # before the stages, not after them
     pipe = _pipe(args)
     _warn_theorem1(pipe)
-    path = pipe.reproduce(args.out, env, log=(lambda *a: None) if args.quiet else print)
+    path = pipe.reproduce(args.out, env, log=(lambda *a: None) if args.quiet else print, moving_env=moving)
     print(f"report: {path} (and {Path(path).with_suffix('.html')})")
     return 0
 
 
-def _default_env() -> str:
-    """environments/fig5.toml of the working folder or of the source tree."""
+def _default_env(name: str = "fig5") -> str:
+    """environments/NAME.toml of the working folder or of the source tree."""
     here = Path(__file__).resolve()
-    for cand in (Path.cwd() / "environments" / "fig5.toml", here.parents[2] / "environments" / "fig5.toml"):
+    for cand in (Path.cwd() / "environments" / f"{name}.toml", here.parents[2] / "environments" / f"{name}.toml"):
         if cand.is_file():
             return str(cand)
-    raise DriftlessError("reproduce: environments/fig5.toml not found; give --env FILE")
+    option = "--env" if name == "fig5" else "--moving-env"
+    raise DriftlessError(f"reproduce: environments/{name}.toml not found; give {option} FILE")

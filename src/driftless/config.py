@@ -91,6 +91,11 @@ class ReportConfig(Section):
     that many directions (0 leaves it out), at ``polar_phases`` phases of a step, walking
     ``polar_strides`` strides after the push, searched by bisection on [0, ``polar_max_ns``] to
     ``polar_tol_ns`` (N s; ``experiments.push.survivable_push``).
+
+    ``moving_trials``: trials a point of the moving-obstacles study (0 leaves it out) in
+    ``reproduce --moving-env`` (environments/crossing.toml), every mover at each of
+    ``moving_speeds`` (m/s), and with its first n movers for n in ``moving_counts``
+    (``experiments.moving``).
     """
 
     trials: int = bounded(2, 0, 10_000)
@@ -109,6 +114,9 @@ class ReportConfig(Section):
     polar_strides: int = bounded(3, 1, 1000)
     polar_max_ns: float = bounded(10.0, 0.0, 1000.0, lo_open=True)
     polar_tol_ns: float = bounded(0.5, 0.0, 1000.0, lo_open=True)
+    moving_trials: int = bounded(10, 0, 10_000)
+    moving_speeds: tuple[float, ...] = bounded((0.2, 0.4, 0.6, 0.8), 0.0, 10.0, lo_open=True)
+    moving_counts: tuple[int, ...] = bounded((1, 2, 3), 0, 1000)
 
     def check(self, prefix: str = ""):
         """Each curve has at least one point.

@@ -29,6 +29,7 @@ from .errors import ConfigError, DriftlessError
 from .experiments.drift import drift_study
 from .experiments.execute import execute_reduced
 from .experiments.mujoco_study import mujoco_study
+from .experiments.moving import moving_curves, scene_variants
 from .experiments.push import SurvivableConfig, survivable_push
 from .experiments.report import Reproduction, write_report
 from .experiments.robustness import Supervision, robustness_curves
@@ -36,8 +37,8 @@ from .gaits import GaitLibrary, GaitOptConfig, load_library, optimize_library, r
 from .model.params import RobotParams
 from .model.robot import BipedModel
 from .planning.rrt import plan as rrt_plan
-from .policy import POLICIES, OpenLoop, SupervisorInputs, run
-from .policy.navigator import Navigation, RecedingHorizon, root_plan
+from .policy import OpenLoop, SupervisorInputs, run
+from .policy.navigator import Navigation, RecedingHorizon, horizon_as_plan, root_plan
 from .stability import Certificate, certify
 from .sweep import Engine
 from .viz.replay import write_replay
@@ -372,17 +373,21 @@ class Pipeline:
                                "the supervisor's replanning threshold and clearance")
 
     def robustness_run(self, env, policy: str, actions: str = "awaf"):
-        """(plan, supervision) of a robustness policy ("open-loop": supervision None). For
-        "replan" the plan keeps ``replan_position_m + replan_clearance_m`` more clear of obstacles,
-        as every replan does.
+        """(plan, inputs) of a robustness policy: "open-loop", a plan and None; "replan", a plan
+        that keeps ``replan_position_m + replan_clearance_m`` more clear of obstacles, as every
+        replan does, and the ``Supervision``; "horizon", the 0-stride root at the start and the
+        ``Navigation``. In a scene with movers a plan is made with them standing where they are
+        at t = 0 (the baseline's view).
 
         Raises:
             DriftlessError: no plan found.
         """
+        if policy == "horizon":
+            return root_plan(env, self.fixed_points[0]), self.navigation()
         supervision, plan_env = None, env
         if policy == "replan":
             plan_env, supervision = self._replanning_env(env), self.supervision(env)
-        plan = self.plan(plan_env, actions)
+        plan = self.plan(plan_env.at(0.0), actions)
         if not plan.found:
             raise DriftlessError(f"no {actions} plan found in '{env.name}' within {plan.iterations} iterations; "
                                  "nothing to execute")
@@ -395,6 +400,17 @@ class Pipeline:
         pc = self.cfg.planner
         return Navigation(self.awaf, self.sway_margin, tuple(r.stride_time_s for r in self.library.reports),
                           max(pc.dwell, self.dwell), self.cfg.horizon, pc.sensing, pc.sensing_range_m)
+
+    def first_horizon(self, env):
+        """The receding-horizon planner's first plan from ``env``'s start at t = 0 (``driftless
+        plan`` in a scene with movers): (Plan marked ``horizon``, HorizonPlan)."""
+        policy = RecedingHorizon(self.library.gaits, self.navigation())
+        z0 = self.fixed_points[0]
+        policy.start(root_plan(env, z0), env)
+        t0 = time.perf_counter()
+        hp = policy.plan_from(env.start_pose, z0, 0.0)
+        wall = time.perf_counter() - t0
+        return horizon_as_plan(hp, env, self.cfg.planner, wall), hp
 
     def navigate(self, env, engine: str = "model"):
         """Walk ``env`` with the receding-horizon navigator (``driftless navigate``): a walk from
@@ -426,23 +442,36 @@ class Pipeline:
         return other
 
     # --- the report ---------------------------------------------------------------------------
-    def reproduce(self, out_dir: str | Path, env, log=print) -> Path:
+    def moving_curves(self, env):
+        """The report's moving-obstacles study in ``env`` (``experiments.moving``): the navigator
+        ("horizon") and its baseline ("replan") on each variant of ``[report] moving_speeds`` and
+        ``moving_counts``, ``moving_trials`` trials a point. Returns MovingCurves."""
+        rc = self.cfg.report
+        variants = scene_variants(env, rc.moving_speeds, rc.moving_counts)
+        runs = {key: {p: self.robustness_run(v, p) for p in ("horizon", "replan")} for key, v in variants.items()}
+        out = moving_curves(self.walker_spec(), self.library.gaits, variants, runs, rc.moving_trials, rc.seed,
+                            self.library.reports[0].speed_mps, self.engine, self.progress)
+        self.timings["moving"] = out.wall_s
+        return out
+
+    def reproduce(self, out_dir: str | Path, env, log=print, moving_env=None) -> Path:
         """Every stage, the paper's figures and the report (``driftless reproduce``) in ``out_dir``
-        (created), the planning figures in ``env``; progress lines go to ``log``. Returns the path
-        of report.md (report.html beside it)."""
+        (created), the planning figures in ``env``, the moving-obstacles study in ``moving_env``
+        (None leaves it out); progress lines go to ``log``. Returns the path of report.md
+        (report.html beside it)."""
         t_all, lib, rc = time.perf_counter(), None, self.cfg.report
         for i, (what, stage) in enumerate((("gait library", "library"), ("certificate (Lyapunov, SOS, Theorem 1)",
                                                                           "certificate"),
                                            ("AWAF fits on the mesh of B_R", "awaf_build")), 1):
-            log(f"[{i}/9] {what}")
+            log(f"[{i}/10] {what}")
             getattr(self, stage)
         lib = self.library
-        log("[4/9] Table I drift study")
+        log("[4/10] Table I drift study")
         drift = self.drift()
         paper_mode = self.with_config(fit=dict(basis=PAPER_FIT.basis, degrees=PAPER_FIT.degrees))
         drift_paper = paper_mode.drift()
         self.timings["drift_paper_degrees"] = paper_mode.timings.get("drift", 0.0)
-        log(f"[5/9] planning in the '{env.name}' environment (AWAF and NWA)")
+        log(f"[5/10] planning in the '{env.name}' environment (AWAF and NWA)")
         runs = {name: self.plan(env, name) for name in ("awaf", "nwa")}
         for name, pl in runs.items():
             if pl.found:
@@ -456,9 +485,9 @@ class Pipeline:
             replay = write_replay(walked, runs["awaf"][0], env, lib.names, out / "walk.html")
         curves, skipped = None, ""
         if rc.trials:
-            log(f"[6/9] robustness curves ({rc.trials} trials a point; [report] trials = 0 skips them)")
+            log(f"[6/10] robustness curves ({rc.trials} trials a point; [report] trials = 0 skips them)")
             try:
-                runs_by_policy = {p: self.robustness_run(env, p) for p in POLICIES}
+                runs_by_policy = {p: self.robustness_run(env, p) for p in ("open-loop", "replan")}
             except DriftlessError as exc:  # no plan to execute: the rest of the report stands
                 skipped = f"robustness curves skipped: {exc}"
                 log(f"      {skipped}")
@@ -468,7 +497,7 @@ class Pipeline:
                 self.timings["robustness"] = curves.wall_s
         polar = None
         if rc.polar_directions:
-            log(f"[7/9] largest survivable push of each primitive in {rc.polar_directions} directions "
+            log(f"[7/10] largest survivable push of each primitive in {rc.polar_directions} directions "
                 "([report] polar_directions = 0 skips it)")
             t0, search = time.perf_counter(), SurvivableConfig(rc.polar_directions, rc.polar_phases, rc.polar_strides,
                                                                rc.polar_max_ns, rc.polar_tol_ns)
@@ -477,13 +506,18 @@ class Pipeline:
             self.timings["survivable_push"] = time.perf_counter() - t0
         mujoco = None
         if rc.mujoco and walked is not None:
-            log(f"[8/9] MuJoCo: R1 for {rc.mujoco_strides} strides, the AWAF plan open loop and replanned "
+            log(f"[8/10] MuJoCo: R1 for {rc.mujoco_strides} strides, the AWAF plan open loop and replanned "
                 "([report] mujoco = false skips it)")
             mujoco = mujoco_study(self.walker_spec("mujoco"), lib.gaits, lib.reports[0].z_star, runs["awaf"][0], env,
                                   self.supervision(env), rc.mujoco_strides)
             self.timings["mujoco"] = mujoco.wall_s
-        log("[9/9] report")
+        moving = None
+        if rc.moving_trials and moving_env is not None:
+            log(f"[9/10] walking among moving obstacles in '{moving_env.name}' ({rc.moving_trials} trials a point; "
+                "[report] moving_trials = 0 skips it)")
+            moving = self.moving_curves(moving_env)
+        log("[10/10] report")
         self.timings["total"] = time.perf_counter() - t_all
         rep = Reproduction(self.cfg.robot, lib, self.certificate, self.awaf_build, self.cfg.fit, drift, drift_paper, env,
-                           runs, dict(self.timings), replay, curves, skipped, mujoco, polar)
+                           runs, dict(self.timings), replay, curves, skipped, mujoco, polar, moving)
         return write_report(rep, out)

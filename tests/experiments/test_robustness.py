@@ -155,11 +155,11 @@ def _stub_walk(z_after, primitives, config=SV):
             n = len(walked)
             self.state = SimpleNamespace(z=z_after(n))
             return SimpleNamespace(state=self.state, z_next=z_after(n), com_end=np.array([0.5 * n, 0.0, 0.8]),
-                                   heading_end=0.0, com_path=np.array([[0.5 * n, 0.0, 0.8]]))
+                                   heading_end=0.0, duration=1.0, records=(), com_path=np.array([[0.5 * n, 0.0, 0.8]]))
     m = len(primitives)
     plan = SimpleNamespace(primitives=np.asarray(primitives), z=np.zeros((m + 1, 2)),
                            poses=np.column_stack([0.5 * np.arange(m + 1), np.zeros(m + 1), np.zeros(m + 1)]))
-    env = SimpleNamespace(goal=(1000.0, 0.0), tolerance=0.5, segments_free=lambda a, b: np.ones(len(a), bool))
+    env = SimpleNamespace(goal=(1000.0, 0.0), tolerance=0.5, movers=(), segments_free=lambda a, b: np.ones(len(a), bool))
     awaf = SimpleNamespace(box=SimpleNamespace(contains=lambda z: np.max(np.abs(z), axis=1) <= 0.05,
                                                center=(0.0, 0.0), radius=0.05))
     gaits = [SimpleNamespace(name=n) for n in ("R1", "R2", "R3")]
@@ -326,7 +326,7 @@ def test_drawn_walk_is_the_studys_trial(setup):
     kw = dict(mass_error=0.05, length_error=0.02, push_ns=1.0, push_every=8)
     trial = _study(setup, policy="replan", **kw).trials[0]
     study = RobustnessConfig(trials=1, seed=0, policy="replan", **kw)
-    walk = trial_walk(pipe.walker_spec(), pipe.library.gaits, plan, env, study, sup, 0, sup.config.max_strides_factor)
+    walk = trial_walk(pipe.walker_spec(), pipe.library.gaits, plan, env, study, sup, 0)
     assert RobustnessTrial.of(walk) == trial
     assert len(walk.executed_xy) == len(walk.drift_m) + 1 and len(walk.replans) <= trial.replans
     assert len(walk.z) == len(walk.executed_xy) and len(walk.outcomes) == walk.strides
@@ -345,7 +345,7 @@ def test_replanning_respects_the_dwell_time(setup):
                        sup.config)
     study = RobustnessConfig(trials=2, seed=0, mass_error=0.05, length_error=0.02, push_ns=1.0, push_every=8,
                              policy="replan")
-    walk = trial_walk(pipe.walker_spec(), pipe.library.gaits, plan, env, study, slow, 1, sup.config.max_strides_factor)
+    walk = trial_walk(pipe.walker_spec(), pipe.library.gaits, plan, env, study, slow, 1)
     assert walk.replan_count >= 1 and len(walk.replan_s) == walk.replan_count
     assert 0 <= walk.repaired <= walk.replan_count and all(t > 0 for t in walk.replan_s)
     p = walk.primitives

@@ -32,7 +32,8 @@ class Stand:
         self.pushes.append(push)
         x0, self.x = self.x, self.x + 0.4
         return SimpleNamespace(z_next=np.array([0.0, 1.0]), com_end=np.array([self.x, 0.0, 0.8]),
-                               com_path=np.array([[x0 + 0.2, 0.01, 0.8], [self.x, 0.0, 0.8]]), heading_end=0.0)
+                               com_path=np.array([[x0 + 0.2, 0.01, 0.8], [self.x, 0.0, 0.8]]), heading_end=0.0,
+                               duration=1.0, records=())
 
 
 def _plan(prims, x0=0.0):
@@ -41,7 +42,8 @@ def _plan(prims, x0=0.0):
     return SimpleNamespace(primitives=np.asarray(prims, dtype=np.int64), poses=poses, z=np.tile([0.0, 1.0], (m + 1, 1)))
 
 
-ENV = SimpleNamespace(goal=(2.0, 0.0), tolerance=0.25, segments_free=lambda a, b: np.ones(len(a), bool))
+ENV = SimpleNamespace(goal=(2.0, 0.0), tolerance=0.25, segments_free=lambda a, b: np.ones(len(a), bool), movers=(),
+                      clearance_at=lambda xy, t: np.full(len(xy), 1.0))
 
 
 def test_open_loop_walks_the_plan_and_records_it():

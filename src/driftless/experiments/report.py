@@ -22,11 +22,12 @@ from ..viz.robustness import plot_survivable_push
 from ..viz.fig5 import plot_plan
 from ..viz.fig3 import plot_fig3
 from ..viz.fig4 import plot_drift
+from ..viz.moving import plot_moving
 from ..viz.robustness import plot_robustness
 
 # Every file ``reproduce`` writes in its folder (the report, its figures, the 3D replay).
 REPORT_FILES = ("report.md", "report.html", "walk.html", "fig3.png", "fig4.png", "fig5.png", "fig5_nwa.png",
-                "fig5_mujoco.png", "fig5_pushed.png", "robustness.png", "push_polar.png")
+                "fig5_mujoco.png", "fig5_pushed.png", "robustness.png", "push_polar.png", "moving.png")
 
 PAPER_TABLE_I = {"nwa": (0.6658, 0.4692, 0.0444, 2.1335), "awaf": (0.0047, 0.0026, 0.0005, 0.0104)}
 PAPER_FIG5 = {"awaf_final_drift_m": 0.00340, "strides": 85, "ref2_drift_m": 2.59, "ref3_drift_m": 1.20}
@@ -148,7 +149,8 @@ class Reproduction:
     plan (None without one); curves: the ``RobustnessCurves`` (None when ``[report] trials = 0``
     or no plan was found); curves_skipped: why the curves are missing when they were asked for;
     mujoco: the ``MujocoStudy`` (None when ``[report] mujoco = false`` or no plan was found);
-    polar: the ``SurvivablePush`` of each primitive (None when ``[report] polar_directions = 0``).
+    polar: the ``SurvivablePush`` of each primitive (None when ``[report] polar_directions = 0``);
+    moving: the ``MovingCurves`` (None when ``[report] moving_trials = 0``).
     """
 
     robot: object
@@ -166,6 +168,7 @@ class Reproduction:
     curves_skipped: str = ""
     mujoco: object = None
     polar: object = None
+    moving: object = None
 
 
 def _push_section(rep: Report, r: Reproduction, out: Path):
@@ -208,6 +211,28 @@ def _mujoco_section(rep: Report, r: Reproduction, out: Path):
     plot_plan(r.env, r.runs["awaf"][0], ex.path_xy, replans=list(ex.replans)).save(out / "fig5_mujoco.png")
     rep.img("fig5_mujoco.png", f"Fig. 5 in MuJoCo: the AWAF plan (red circles), the supervisor's {len(ex.replans)} "
             "replans (orange) and MuJoCo's executed CoM (blue)")
+
+
+def _moving_section(rep: Report, r: Reproduction, out: Path):
+    """The moving-obstacles section: success against the movers' speed and number, navigator
+    against baseline."""
+    m = r.moving
+    rep.h("Walking among moving obstacles")
+    rep.p(f"The scene '{m.scene}' walked from its start on the full-order model, {m.trials} trials a point (seed "
+          f"{m.seed}; each trial draws where the movers start). Receding horizon: H strides over AWAF planned "
+          "at every stride against the movers' predicted motion (driftless navigate). Baseline: the static RRT "
+          "plan, replanned by the supervisor with each mover seen standing where it is. Success: the goal "
+          f"reached with no collision and no fall. The straight gait walks at {m.robot_speed:.2f} m/s.")
+    labels = {"horizon": "receding horizon", "replan": "static plan, replanned"}
+    rows = []
+    for policy in m.success_speed:
+        rows += [[labels.get(policy, policy), f"every mover at {v:g} m/s", f"{100 * s:.0f} %", c]
+                 for v, s, c in zip(m.speeds, m.success_speed[policy], m.collisions_speed[policy])]
+        rows += [[labels.get(policy, policy), f"{n} movers", f"{100 * s:.0f} %", c]
+                 for n, s, c in zip(m.counts, m.success_count[policy], m.collisions_count[policy])]
+    rep.table(["policy", "movers", "success", "collisions"], rows)
+    plot_moving(m).save(out / "moving.png")
+    rep.img("moving.png", "Success rate against the movers' speed (left) and their number (right)")
 
 
 def write_report(r: Reproduction, out_dir: str | Path) -> Path:
@@ -346,6 +371,8 @@ def write_report(r: Reproduction, out_dir: str | Path) -> Path:
         _push_section(rep, r, out)
     if r.mujoco is not None:
         _mujoco_section(rep, r, out)
+    if r.moving is not None:
+        _moving_section(rep, r, out)
 
     rep.h("Wall time of each stage")
     rep.table(["stage", "wall [s]"], [[k, _f(v, 3)] for k, v in r.timings.items()])

@@ -6,8 +6,11 @@ stride, a horizontal push on the pelvis of F N s at a random phase of a random s
 in a random world direction (``walk.Push``). The controller keeps the model's u* and gait
 surfaces; the plant's own dynamics, impacts and kinematics run (``walk.WalkerSpec.with_plant``).
 Policy "open-loop" walks the plan's primitives whatever happens; "replan" walks under the
-stride-level replanning supervisor (``policy.ReplanningSupervisor``). Trials are tasks of the sweep
-engine and depend only on their seed, never on the order they run in.
+stride-level replanning supervisor (``policy.ReplanningSupervisor``); "horizon" walks from the
+start with the receding-horizon navigator (``policy.navigator``), planning H strides at every
+stride. In a scene with moving obstacles each trial also draws the movers (``Environment.reseeded``
+with a seed from the trial's). Trials are tasks of the sweep engine and depend only on their seed,
+never on the order they run in.
 """
 
 from __future__ import annotations
@@ -23,6 +26,7 @@ from ..errors import ConfigError
 from ..model.params import perturbed
 from ..planning.environment import Environment
 from ..planning.plan import Plan
+from ..policy.navigator import Navigation
 from ..policy import POLICIES, OpenLoop, ReplanningSupervisor, SupervisorConfig, SupervisorInputs, run
 from ..schema import SEED_MAX, Section, bounded
 from ..sweep import Engine
@@ -35,7 +39,7 @@ class RobustnessConfig(Section):
     """``driftless robustness``: ``trials`` trials seeded by ``seed`` (trial i draws from
     (seed, i)); plants with each body's mass times U[1-F, 1+F] (``mass_error``) and each link
     length times U[1-F, 1+F] (``length_error``); a push of ``push_ns`` N s every ``push_every``-th
-    stride; ``policy`` "open-loop" or "replan"; the plan's ``actions``."""
+    stride; ``policy`` "open-loop", "replan" or "horizon"; the plan's ``actions``."""
 
     trials: int = bounded(20, 1, 1_000_000)
     seed: int = bounded(0, 0, SEED_MAX)
@@ -108,10 +112,15 @@ class Supervision:
 
     inputs: SupervisorInputs
     config: SupervisorConfig
+    mode = "full+replan"  # an Execution's mode on the model
 
     def policy(self, gaits) -> ReplanningSupervisor:
         """The supervisor over ``gaits``."""
         return ReplanningSupervisor(gaits, self.inputs, self.config)
+
+    def longest(self, plan: Plan) -> int:
+        """The most strides a walk of ``plan`` may take (``max_strides_factor`` times its own)."""
+        return self.config.max_strides_factor * len(plan.primitives)
 
 
 def draw_pushes(rng, strides: int, push_ns: float, push_every: int) -> dict:
@@ -136,15 +145,15 @@ def draw_pushes(rng, strides: int, push_ns: float, push_every: int) -> dict:
 
 
 def trial_walk(spec: WalkerSpec, gaits, plan: Plan, env: Environment, study: RobustnessConfig,
-               supervision: Supervision | None, trial: int, max_strides_factor: int):
-    """Trial ``trial`` in full: its plant and pushes drawn from (seed, trial), walked under the
-    study's policy.
+               supervision, trial: int):
+    """Trial ``trial`` in full: its plant, pushes (and movers) drawn from (seed, trial), walked
+    under the study's policy.
 
     Args:
         spec: the nominal walker (its plant is replaced by the trial's); gaits: the library's;
-        plan, env: the plan and its Environment; study: the settings; supervision: the replanning
-        policy's (None: open loop); trial: the trial's index; max_strides_factor: pushes are drawn
-        over this many times the plan's strides (the longest walk).
+        plan, env: the plan (for "horizon", the 0-stride root) and its Environment; study: the
+        settings; supervision: the policy's inputs (``Supervision`` for "replan",
+        ``policy.navigator.Navigation`` for "horizon", None for open loop); trial: its index.
     Returns:
         Execution (its ``pushes`` the trial's).
     """
@@ -152,16 +161,19 @@ def trial_walk(spec: WalkerSpec, gaits, plan: Plan, env: Environment, study: Rob
     robot = spec.controller
     e_m, e_l = study.mass_error, study.length_error
     plant = perturbed(robot, e_m, e_l, rng) if e_m or e_l else robot
-    pushes = draw_pushes(rng, max_strides_factor * len(plan.primitives), study.push_ns, study.push_every)
+    longest = len(plan.primitives) if supervision is None else supervision.longest(plan)
+    pushes = draw_pushes(rng, longest, study.push_ns, study.push_every)
+    if env.movers:  # (drawn last: a static scene's trials are as they were)
+        env = env.reseeded(int(rng.integers(0, SEED_MAX + 1)))
     walker = spec.with_plant(plant).build()
     if supervision is None:
         return run(plan, env, walker, OpenLoop(gaits), pushes, "full")
-    return run(plan, env, walker, supervision.policy(gaits), pushes, "full+replan")
+    return run(plan, env, walker, supervision.policy(gaits), pushes, supervision.mode)
 
 
-def _trial_task(spec, gaits, plan, env, study, supervision, factor, trial) -> RobustnessTrial:
+def _trial_task(spec, gaits, plan, env, study, supervision, trial) -> RobustnessTrial:
     """One trial (a sweep task)."""
-    return RobustnessTrial.of(trial_walk(spec, gaits, plan, env, study, supervision, trial, factor))
+    return RobustnessTrial.of(trial_walk(spec, gaits, plan, env, study, supervision, trial))
 
 
 def robustness_study(spec: WalkerSpec, gaits, plan: Plan, env: Environment, study: RobustnessConfig,
@@ -174,7 +186,8 @@ def robustness_study(spec: WalkerSpec, gaits, plan: Plan, env: Environment, stud
         gaits: the library's gaits, indexed by primitive.
         plan: a found Plan; env: its Environment.
         study: the ``[robustness]`` settings (validated here).
-        supervision: for policy "replan", the supervisor's inputs and settings (and only then).
+        supervision: the policy's inputs: ``Supervision`` for "replan", ``Navigation`` for
+            "horizon" (and only then).
         engine: where the trials run (``sweep.Engine``; default: this process).
         progress: show a progress bar.
     Returns:
@@ -185,18 +198,19 @@ def robustness_study(spec: WalkerSpec, gaits, plan: Plan, env: Environment, stud
     study.validate("robustness.")
     if not plan.found:
         raise ConfigError("the plan did not reach the goal; nothing to execute", "plan")
-    if (study.policy == "replan") != (supervision is not None):
-        raise ConfigError("policy: 'replan' needs the supervisor's inputs and settings, and only it", "policy",
-                          study.policy)
-    if supervision is not None and not supervision.inputs.spaces:
+    needs = {"open-loop": type(None), "replan": Supervision, "horizon": Navigation}[study.policy]
+    if not isinstance(supervision, needs):
+        raise ConfigError(f"policy: {study.policy!r} walks with {needs.__name__} inputs, got "
+                          f"{type(supervision).__name__}", "policy", study.policy)
+    if isinstance(supervision, Supervision) and not supervision.inputs.spaces:
         raise ConfigError("replan: the supervisor needs at least one space to check its strides in", "replan")
-    factor = supervision.config.max_strides_factor if supervision is not None else 1
     t0 = time.perf_counter()
     out = (engine or Engine()).map(_trial_task, [(i,) for i in range(study.trials)],
-                                   shared=(spec, gaits, plan, env, study, supervision, factor),
+                                   shared=(spec, gaits, plan, env, study, supervision),
                                    desc=f"robustness ({study.policy})", progress=progress, unit="trial")
     settings = {"seed": study.seed, "mass_error": float(study.mass_error), "length_error": float(study.length_error),
-                "push_ns": float(study.push_ns), "push_every": study.push_every, "strides": len(plan.primitives)}
+                "push_ns": float(study.push_ns), "push_every": study.push_every, "strides": len(plan.primitives),
+                "movers": len(env.movers)}
     return RobustnessResult(tuple(out), study.policy, settings, time.perf_counter() - t0)
 
 
@@ -256,7 +270,6 @@ def robustness_curves(spec: WalkerSpec, gaits, runs: dict, env: Environment, rep
         plan, supervision = runs["replan"]
         settings = RobustnessConfig(max(c.trials, 1), c.seed, c.push_mass_error, c.push_length_error, c.drawn_push_ns,
                                     c.push_every, "replan")
-        drawn = (trial_walk(spec, gaits, plan, env, settings, supervision, 0, supervision.config.max_strides_factor),
-                 plan)
+        drawn = (trial_walk(spec, gaits, plan, env, settings, supervision, 0), plan)
     return RobustnessCurves(tuple(c.push_ns), tuple(c.mass_errors), reach_push, reach_error, falls_push,
                             falls_error, c.to_dict(), time.perf_counter() - t0, drawn)

@@ -350,6 +350,24 @@ class Environment:
                     for o in self.obstacles)
         return dataclasses.replace(self, obstacles=obs)
 
+    def with_mover_speed(self, speed: float) -> "Environment":
+        """The same scene with every mover walking its path at ``speed`` (m/s; ``Motion.at_speed``)."""
+        obs = tuple(o if o.motion is None else dataclasses.replace(o, motion=o.motion.at_speed(speed))
+                    for o in self.obstacles)
+        return dataclasses.replace(self, obstacles=obs)
+
+    def with_movers(self, count: int) -> "Environment":
+        """The same scene with its first ``count`` movers only (every standing obstacle kept).
+
+        Raises:
+            ConfigError: ``count`` is not in 0..len(movers).
+        """
+        if isinstance(count, bool) or not isinstance(count, (int, np.integer)) or not 0 <= count <= len(self.movers):
+            raise ConfigError(f"{self.name}: movers: expected a count in 0..{len(self.movers)}, got {count!r}",
+                              "movers", count)
+        drop = set(self.movers[count:])
+        return dataclasses.replace(self, obstacles=tuple(o for i, o in enumerate(self.obstacles) if i not in drop))
+
     def clearance_at(self, xy: np.ndarray, t: np.ndarray) -> np.ndarray:
         """How far each point xy[i] keeps from the walls and every obstacle where it is at time
         t[i], beyond the robot radius (m; < 0: a collision).

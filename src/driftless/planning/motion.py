@@ -137,6 +137,18 @@ class Motion:
         """The table it was read from (an environment file's)."""
         return dict(self.table)
 
+    def at_speed(self, speed: float) -> "Motion":
+        """The same path walked at ``speed`` (m/s) whatever the trial (its ``speed_range`` [v, v]).
+
+        Raises:
+            ConfigError: a speed outside (0, SPEED_MAX], or a still velocity mover (no direction).
+        """
+        table = dict(self.table) | {"speed_range": [float(speed), float(speed)]}
+        if not 0.0 < float(speed) <= SPEED_MAX:
+            raise ConfigError(f"speed: expected a speed in (0, {SPEED_MAX:g}] m/s, got {speed!r}", "speed", speed)
+        check_motion(table, "motion")
+        return dataclasses.replace(self, table=table)
+
     def reseeded(self, trial_seed: int | None) -> "Motion":
         """The same motion as a trial with ``trial_seed`` draws it."""
         return dataclasses.replace(self, trial_seed=trial_seed)

@@ -37,6 +37,8 @@ class Plan:
     action: the action model's name (nwa, waf, awaf); env: the environment's name.
     config: the PlannerConfig used; tree_xy: (nodes, 2) CoM position of every tree node (m).
     wall_s: planning time (s); not part of the artifact.
+    horizon: the receding-horizon planner's first H strides in a scene with movers
+        (``policy.navigator``), not a path to the goal: ``found`` then says the horizon reaches it.
     """
 
     found: bool
@@ -51,6 +53,7 @@ class Plan:
     config: object  # PlannerConfig
     tree_xy: np.ndarray
     wall_s: float = field(default=0.0, compare=False)
+    horizon: bool = False
 
     @property
     def strides(self) -> int:
@@ -63,7 +66,9 @@ class Plan:
         Returns:
             dict of field name to value.
         """
-        out = {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.name != "wall_s"}
+        out = {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.name not in ("wall_s", "horizon")}
+        if self.horizon:  # (a static plan's file is as it always was)
+            out["horizon"] = True
         out["config"] = self.config.to_dict()
         for key in ("poses", "z", "primitives", "tree_xy"):
             out[key] = out[key].tolist()
@@ -83,13 +88,14 @@ class Plan:
         """
         if not isinstance(data, dict):
             raise ConfigError(f"{where}: expected a table of plan fields, got {type(data).__name__}", where)
-        names = [f.name for f in dataclasses.fields(cls) if f.name != "wall_s"]
+        names = [f.name for f in dataclasses.fields(cls) if f.name not in ("wall_s", "horizon")]
         missing = [n for n in names if n not in data]
         if missing:
             raise ConfigError(f"{where}: missing plan field(s) {missing}", missing[0])
-        found = data["found"]
-        if not isinstance(found, bool):
-            raise ConfigError(f"{where}: found must be true or false, got {found!r}", "found", found)
+        found, horizon = data["found"], data.get("horizon", False)
+        for name, v in (("found", found), ("horizon", horizon)):
+            if not isinstance(v, bool):
+                raise ConfigError(f"{where}: {name} must be true or false, got {v!r}", name, v)
         for name in ("iterations", "nodes"):
             v = data[name]
             if isinstance(v, bool) or not isinstance(v, int) or v < 0:
@@ -119,7 +125,7 @@ class Plan:
             raise ConfigError(f"{where}: {k} primitives need {k + 1} poses and states, got {len(poses)} poses "
                               f"and {len(z)} states", "poses")
         return cls(found, poses, z, primitives, data["iterations"], data["nodes"], float(closest),
-                   data["action"], data["env"], config, tree_xy)
+                   data["action"], data["env"], config, tree_xy, horizon=horizon)
 
     def check_against(self, env: Environment, n_primitives: int | None = None, where: str = "plan"):
         """The plan fits its environment (and a library of ``n_primitives`` primitives).

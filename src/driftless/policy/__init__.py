@@ -6,7 +6,7 @@ from .open_loop import OpenLoop
 from .settings import SupervisorConfig
 from .supervisor import ReplanningSupervisor, SupervisorInputs
 
-POLICIES = ("open-loop", "replan")
+POLICIES = ("open-loop", "replan", "horizon")
 
 __all__ = ["Execution", "Policy", "judge", "run", "OpenLoop", "SupervisorConfig", "ReplanningSupervisor",
            "SupervisorInputs", "POLICIES"]

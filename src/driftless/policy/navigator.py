@@ -40,6 +40,15 @@ class Navigation:
     config: HorizonConfig
     sensing: str = "full"
     sensing_range_m: float = 5.0
+    mode = "full+horizon"  # an Execution's mode on the model
+
+    def policy(self, gaits) -> "RecedingHorizon":
+        """The navigator over ``gaits``."""
+        return RecedingHorizon(gaits, self)
+
+    def longest(self, plan: Plan) -> int:
+        """The most strides a walk from ``plan``'s root may take (``[horizon] max_strides``)."""
+        return self.config.max_strides
 
 
 def root_plan(env: Environment, z0) -> Plan:
@@ -48,6 +57,23 @@ def root_plan(env: Environment, z0) -> Plan:
     return Plan(found=True, poses=start, z=np.asarray(z0, float).reshape(1, 2), primitives=np.zeros(0, dtype=np.int64),
                 iterations=0, nodes=1, closest=float(np.hypot(*(start[0, :2] - np.array(env.goal)))), action="awaf",
                 env=env.name, config=None, tree_xy=start[:, :2].copy())
+
+
+def horizon_as_plan(hp: HorizonPlan, env: Environment, planner_config, wall_s: float = 0.0) -> Plan:
+    """A horizon's plan as a ``Plan`` artifact (``driftless plan`` in a scene with movers): its
+    strides, marked ``horizon``; ``found`` when it reaches the goal; ``nodes`` the sequences scored.
+
+    Args:
+        hp: the search's answer; env: the scene; planner_config: the ``[planner]`` settings;
+        wall_s: the search's time (s).
+    Returns:
+        Plan.
+    """
+    closest = np.hypot(*(hp.poses[:, :2] - np.array(env.goal)).T)
+    return Plan(found=bool(closest[-1] <= env.tolerance), poses=np.array(hp.poses, float), z=np.array(hp.z, float),
+                primitives=np.array(hp.primitives, np.int64), iterations=1, nodes=int(hp.sequences),
+                closest=float(closest.min()), action="awaf", env=env.name, config=planner_config,
+                tree_xy=np.array(hp.poses[:, :2], float), wall_s=wall_s, horizon=True)
 
 
 class RecedingHorizon:

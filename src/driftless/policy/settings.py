@@ -27,6 +27,10 @@ class SupervisorConfig(Section):
     strides. ``recovery_primitive`` (a primitive's name; "" is the library's first, the straight
     one) brings a z outside B_R back, dwell permitting; the recovery stride looks
     ``recovery_horizon`` strides ahead (it, then one primitive held).
+
+    In a scene with moving obstacles (the baseline of the receding-horizon navigator) the
+    supervisor sees each mover standing where it is at the time of asking: it also replans when the
+    plan's next ``mover_lookahead`` strides cross one.
     """
 
     replan_position_m: float = bounded(0.05, 0.0, 100.0, lo_open=True)
@@ -41,3 +45,4 @@ class SupervisorConfig(Section):
     max_box_distance: float = bounded(2.0, 0.0, 1000.0)
     recovery_primitive: str = ""
     recovery_horizon: int = bounded(3, 1, 50)
+    mover_lookahead: int = bounded(3, 1, 1000)

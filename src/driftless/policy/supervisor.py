@@ -16,6 +16,11 @@ not reached) only when z stays more than ``max_box_distance`` R outside B_R for
 plan is found at all, the robot takes the recovery stride rather than the stale plan's, and plans
 again after it.
 
+In a scene with moving obstacles the supervisor is the navigator's baseline, a static planner
+that replans: it sees every mover standing where it is when it asks (``Environment.at``), and it
+also replans when the plan's next ``mover_lookahead`` strides cross a mover so placed (in its
+nominal space: its spaces' second, or its only one).
+
 The dwell N_d of Theorem 1 holds across replans: the walk never switches primitive before N_d
 strides on one (the recovery included), and a replan's root carries the primitive being walked and
 its run, so neither the repair nor the search switches early.
@@ -93,6 +98,28 @@ class ReplanningSupervisor:
         self.stale = False  # the last replan found no plan: the plan followed leads where the robot is not
         self.replans, self.found, self.replan_s, self.repaired = 0, [], [], 0
         self.done, self.stop_reason = False, ""
+        self.t, self.spaces = 0.0, self._spaces_at(0.0)
+
+    def _spaces_at(self, t: float) -> tuple[Environment, ...]:
+        """The spaces with every mover standing where it is at time t (s); a space whose movers
+        would then cover its goal keeps them moving (unseen by its planner) for that time."""
+        if not self.env.movers:
+            return self.inputs.spaces
+        out = []
+        for space in self.inputs.spaces:
+            try:
+                out.append(space.at(t))
+            except ConfigError:
+                out.append(space)
+        return tuple(out)
+
+    def _blocked_ahead(self) -> bool:
+        """The plan's next ``mover_lookahead`` strides cross a mover where it stands now."""
+        if not self.env.movers:
+            return False
+        ahead = self.cur.poses[self.i:self.i + self.config.mover_lookahead + 1, :2]
+        space = self.spaces[min(1, len(self.spaces) - 1)] if self.spaces else None
+        return bool(space is not None and len(ahead) > 1 and not space.segments_free(ahead[:-1], ahead[1:]).all())
 
     def choose(self, k: int, state: WalkState) -> int | None:
         """The primitive of stride k from ``state``; None: stop (``stop_reason`` says why)."""
@@ -114,7 +141,7 @@ class ReplanningSupervisor:
             return planned
         # z outside B_R, or no plan from here: the stride that stays clear, then plan again
         order = [self.recovery, planned] + list(range(len(self.gaits)))
-        return recovery_primitive(self.inputs.awaf, self.inputs.spaces, z, self.pose, list(dict.fromkeys(order)),
+        return recovery_primitive(self.inputs.awaf, self.spaces, z, self.pose, list(dict.fromkeys(order)),
                                   c.recovery_horizon)
 
     def observe(self, k: int, primitive: int, outcome: StrideOutcome) -> np.ndarray:
@@ -129,7 +156,10 @@ class ReplanningSupervisor:
             self.done = True
             return pred[:2]
         self.pose = np.array([xy[0], xy[1], outcome.heading_end])
-        if self._strayed(outcome, pred, float(np.hypot(*(xy - pred[:2])))) and self._plannable(outcome.z_next):
+        self.t += outcome.duration
+        self.spaces = self._spaces_at(self.t)
+        if (self._strayed(outcome, pred, float(np.hypot(*(xy - pred[:2])))) or self._blocked_ahead()) and \
+                self._plannable(outcome.z_next):
             self._replan(k, xy, outcome.z_next, primitive)
         return pred[:2]
 
@@ -153,7 +183,7 @@ class ReplanningSupervisor:
     def _replan(self, k: int, xy, z, primitive: int):
         t0 = time.perf_counter()
         inp = self.inputs
-        new, was_repair = replan(inp.spaces, xy, self.pose[2], inp.awaf, into_box(self.box, z),
+        new, was_repair = replan(self.spaces, xy, self.pose[2], inp.awaf, into_box(self.box, z),
                                  self.cur.primitives[self.i:], self.dwell, primitive, self.run, inp.planner,
                                  self.config.replan_restarts)
         if new is None:  # the CoM is inside an obstacle's clearance: no plan from there

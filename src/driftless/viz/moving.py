@@ -1,0 +1,48 @@
+"""The moving-obstacles figure: success rate against the movers' speed and against their number,
+the receding-horizon navigator against the replanned static plan
+(``experiments.moving.moving_curves``)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from matplotlib.figure import Figure
+
+from .figure import FigureResult
+
+STYLE = {"horizon": dict(color="tab:green", marker="o", label="receding horizon"),
+         "replan": dict(color="tab:red", marker="s", label="static plan, replanned")}
+
+
+def plot_moving(curves, path: str | Path | None = None) -> FigureResult:
+    """Two panels of success rate (%, reached with no collision and no fall): against the movers'
+    speed (m/s, the robot's own marked) and against the number of movers. Built without pyplot.
+
+    Args:
+        curves: a ``MovingCurves``.
+        path: write the figure there if given.
+    Returns:
+        FigureResult (its ax is the speed panel).
+    """
+    fig = Figure(figsize=(8.0, 3.4), layout="constrained")
+    ax_v, ax_n = fig.subplots(1, 2, sharey=True)
+    for policy, rates in curves.success_speed.items():
+        ax_v.plot(curves.speeds, [100 * r for r in rates], **STYLE.get(policy, {"label": policy}))
+    for policy, rates in curves.success_count.items():
+        ax_n.plot(curves.counts, [100 * r for r in rates], **STYLE.get(policy, {"label": policy}))
+    ax_v.axvline(curves.robot_speed, color="0.5", ls="--", lw=1)
+    ax_v.text(curves.robot_speed, 50, " the robot's speed", color="0.4", fontsize=8, rotation=90, va="center")
+    ax_v.set_xlabel("movers' speed [m/s]")
+    ax_v.set_title(f"'{curves.scene}', every mover at one speed", fontsize=9)
+    ax_n.set_xlabel("movers")
+    ax_n.set_title(f"'{curves.scene}', its first n movers", fontsize=9)
+    ax_n.set_xticks(list(curves.counts))
+    ax_v.set_ylabel(f"reached, untouched [% of {curves.trials} trials]")
+    for ax in (ax_v, ax_n):
+        ax.set_ylim(-5, 105)
+        ax.grid(True, alpha=0.3)
+    ax_v.legend(loc="lower left")
+    out = FigureResult(fig, ax_v)
+    if path is not None:
+        out.save(path)
+    return out
