@@ -875,3 +875,13 @@ def test_29_a_first_horizon_is_not_executed_and_a_static_scene_not_studied(cache
         r = run_cli([*args, "--quiet"], cache)
         check_hostile(r, tmp_path, limit_s=30, max_lines=1)
         assert ("navigate" in r.stderr or "no moving obstacles" in r.stderr or "awaf" in r.stderr), r.describe()
+
+
+@pytest.mark.parametrize("args,says", [
+    (["robustness", "--env", CROSSING, "--engine", "warp"], "--engine"),
+    (["robustness", "--env", CROSSING, "--policy", "teleport"], "--policy"),
+], ids=["robustness_engine", "robustness_policy"])
+def test_30_bad_robustness_plant_or_policy_is_one_line(args, says, cache, tmp_path):
+    r = run_cli([*args, "--quiet"], cache)
+    check_hostile(r, tmp_path, limit_s=30, max_lines=1)
+    assert says in r.stderr, r.describe()

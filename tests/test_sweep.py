@@ -212,3 +212,22 @@ def test_robustness_on_two_workers_is_bit_identical(cluster, pipe):
     assert a.trials == b.trials
     assert {k: v for k, v in a.summary().items() if k != "wall_s"} == {k: v for k, v in b.summary().items()
                                                                         if k != "wall_s"}
+
+
+def test_mujoco_and_moving_scene_trials_on_two_workers_are_bit_identical(cluster, pipe):
+    """MuJoCo's push trials (the C loop built on each worker) and trials of a moving scene (each
+    drawing its movers on the worker) come back the same whichever engine runs them."""
+    from driftless.experiments.push import PushConfig, push_study
+    from driftless.experiments.robustness import RobustnessConfig, robustness_study
+    from driftless.planning import load_environment
+    args = (pipe.walker_spec("mujoco", samples=0), pipe.library.gaits[0], pipe.fixed_points[0],
+            PushConfig("R1", 1.0, phases=1, directions=2, strides=2))
+    a = push_study(*args, progress=False)
+    b = push_study(*args, engine=cluster, progress=False)
+    assert a == b and a.summary() == b.summary()
+    env = load_environment(ROOT / "environments" / "crossing.toml")
+    root, nav = pipe.robustness_run(env, "horizon")
+    args = (pipe.walker_spec(), pipe.library.gaits, root, env, RobustnessConfig(2, 4, policy="horizon"), nav)
+    a = robustness_study(*args, progress=False)
+    b = robustness_study(*args, engine=cluster, progress=False)
+    assert a.trials == b.trials and a.trials[0] != a.trials[1]

@@ -156,6 +156,7 @@ def build_parser() -> argparse.ArgumentParser:
                    "supervisor replans from the measured state ([supervisor] replan_* thresholds); horizon: the "
                    "receding-horizon navigator plans H strides at every stride ([horizon]); in a scene with "
                    "moving obstacles each trial draws the movers too")
+    p.add_argument("--engine", default="model", help="the plant of the trials: model (default) or mujoco")
     p.add_argument("--json", action="store_true")
     _engine_options(p)
     _common(p)

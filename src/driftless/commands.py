@@ -409,6 +409,9 @@ def cmd_push(args) -> int:
 
 @with_engine
 def cmd_robustness(args) -> int:
+    if args.engine not in ENGINES:
+        raise ConfigError(f"robustness: --engine must be one of {', '.join(ENGINES)}, got {args.engine!r}",
+                          "--engine", args.engine)
     env = load_environment(args.env)
     pipe = _pipe(args, robustness={"trials": args.trials, "seed": args.seed, "mass_error": args.mass_error,
                                    "length_error": args.length_error, "push_ns": args.push_ns,
@@ -416,9 +419,9 @@ def cmd_robustness(args) -> int:
     _warn_theorem1(pipe)
     study = pipe.cfg.robustness
     plan, supervision = pipe.robustness_run(env, study.policy, study.actions)
-    res = robustness_study(pipe.walker_spec(), pipe.library.gaits, plan, env, study, supervision, pipe.engine,
-                           pipe.progress)
-    s = res.summary() | {"actions": study.actions}
+    res = robustness_study(pipe.walker_spec(args.engine), pipe.library.gaits, plan, env, study, supervision,
+                           pipe.engine, pipe.progress)
+    s = res.summary() | {"actions": study.actions} | ({"engine": "mujoco"} if args.engine == "mujoco" else {})
     e = s["final_error_m"]
     err = "all fell" if e["mean"] is None else f"final error mean {e['mean'] * 1e3:.3g} mm, max {e['max'] * 1e3:.3g} mm"
     walked = ("walks navigated from the start (horizon)" if study.policy == "horizon" else

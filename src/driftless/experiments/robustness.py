@@ -112,7 +112,7 @@ class Supervision:
 
     inputs: SupervisorInputs
     config: SupervisorConfig
-    mode = "full+replan"  # an Execution's mode on the model
+    mode_suffix = "+replan"  # of an Execution's mode ("full+replan", "mujoco+replan")
 
     def policy(self, gaits) -> ReplanningSupervisor:
         """The supervisor over ``gaits``."""
@@ -166,9 +166,10 @@ def trial_walk(spec: WalkerSpec, gaits, plan: Plan, env: Environment, study: Rob
     if env.movers:  # (drawn last: a static scene's trials are as they were)
         env = env.reseeded(int(rng.integers(0, SEED_MAX + 1)))
     walker = spec.with_plant(plant).build()
+    mode = "mujoco" if spec.engine == "mujoco" else "full"
     if supervision is None:
-        return run(plan, env, walker, OpenLoop(gaits), pushes, "full")
-    return run(plan, env, walker, supervision.policy(gaits), pushes, supervision.mode)
+        return run(plan, env, walker, OpenLoop(gaits), pushes, mode)
+    return run(plan, env, walker, supervision.policy(gaits), pushes, mode + supervision.mode_suffix)
 
 
 def _trial_task(spec, gaits, plan, env, study, supervision, trial) -> RobustnessTrial:

@@ -40,7 +40,7 @@ class Navigation:
     config: HorizonConfig
     sensing: str = "full"
     sensing_range_m: float = 5.0
-    mode = "full+horizon"  # an Execution's mode on the model
+    mode_suffix = "+horizon"  # of an Execution's mode ("full+horizon", "mujoco+horizon")
 
     def policy(self, gaits) -> "RecedingHorizon":
         """The navigator over ``gaits``."""
