@@ -5,6 +5,7 @@ Prints a table and writes benchmarks/results.json. Timings are medians of repeat
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import platform
@@ -210,6 +211,92 @@ def bench_robustness():
             "trials_reached_of_4": reached}
 
 
+def bench_peers():
+    """One stride of R1 from its fixed point by each engine we have, side by side (issue 30): our
+    compiled full-order model (DOP853 steps in C, rtol 5e-10), SciPy's DOP853 on Pinocchio's
+    dynamics under the same controller (the reference implementation), MuJoCo's ``mj_step`` with
+    our controller in its C loop (soft contact, 0.5 ms steps), and the reduced map rho_p (RK8, 12
+    steps per step); each error is max |z_next - z_ref| against the compiled model at rtol 1e-12
+    (MuJoCo's is a different plant: its error says how far its contact model walks from ours).
+    Also a stride of a perturbed plant (+-5 % mass, +-2 % length) by the compiled closed loop of
+    a plant that is not the model, against the Pinocchio reference on that plant."""
+    from driftless.model.params import perturbed
+    from driftless.walk import ExecConfig, WalkerSpec
+    pipe = _pipe()
+    lib = pipe.library
+    g, z = lib.gaits[0], np.array(lib.reports[0].z_star)
+    ref = WalkerSpec(pipe.cfg.robot, ExecConfig(rtol=1e-12, atol=1e-13), samples=0).build()
+    st = ref.reset(g, z)
+    z_ref = ref.stride_from(g, st).z_next
+    out = {}
+    engines = {"compiled": WalkerSpec(pipe.cfg.robot, pipe.cfg.execute, samples=0).build(),
+               "pinocchio_scipy": WalkerSpec(pipe.cfg.robot, pipe.cfg.execute, samples=0, backend="pinocchio").build()}
+    for name, w in engines.items():
+        s0 = w.reset(g, z)
+        out[f"{name}_stride_ms"] = 1e3 * timeit(lambda: w.stride_from(g, s0), 3 if name == "compiled" else 2, 1)
+        out[f"{name}_error"] = float(np.max(np.abs(w.stride_from(g, s0).z_next - z_ref)))
+    mj = pipe.walker_spec("mujoco", samples=0).build()
+    def mj_stride():
+        mj.reset(g, z, (0.0, 0.0, 0.0))
+        return mj.stride(g)
+    out["mujoco_stride_ms"] = 1e3 * timeit(mj_stride, 3, 1)
+    out["mujoco_error"] = float(np.max(np.abs(mj_stride().z_next - z_ref)))
+    sm = pipe.stride_maps[0]
+    out["reduced_stride_ms"] = 1e3 * timeit(lambda: sm.rho(z), 5, 200)
+    out["reduced_error"] = float(np.max(np.abs(sm.rho(z) - z_ref)))
+    for name in ("pinocchio_scipy", "mujoco", "reduced"):
+        out[f"{name}_over_compiled"] = out[f"{name}_stride_ms"] / out["compiled_stride_ms"]
+    plant = perturbed(pipe.cfg.robot, 0.05, 0.02, np.random.default_rng(0))
+    fast = pipe.walker_spec(samples=0).with_plant(plant).build()
+    slow = dataclasses.replace(pipe.walker_spec(samples=0), backend="pinocchio").with_plant(plant).build()
+    s0, s1 = fast.reset(g, z), slow.reset(g, z)
+    out["perturbed_stride_ms"] = 1e3 * timeit(lambda: fast.stride_from(g, s0), 3, 1)
+    out["perturbed_pinocchio_stride_ms"] = 1e3 * timeit(lambda: slow.stride_from(g, s1), 2, 1)
+    out["perturbed_vs_pinocchio_error"] = float(np.max(np.abs(fast.stride_from(g, s0).z_next -
+                                                              slow.stride_from(g, s1).z_next)))
+    return out
+
+
+def bench_navigate():
+    """The receding-horizon navigator (issue 29): crossing and hall, seeds 0-9 on our model: one
+    re-plan's wall time (median and max over every re-plan), reached / collisions / falls, and a
+    walk's wall time."""
+    from driftless.planning import load_environment
+    pipe = _pipe()
+    out = {}
+    for name in ("crossing", "hall"):
+        env = load_environment(Path(__file__).resolve().parents[1] / "environments" / f"{name}.toml")
+        ms, walls, reached, hits, falls = [], [], 0, 0, 0
+        for seed in range(10):
+            t0 = time.perf_counter()
+            ex = pipe.navigate(env.reseeded(seed))
+            walls.append(time.perf_counter() - t0)
+            ms += list(1e3 * np.asarray(ex.replan_s))
+            reached += ex.reached_goal
+            hits += ex.collision
+            falls += ex.fell
+        out |= {f"{name}_plan_ms_median": float(np.median(ms)), f"{name}_plan_ms_max": float(np.max(ms)),
+                f"{name}_reached_of_10": reached, f"{name}_collisions": hits, f"{name}_falls": falls,
+                f"{name}_walk_wall_median_s": float(np.median(walls))}
+    return out
+
+
+def bench_demo():
+    """``driftless reproduce`` (what ``make demo`` runs) in a subprocess with a new, empty cache
+    (cold: every compiled function, the certificate and the fits built) and again with it warm."""
+    import subprocess
+    import tempfile
+    out = {}
+    with tempfile.TemporaryDirectory() as d:
+        env = dict(os.environ, DRIFTLESS_CACHE=str(Path(d) / "cache"))
+        for run in ("cold", "warm"):
+            t0 = time.perf_counter()
+            subprocess.run([sys.executable, "-m", "driftless.cli", "reproduce", "--out", str(Path(d) / run),
+                            "--quiet"], env=env, check=True, cwd=Path(__file__).resolve().parents[1])
+            out[f"reproduce_{run}_s"] = time.perf_counter() - t0
+    return out
+
+
 def _localhost_cluster(n: int):
     """A scheduler and ``n`` single-threaded ``dask worker`` processes on localhost (the CLI a lab
     runs), as (address, processes)."""
@@ -301,15 +388,27 @@ def bench_sweeps():
 
 
 BENCHES = {"model": bench_model, "strides": bench_strides, "arcs": bench_arcs, "plan": bench_plan,
-           "page": bench_page, "mujoco": bench_mujoco, "sweeps": bench_sweeps, "robustness": bench_robustness}
+           "page": bench_page, "mujoco": bench_mujoco, "sweeps": bench_sweeps, "robustness": bench_robustness,
+           "peers": bench_peers, "navigate": bench_navigate, "demo": bench_demo}
+
+
+def _cpu() -> str:
+    """The processor's model name (Linux), or the platform's."""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
 
 
 def main(names):
-    results = {"machine": {"platform": platform.platform(), "cpus": os.cpu_count(),
-                           "python": platform.python_version()}}
+    results = {"machine": {"platform": platform.platform(), "cpus": os.cpu_count(), "cpu": _cpu(),
+                           "python": platform.python_version(), "date": time.strftime("%Y-%m-%d")}}
     for name in names or BENCHES:
         t0 = time.perf_counter()
-        results[name] = BENCHES[name]()
+        results[name] = BENCHES[name]() | {"date": time.strftime("%Y-%m-%d"), "cpu": results["machine"]["cpu"]}
         print(f"[{name}] ({time.perf_counter() - t0:.1f} s)")
         for k, v in results[name].items():
             print(f"  {k:40s} {v:.6g}" if isinstance(v, float) else f"  {k:40s} {v}")

@@ -880,8 +880,17 @@ def test_29_a_first_horizon_is_not_executed_and_a_static_scene_not_studied(cache
 @pytest.mark.parametrize("args,says", [
     (["robustness", "--env", CROSSING, "--engine", "warp"], "--engine"),
     (["robustness", "--env", CROSSING, "--policy", "teleport"], "--policy"),
-], ids=["robustness_engine", "robustness_policy"])
+    (["push", "--engine", "warp"], "--engine"),
+], ids=["robustness_engine", "robustness_policy", "push_engine"])
 def test_30_bad_robustness_plant_or_policy_is_one_line(args, says, cache, tmp_path):
     r = run_cli([*args, "--quiet"], cache)
     check_hostile(r, tmp_path, limit_s=30, max_lines=1)
     assert says in r.stderr, r.describe()
+
+
+def test_28_a_gait_that_needs_a_foot_the_robot_lacks_is_one_line(cache, tmp_path):
+    cfg = tmp_path / "wide.toml"
+    cfg.write_text("[gaits]\nmax_cop_m = 0.17\n")
+    r = run_cli(["gaits", "--config", cfg, "--out", tmp_path / "lib.json", "--quiet"], cache)
+    check_hostile(r, tmp_path, limit_s=30, max_lines=1)
+    assert "max_cop_m" in r.stderr and "foot cannot give" in r.stderr and not (tmp_path / "lib.json").exists()

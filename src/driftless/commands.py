@@ -400,7 +400,9 @@ def cmd_push(args) -> int:
                                                      f"{s['recovered_strides']:.1f} strides on average "
                                                      f"({s['not_recovered']} not within the walk)")
     lines = [f"{c.primitive}, {c.impulse_ns:g} N s, {s['trials']} trials ({c.directions} directions x "
-             f"{c.phases} phases): {s['falls']} falls; {worst}{rec}"]
+             f"{c.phases} phases): {s['falls']} falls; {worst}{rec}",
+             f"  bound (the gait's zero dynamics over the stance toe): {s['above_bound']} pushes above theirs, "
+             f"{s['falls_below_bound']} falls below theirs"]
     lines += [f"  fell: {f['direction_deg']:.0f} deg, phase {f['phase']:.3f}: {f['failure']}" for f in falls]
     _emit(s | {"falls_at": falls} | ({"engine": "mujoco"} if args.engine == "mujoco" else {}), args.json,
           "\n".join(lines))

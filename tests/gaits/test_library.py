@@ -157,7 +157,10 @@ def test_targets_scale_with_the_robot_and_are_todays_for_todays_robot():
     assert same.targets() == cfg.targets()  # the defaults give today's targets for today's robot
     tall = RobotParams(femur_length=0.44, tibia_length=0.44, hip_width=0.25)
     t = cfg.for_robot(tall).targets()
-    assert t["step_length_m"] == pytest.approx(0.34 * 1.1) and t["max_cop_m"] == pytest.approx(0.15 * 1.1)
+    assert t["step_length_m"] == pytest.approx(0.34 * 1.1)
+    assert t["max_cop_m"] == 0.06  # the foot does not grow with the legs (issue 28)
+    short = cfg.for_robot(RobotParams(femur_length=0.36, tibia_length=0.36)).targets()
+    assert short["max_cop_m"] == pytest.approx(0.06 * 0.9)
     assert t["min_toe_distance_m"] == pytest.approx(0.08 * 1.25)
     assert t["min_thetadot"] == pytest.approx(0.3 / np.sqrt(1.1))  # Froude: rates scale as sqrt(g / l)
     assert t["domain_margin"] == pytest.approx([0.06 / np.sqrt(1.1)])

@@ -5,10 +5,14 @@ Directions are measured in the world from the robot's heading at the pushed stri
 (0 deg: forward, 90 deg: to its left, 180 deg: backward); phases are fractions k / K of the first
 step's theta range (0: just after the impact). Each trial starts on the primitive's orbit (its
 fixed point z*) and is one task of the sweep engine, so trials run anywhere with the same result.
+Beside each trial stands the bound of its push (``walk.bound``): the largest impulse in its
+direction at its phase with which the gait's zero dynamics still carries the robot over its
+stance toe, from the unpushed step on our model (inf for a push with no backward component).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -18,8 +22,12 @@ from ..control.gait import GaitParams
 from ..errors import GaitFailure
 from ..schema import Section, bounded
 from ..sweep import Engine
+from ..model.chain import THETA_GRAD
+from ..walk.bound import StepBound, step_bound
 from ..walk.push import Push
 from ..walk.spec import WalkerSpec
+
+BOUND_SAMPLES = 400  # samples of the unpushed step the bound is read from
 
 @dataclass(frozen=True)
 class PushConfig(Section):
@@ -61,16 +69,18 @@ class PushTrial:
     failure: str
     dz: float
     recovered: int | None
+    bound_ns: float = math.inf
 
 
 @dataclass(frozen=True)
 class PushResult:
-    """A push study of one primitive."""
+    """A push study of one primitive (trials direction by direction, phases within)."""
 
     primitive: str
     impulse_ns: float
     strides: int
     trials: tuple[PushTrial, ...]
+    directions: int = 1
 
     def summary(self) -> dict:
         """``{"trials", "falls", "worst_dz", "recovered_strides"}`` and the study's settings:
@@ -80,10 +90,40 @@ class PushResult:
         ``not_recovered``)."""
         up = [t for t in self.trials if not t.fell]
         rec = [self.strides if t.recovered is None else t.recovered for t in up]
+        per = len(self.trials) // max(self.directions, 1)
+        bound = [[None if math.isinf(t.bound_ns) else t.bound_ns for t in self.trials[d * per:(d + 1) * per]]
+                 for d in range(self.directions)]
         return {"primitive": self.primitive, "impulse_ns": self.impulse_ns, "trials": len(self.trials),
                 "falls": len(self.trials) - len(up), "worst_dz": max((t.dz for t in up), default=None),
                 "recovered_strides": float(np.mean(rec)) if rec else None,
-                "not_recovered": sum(t.recovered is None for t in up)}
+                "not_recovered": sum(t.recovered is None for t in up), "bound_ns": bound,
+                "above_bound": sum(t.impulse_ns > t.bound_ns for t in self.trials),
+                "falls_below_bound": sum(t.fell and t.impulse_ns <= t.bound_ns for t in self.trials)}
+
+
+def gait_bound(spec: WalkerSpec, gait: GaitParams, z_star) -> StepBound:
+    """The zero-dynamics bound along the first step of ``gait``'s stride from z* on our model
+    (the controller's robot; ``walk.bound``), through its touchdown into the second step.
+
+    Args:
+        spec: the walker (its robot and closed loop; the engine does not matter).
+        gait: the primitive; z_star: its fixed point (rad/s).
+    Returns:
+        StepBound.
+    """
+    walker = dataclasses.replace(spec, engine="model", plant=None, samples=BOUND_SAMPLES).build()
+    walker.reset(gait, np.asarray(z_star, float))
+    out = walker.stride(gait)
+    frames = []  # the stride's two steps' frames, in order
+    for f, _ in out.records:
+        if not any(f is g for g in frames):
+            frames.append(f)
+
+    def step(frame, after=None):
+        recs = [r for f, r in out.records if f is frame]
+        return step_bound(walker.plant, np.vstack([r.q for r in recs]), np.vstack([r.qd for r in recs]),
+                          frame.mirrored, THETA_GRAD, after)
+    return step(frames[0], step(frames[1]))
 
 
 def pushed_trial(spec: WalkerSpec, gait: GaitParams, z_star, direction_deg: float, phase: float,
@@ -139,7 +179,9 @@ def push_study(spec: WalkerSpec, gait: GaitParams, z_star, config: PushConfig, e
              for d in range(c.directions) for k in range(c.phases)]
     trials = (engine or Engine()).map(pushed_trial, tasks, shared=(spec, gait, tuple(map(float, z_star))),
                                       desc=f"push {c.primitive}", progress=progress, unit="trial")
-    return PushResult(c.primitive, float(c.impulse_ns), c.strides, tuple(trials))
+    bound = gait_bound(spec, gait, z_star)
+    trials = [dataclasses.replace(t, bound_ns=bound.at(t.phase, t.direction_deg)) for t in trials]
+    return PushResult(c.primitive, float(c.impulse_ns), c.strides, tuple(trials), c.directions)
 
 
 @dataclass(frozen=True)
@@ -156,6 +198,7 @@ class SurvivablePush:
     strides: int
     max_ns: float
     tol: float
+    bound_ns: tuple[float, ...] = ()  # the least bound over the phases, per direction (inf: none)
 
 
 def survivable_push(spec: WalkerSpec, gait: GaitParams, z_star, primitive: str, config: SurvivableConfig,
@@ -193,4 +236,7 @@ def survivable_push(spec: WalkerSpec, gait: GaitParams, z_star, primitive: str, 
                 lo[d] = probe[d]
         active = [d for d in active if hi[d] - lo[d] > c.tol]
         probe = [(a + b) / 2 for a, b in zip(lo, hi)]
-    return SurvivablePush(primitive, tuple(dirs), tuple(lo), c.phases, c.strides, float(c.max_ns), float(c.tol))
+    bound = gait_bound(spec, gait, z_star)
+    least = tuple(min(bound.at(k / c.phases, d) for k in range(c.phases)) for d in dirs)
+    return SurvivablePush(primitive, tuple(dirs), tuple(lo), c.phases, c.strides, float(c.max_ns), float(c.tol),
+                          least)

@@ -171,6 +171,10 @@ class Reproduction:
     moving: object = None
 
 
+def _bound(x: float, top: float) -> str:
+    return "-" if not np.isfinite(x) else f"> {top:g}" if x > top else f"{x:.2f}"
+
+
 def _push_section(rep: Report, r: Reproduction, out: Path):
     """The push-recovery section: the largest push each primitive survives, by direction."""
     first = r.polar[0]
@@ -180,7 +184,14 @@ def _push_section(rep: Report, r: Reproduction, out: Path):
           f"fall at any phase, by bisection on [0, {first.max_ns:g}] N s to {first.tol:g} N s "
           "(driftless push runs one impulse at K phases and D directions).")
     rep.table(["primitive"] + [f"{d:.0f} deg" for d in first.directions_deg] + ["least [N s]"],
-              [[s.primitive] + [f"{x:.2f}" for x in s.survivable_ns] + [f"{min(s.survivable_ns):.2f}"] for s in r.polar])
+              [[s.primitive] + [f"{x:.2f}" for x in s.survivable_ns] + [f"{min(s.survivable_ns):.2f}"] for s in r.polar]
+              + [[f"{s.primitive} bound"] + [_bound(x, s.max_ns) for x in s.bound_ns] + [""] for s in r.polar
+                 if s.bound_ns])
+    rep.p("The bound (walk.bound): the largest push in that direction with which the gait's own zero dynamics "
+          "still carries the robot over its stance toe, through the touchdown into the next step (the least "
+          "over the phases); '-' where the push has no backward component. Early in a step the measured push "
+          "matches it; late in a step the walk falls below it by other means (the swing toe scuffs, the impact "
+          "slips), which only a change of the step can help.")
     plot_survivable_push(r.polar).save(out / "push_polar.png")
     rep.img("push_polar.png", "Largest survivable push by direction (0 deg: forward, 90 deg: the robot's left)")
 

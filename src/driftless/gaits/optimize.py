@@ -36,6 +36,7 @@ from ..control.surface import build_surface
 from ..errors import ConfigError, DriftlessError, GaitFailure
 from ..model.impact import impact
 from ..model.params import RobotParams
+from ..model.mjcf import PLATE_HALF_M
 from ..model.robot import BipedModel
 from ..schema import SEED_MAX, Section, bounded, dataclass_dict
 from ..sweep import Engine, memo
@@ -94,7 +95,7 @@ class GaitOptConfig(Section):
     max_friction: float = bounded(0.6, 0.0, 2.0, lo_open=True)
     min_knee_rad: float = bounded(0.02, 0.0, 1.0)
     min_toe_distance_m: float = bounded(0.08, 0.0, 1.0)
-    max_cop_m: float = bounded(0.15, 0.0, 1.0, lo_open=True)
+    max_cop_m: float = bounded(PLATE_HALF_M, 0.0, 1.0, lo_open=True)
     min_thetadot: float = bounded(0.3, 0.0, 10.0)
     turn_aux: bool = True  # optimise the second turning coefficient hs_aux (on output hs_aux_index)
     max_fixed_point_spread: float = bounded(0.015, 0.0, 1.0, lo_open=True)  # rad/s, all pairs of z*_p
@@ -138,7 +139,7 @@ class GaitOptConfig(Section):
         k_w = robot.hip_width / ref.hip_width
         return dataclasses.replace(
             self, step_length_m=self.step_length_m * k_len, step_length_tol_m=self.step_length_tol_m * k_len,
-            max_cop_m=self.max_cop_m * k_len, min_toe_distance_m=self.min_toe_distance_m * k_w,
+            max_cop_m=min(self.max_cop_m * k_len, PLATE_HALF_M), min_toe_distance_m=self.min_toe_distance_m * k_w,
             min_thetadot=self.min_thetadot * k_rate, domain_margin=tuple(d * k_rate for d in self.domain_margin),
             max_fixed_point_spread=self.max_fixed_point_spread * k_rate, scale_to_robot=False)
 
@@ -171,6 +172,11 @@ class GaitOptConfig(Section):
         if len(self.rounds) != len(self.domain_margin) or not self.rounds:
             raise ConfigError(f"{prefix}rounds: one count >= 1 per domain_margin stage, got {self.rounds}",
                               prefix + "rounds", self.rounds)
+        if self.max_cop_m > PLATE_HALF_M + 1e-12:
+            raise ConfigError(f"{prefix}max_cop_m: {self.max_cop_m:g} m asks for a lateral centre of pressure the "
+                              f"foot cannot give: the robot's foot (the plate driftless mjcf writes) reaches "
+                              f"{PLATE_HALF_M:g} m from the toe (point-foot robots of this size have about "
+                              "0.02 m)", prefix + "max_cop_m", self.max_cop_m)
 
 
 def solve_theta_minus(model: BipedModel, qa: np.ndarray, guess: float) -> float:

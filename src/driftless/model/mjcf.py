@@ -26,7 +26,7 @@ from xml.sax.saxutils import quoteattr
 from .chain import build_chain
 from .params import RobotParams
 
-PLATE_HALF_M = 0.06  # > 0.048 m, the library's largest CoP offset
+PLATE_HALF_M = 0.06  # the foot: > 0.048 m, the library's largest CoP offset; bounds [gaits] max_cop_m
 PLATE_THICKNESS_M = 0.01
 PLATE_MASS_KG = 0.1
 TORQUE_LIMIT_NM = 150.0  # every joint motor (the library's peak is ~30 N m)

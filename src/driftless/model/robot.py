@@ -119,6 +119,13 @@ class BipedModel:
         pin.centerOfMass(self.model, self.data, self.ext(q), self.ext(qd))
         return self.data.vcom[0].copy()
 
+    def angular_momentum(self, q, qd) -> np.ndarray:
+        """The robot's angular momentum about the stance toe (the origin), model axes (kg m^2/s):
+        the centroidal angular momentum plus m c x v_c."""
+        qe, ve = self.ext(q), self.ext(qd)
+        h = pin.computeCentroidalMomentum(self.model, self.data, qe, ve)
+        return h.angular + np.cross(self.data.com[0], h.linear)
+
     def _placements(self, q):
         pin.framesForwardKinematics(self.model, self.data, self.ext(q))
 

@@ -52,7 +52,9 @@ def plot_robustness(curves, path: str | Path | None = None) -> FigureResult:
 
 def plot_survivable_push(results, path: str | Path | None = None) -> FigureResult:
     """Polar plot of the largest survivable push by direction (``experiments.push.survivable_push``),
-    one closed curve per primitive; 0 deg is the robot's heading, 90 deg its left. Built without pyplot.
+    one closed curve per primitive, and dashed in the same colour its bound (``walk.bound``: the
+    gait's zero dynamics carried over the stance toe, least over the phases; drawn where it is
+    finite and within the plot); 0 deg is the robot's heading, 90 deg its left. Built without pyplot.
 
     Args:
         results: SurvivablePush per primitive (same directions).
@@ -66,8 +68,12 @@ def plot_survivable_push(results, path: str | Path | None = None) -> FigureResul
     for res in results:
         a = np.radians(list(res.directions_deg) + [res.directions_deg[0]])
         r = list(res.survivable_ns) + [res.survivable_ns[0]]
-        ax.plot(a, r, marker="o", ms=3, label=res.primitive)
+        line, = ax.plot(a, r, marker="o", ms=3, label=res.primitive)
         top = max(top, res.max_ns)
+        if res.bound_ns:
+            b = list(res.bound_ns) + [res.bound_ns[0]]
+            ax.plot(a, [x if x <= res.max_ns else np.nan for x in b], ls="--", lw=1, color=line.get_color(),
+                    label=f"{res.primitive} bound")
     ax.set_ylim(0, top)
     ax.set_theta_zero_location("N")  # forward up
     ax.set_title(f"largest push survived at all {results[0].phases} phases [N s]" if results else "no results",
