@@ -114,7 +114,7 @@ class ReportConfig(Section):
     polar_strides: int = bounded(3, 1, 1000)
     polar_max_ns: float = bounded(10.0, 0.0, 1000.0, lo_open=True)
     polar_tol_ns: float = bounded(0.5, 0.0, 1000.0, lo_open=True)
-    moving_trials: int = bounded(10, 0, 10_000)
+    moving_trials: int = bounded(6, 0, 10_000)
     moving_speeds: tuple[float, ...] = bounded((0.2, 0.4, 0.6, 0.8), 0.0, 10.0, lo_open=True)
     moving_counts: tuple[int, ...] = bounded((1, 2, 3), 0, 1000)
 

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 from ..planning.environment import Environment
 from ..sweep import Engine
 from ..walk.spec import WalkerSpec
-from .robustness import RobustnessConfig, robustness_study
+from .robustness import RobustnessConfig, robustness_studies
 
 
 @dataclass(frozen=True)
@@ -80,14 +80,15 @@ def moving_curves(spec: WalkerSpec, gaits, variants: dict, runs: dict, trials: i
         MovingCurves.
     """
     t0 = time.perf_counter()
+    points = [(key, policy) for key in variants for policy in runs[key]]
+    studies = [(*runs[key][policy][:1], variants[key], RobustnessConfig(trials, seed, 0.0, 0.0, 0.0, 8, policy),
+                runs[key][policy][1]) for key, policy in points]
+    results = robustness_studies(spec, gaits, studies, engine, progress, "moving obstacles")
     success = {"speed": {}, "count": {}}
     collisions = {"speed": {}, "count": {}}
-    for key, env in variants.items():
-        for policy, (plan, inputs) in runs[key].items():
-            study = RobustnessConfig(trials, seed, 0.0, 0.0, 0.0, 8, policy)
-            res = robustness_study(spec, gaits, plan, env, study, inputs, engine, progress)
-            success[key[0]].setdefault(policy, []).append(_success(res.trials))
-            collisions[key[0]].setdefault(policy, []).append(sum(t.collision for t in res.trials))
+    for (key, policy), res in zip(points, results):
+        success[key[0]].setdefault(policy, []).append(_success(res.trials))
+        collisions[key[0]].setdefault(policy, []).append(sum(t.collision for t in res.trials))
     speeds = tuple(k[1] for k in variants if k[0] == "speed")
     counts = tuple(k[1] for k in variants if k[0] == "count")
     name = next(iter(variants.values())).name if variants else ""

@@ -177,6 +177,48 @@ def _trial_task(spec, gaits, plan, env, study, supervision, trial) -> Robustness
     return RobustnessTrial.of(trial_walk(spec, gaits, plan, env, study, supervision, trial))
 
 
+def _check(plan: Plan, study: RobustnessConfig, supervision):
+    study.validate("robustness.")
+    if not plan.found:
+        raise ConfigError("the plan did not reach the goal; nothing to execute", "plan")
+    needs = {"open-loop": type(None), "replan": Supervision, "horizon": Navigation}[study.policy]
+    if not isinstance(supervision, needs):
+        raise ConfigError(f"policy: {study.policy!r} walks with {needs.__name__} inputs, got "
+                          f"{type(supervision).__name__}", "policy", study.policy)
+    if isinstance(supervision, Supervision) and not supervision.inputs.spaces:
+        raise ConfigError("replan: the supervisor needs at least one space to check its strides in", "replan")
+
+
+def robustness_studies(spec: WalkerSpec, gaits, studies: list, engine: Engine | None = None, progress: bool = True,
+                       desc: str = "robustness") -> list[RobustnessResult]:
+    """Many robustness studies as one sweep (every trial of every study a task, so that two workers
+    stay busy however the studies' trials differ in length).
+
+    Args:
+        spec: the nominal walker; gaits: the library's gaits.
+        studies: (plan, env, study, supervision) of each study (as ``robustness_study`` takes them).
+        engine: where the trials run; progress: show a progress bar; desc: its text.
+    Returns:
+        RobustnessResult per study, in order (``wall_s``: the sweep's).
+    Raises:
+        ConfigError: as ``robustness_study``.
+    """
+    for plan, _, study, supervision in studies:
+        _check(plan, study, supervision)
+    t0 = time.perf_counter()
+    tasks = [(plan, env, study, sup, i) for plan, env, study, sup in studies for i in range(study.trials)]
+    out = (engine or Engine()).map(_trial_task, tasks, shared=(spec, gaits), desc=desc, progress=progress,
+                                   unit="trial")
+    wall, results, k = time.perf_counter() - t0, [], 0
+    for plan, env, study, _ in studies:
+        settings = {"seed": study.seed, "mass_error": float(study.mass_error),
+                    "length_error": float(study.length_error), "push_ns": float(study.push_ns),
+                    "push_every": study.push_every, "strides": len(plan.primitives), "movers": len(env.movers)}
+        results.append(RobustnessResult(tuple(out[k:k + study.trials]), study.policy, settings, wall))
+        k += study.trials
+    return results
+
+
 def robustness_study(spec: WalkerSpec, gaits, plan: Plan, env: Environment, study: RobustnessConfig,
                      supervision: Supervision | None = None, engine: Engine | None = None,
                      progress: bool = True) -> RobustnessResult:
@@ -185,7 +227,7 @@ def robustness_study(spec: WalkerSpec, gaits, plan: Plan, env: Environment, stud
     Args:
         spec: the nominal walker (controller, closed loop, engine, event law).
         gaits: the library's gaits, indexed by primitive.
-        plan: a found Plan; env: its Environment.
+        plan: a found Plan (for "horizon", the 0-stride root); env: its Environment.
         study: the ``[robustness]`` settings (validated here).
         supervision: the policy's inputs: ``Supervision`` for "replan", ``Navigation`` for
             "horizon" (and only then).
@@ -196,23 +238,8 @@ def robustness_study(spec: WalkerSpec, gaits, plan: Plan, env: Environment, stud
     Raises:
         ConfigError: a bad setting, a plan not found, or a policy without its supervisor.
     """
-    study.validate("robustness.")
-    if not plan.found:
-        raise ConfigError("the plan did not reach the goal; nothing to execute", "plan")
-    needs = {"open-loop": type(None), "replan": Supervision, "horizon": Navigation}[study.policy]
-    if not isinstance(supervision, needs):
-        raise ConfigError(f"policy: {study.policy!r} walks with {needs.__name__} inputs, got "
-                          f"{type(supervision).__name__}", "policy", study.policy)
-    if isinstance(supervision, Supervision) and not supervision.inputs.spaces:
-        raise ConfigError("replan: the supervisor needs at least one space to check its strides in", "replan")
-    t0 = time.perf_counter()
-    out = (engine or Engine()).map(_trial_task, [(i,) for i in range(study.trials)],
-                                   shared=(spec, gaits, plan, env, study, supervision),
-                                   desc=f"robustness ({study.policy})", progress=progress, unit="trial")
-    settings = {"seed": study.seed, "mass_error": float(study.mass_error), "length_error": float(study.length_error),
-                "push_ns": float(study.push_ns), "push_every": study.push_every, "strides": len(plan.primitives),
-                "movers": len(env.movers)}
-    return RobustnessResult(tuple(out), study.policy, settings, time.perf_counter() - t0)
+    return robustness_studies(spec, gaits, [(plan, env, study, supervision)], engine, progress,
+                              f"robustness ({study.policy})")[0]
 
 
 @dataclass(frozen=True)
@@ -257,15 +284,23 @@ def robustness_curves(spec: WalkerSpec, gaits, runs: dict, env: Environment, rep
     """
     c = report_config
     t0 = time.perf_counter()
-    reach_push, reach_error, falls_push, falls_error = {}, {}, {}, {}
-    for policy, (plan, supervision) in runs.items():
-        def study(mass, length, push):
-            settings = RobustnessConfig(c.trials, c.seed, mass, length, push, c.push_every, policy)
-            return robustness_study(spec, gaits, plan, env, settings, supervision, engine, progress).summary()
-        pushed = [study(c.push_mass_error, c.push_length_error, f) for f in c.push_ns]
-        erred = [study(f, c.length_per_mass * f, 0.0) for f in c.mass_errors]
-        reach_push[policy], falls_push[policy] = [s["reach_rate"] for s in pushed], [s["falls"] for s in pushed]
-        reach_error[policy], falls_error[policy] = [s["reach_rate"] for s in erred], [s["falls"] for s in erred]
+    points = [(policy, kind, f) for policy in runs for kind, values in (("push", c.push_ns), ("error", c.mass_errors))
+              for f in values]
+    studies = []
+    for policy, kind, f in points:
+        mass, length, push = (c.push_mass_error, c.push_length_error, f) if kind == "push" else (
+            f, c.length_per_mass * f, 0.0)
+        plan, supervision = runs[policy]
+        studies.append((plan, env, RobustnessConfig(c.trials, c.seed, mass, length, push, c.push_every, policy),
+                        supervision))
+    summaries = [r.summary() for r in robustness_studies(spec, gaits, studies, engine, progress,
+                                                         "robustness curves")]
+    reach = {"push": {}, "error": {}}
+    falls = {"push": {}, "error": {}}
+    for (policy, kind, _), s in zip(points, summaries):
+        reach[kind].setdefault(policy, []).append(s["reach_rate"])
+        falls[kind].setdefault(policy, []).append(s["falls"])
+    reach_push, reach_error, falls_push, falls_error = reach["push"], reach["error"], falls["push"], falls["error"]
     drawn = None
     if "replan" in runs:
         plan, supervision = runs["replan"]

@@ -325,6 +325,15 @@ class Environment:
                     raise ConfigError(f"{what}: ({x}, {y}) lies inside obstacles[{i}] inflated by "
                                       f"robot_radius {self.robot_radius}{moving}", what, (x, y))
 
+    def __getstate__(self):
+        """Only the fields travel (to a sweep's worker); the shapes are derived again there."""
+        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.init}
+
+    def __setstate__(self, state):
+        for k, v in state.items():
+            object.__setattr__(self, k, v)
+        self.__post_init__()
+
     @property
     def movers(self) -> tuple[int, ...]:
         """The indices of the obstacles that move."""
