@@ -2,7 +2,7 @@
 
 ``python benchmarks/figures.py`` rewrites the blocks between ``<!-- figures:NAME begin -->`` and
 ``<!-- figures:NAME end -->`` of both files from the figures ``run_all.py`` last measured (with
-the machine and date of each group). ``tests/test_figures.py`` fails when a block differs from
+the machine and date of each group). ``tests/test_hostile_input.py`` (class 27.13) fails when a block differs from
 what this script makes of results.json, or when a row names a figure results.json does not hold.
 """
 
@@ -149,16 +149,16 @@ def blocks(results: dict) -> dict[str, dict[str, str]]:
 
 
 def _replace(text: str, name: str, body: str, path: Path) -> str:
-    pat = re.compile(rf"(<!-- figures:{name} begin -->\n)(.*?)(\n<!-- figures:{name} end -->)", re.S)
+    pat = re.compile(rf"(<!-- figures:{name} begin -->\n)(.*?)(<!-- figures:{name} end -->)", re.S)
     if not pat.search(text):
         raise SystemExit(f"{path}: no block <!-- figures:{name} begin --> ... <!-- figures:{name} end -->")
-    return pat.sub(lambda m: m.group(1) + body + m.group(3), text)
+    return pat.sub(lambda m: m.group(1) + body + "\n" + m.group(3), text)
 
 
 def current(path: Path, name: str) -> str | None:
     """The text of block ``name`` in ``path`` (None when it has none)."""
-    m = re.search(rf"<!-- figures:{name} begin -->\n(.*?)\n<!-- figures:{name} end -->", path.read_text(), re.S)
-    return m.group(1) if m else None
+    m = re.search(rf"<!-- figures:{name} begin -->\n(.*?)<!-- figures:{name} end -->", path.read_text(), re.S)
+    return m.group(1).removesuffix("\n") if m else None
 
 
 def main() -> int:

@@ -894,3 +894,40 @@ def test_28_a_gait_that_needs_a_foot_the_robot_lacks_is_one_line(cache, tmp_path
     r = run_cli(["gaits", "--config", cfg, "--out", tmp_path / "lib.json", "--quiet"], cache)
     check_hostile(r, tmp_path, limit_s=30, max_lines=1)
     assert "max_cop_m" in r.stderr and "foot cannot give" in r.stderr and not (tmp_path / "lib.json").exists()
+
+
+# --- 27.13: the README's figures come from results.json ------------------------------------------
+
+@pytest.fixture(scope="module")
+def figures():
+    """benchmarks/figures.py (a script, not a module of the package)."""
+    import importlib.util
+    spec = importlib.util.spec_from_file_location("bench_figures", REPO / "benchmarks" / "figures.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_27_13_every_figure_a_readme_row_names_is_in_results_json(figures):
+    results = json.loads((REPO / "benchmarks" / "results.json").read_text())
+    missing = [f for t in figures.templates() for f in figures.fields(t)
+               if f.split(".", 1)[1] not in results.get(f.split(".", 1)[0], {})]
+    assert not missing, f"rows name figures results.json does not hold: {missing}"
+
+
+def test_27_13_the_readmes_quote_results_json_as_rendered(figures):
+    """Class 13: the README's and benchmarks/README.md's figures are results.json's, rendered by
+    benchmarks/figures.py with the machine and date of each group."""
+    results = json.loads((REPO / "benchmarks" / "results.json").read_text())
+    for key, made in figures.blocks(results).items():
+        for name, body in made.items():
+            assert figures.current(figures.FILES[key], name) == body, (
+                f"{figures.FILES[key].name}: block '{name}' is not what results.json gives; run python "
+                "benchmarks/figures.py")
+
+
+def test_27_13_a_figure_missing_from_results_json_is_caught(figures):
+    results = json.loads((REPO / "benchmarks" / "results.json").read_text())
+    del results["peers"]["compiled_stride_ms"]
+    with pytest.raises(KeyError):
+        figures.blocks(results)
