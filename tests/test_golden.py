@@ -11,8 +11,10 @@ say why here and in the commit).
 Changed on purpose since the capture: ``execute_mujoco`` (issue 30): the MuJoCo walker's loop runs
 in C and measures qd exactly instead of by central differences (~1e-9); a stride lands within 1e-8
 of the Python loop's, but over the open-loop walk's 65 strides each stride multiplies a difference
-by about 60 (a touchdown is found on the 0.5 ms step grid), so the walk is re-captured;
-``tests/walk/test_mujoco_walker.py`` checks the first strides against the Python loop's.
+by about 60 (a touchdown is found on the 0.5 ms step grid), so the walk is re-captured; and again
+when the loop came to measure on MuJoCo's own ``mj_step1`` kinematics (1.5 times faster; a first
+stride within 1e-7 of the Python loop's). ``tests/walk/test_mujoco_walker.py`` checks the first
+strides against the Python loop's.
 
 Where the integrator itself changed, a key is compared to a stated tolerance instead (``TOLERANT``):
 the plants of the robustness study run on the compiled DOP853 of the foreign closed loop since

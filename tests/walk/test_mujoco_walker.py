@@ -74,8 +74,8 @@ def _steps(w, lib, mirrored, n, cop_margin=None):
         L.cop_margin = cop_margin
     for _ in range(n):
         before = w.plant.plate_force(w.stance)
-        assert walk(w.plant.m._address, w.plant.d._address, w.plant.scratch._address, ctypes.byref(L), 1) in (Event.BUDGET,
-                                                                                                            Event.SAMPLE)
+        w.measured = w.plant.d.qpos.copy(), w.plant.d.qvel.copy()  # the state the loop measures (its mj_step1)
+        assert walk(w.plant.m._address, w.plant.d._address, ctypes.byref(L), 1) in (Event.BUDGET, Event.SAMPLE)
     return before, L
 
 
@@ -91,7 +91,7 @@ def test_torque_map_does_the_models_work(walker, mirrored):
     swing = "left" if stance == "right" else "right"
     model_joints = [f"{stance}_ankle_roll", f"{stance}_knee", f"{stance}_hip_pitch", f"{stance}_hip_roll",
                     f"{swing}_hip_roll", f"{swing}_hip_pitch", f"{swing}_knee"]
-    qvel = pl.scratch.qvel  # the velocities the loop measured the state at
+    qvel = w.measured[1]  # the velocities the loop measured the state at
     power = sum(pl.d.ctrl[pl.act[j]] * qvel[pl.vadr[j]] for j in model_joints)
     u, qd = as_array(L.u), as_array(L.qd)
     assert np.isclose(power, u @ qd[2:], rtol=1e-7, atol=1e-7) and np.max(np.abs(u)) > 1.0
@@ -108,7 +108,7 @@ def test_the_loop_measures_the_state_as_the_coordinate_map_does(walker, mirrored
     _, L = _steps(w, lib, mirrored, 5)
     pl = w.plant
     saved = pl.d.qpos.copy(), pl.d.qvel.copy()
-    pl.d.qpos[:], pl.d.qvel[:] = pl.scratch.qpos, pl.scratch.qvel  # the state the loop measured last
+    pl.d.qpos[:], pl.d.qvel[:] = w.measured  # the state the loop measured last
     q, qd = pl.model_state(w.stance, CFG.fd_step)
     pl.d.qpos[:], pl.d.qvel[:] = saved
     assert np.allclose(as_array(L.q), q, atol=1e-12) and np.allclose(as_array(L.qd), qd, atol=1e-7)
@@ -153,12 +153,15 @@ def test_r1_walks_five_strides_in_mujoco(walker):
 
 def test_the_c_loop_walks_the_python_loops_strides():
     """The loop in C measures qd exactly where the Python loop before it took central differences
-    (error ~1e-9): from the fig5 plan's root, its first stride lands where the Python loop's did to
-    1e-8, and the next ones within what a touchdown found one 0.5 ms step earlier or later moves
-    (each stride multiplies a difference by about 60: the touchdown is found on the step grid)."""
+    (error ~1e-9), and it measures on MuJoCo's own mj_step1 kinematics instead of a copy of the
+    state: from the fig5 plan's root, its first stride lands where the Python loop's did to 1e-7;
+    the next ones within what a touchdown found one 0.5 ms step earlier or later moves (a 1e-8
+    difference can move a touchdown across the step grid: z then differs by about |z'| dt, and
+    |z'| stays below 10 rad/s^2)."""
     import json
     from pathlib import Path
 
+    from driftless.model.mjcf import TIMESTEP_S
     from driftless.pipeline import Pipeline, RunConfig
     from driftless.planning import load_environment
     root = Path(__file__).resolve().parents[2]
@@ -167,7 +170,8 @@ def test_the_c_loop_walks_the_python_loops_strides():
     plan = pipe.plan(load_environment(root / "environments" / "fig5.toml"), "awaf")
     w = pipe.walker_spec("mujoco").build()
     w.reset(pipe.library.gaits[int(plan.primitives[0])], plan.z[0], tuple(plan.poses[0]))
-    for k, tol in ((1, 1e-8), (2, 1e-6), (3, 1e-4)):
+    step = 10.0 * TIMESTEP_S  # one step of the grid
+    for k, tol in ((1, 1e-7), (2, step), (3, 2 * step)):
         o = w.stride(pipe.library.gaits[int(plan.primitives[k - 1])])
         assert np.max(np.abs(o.z_next - ref["z"][k])) < tol, (k, o.z_next, ref["z"][k])
         assert np.max(np.abs(o.com_end[:2] - ref["executed_xy"][k])) < tol

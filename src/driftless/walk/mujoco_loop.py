@@ -8,7 +8,9 @@ for right stance; qd from the tibia's angular velocity and the joint rates: exac
 Python took central differences of the map), the touchdown test on the swing plate's normal force,
 the switch of h_c at theta_c, the law (the CasADi-generated C of the controller's closed loop,
 compiled into the same library), the motor map with the stance ankle-roll saturation and the swing
-foot's hold, ``mj_step``, and the fall tests. The state of the loop (steps taken, the settle
+foot's hold, and the fall tests. Each step is MuJoCo's ``mj_step1`` (positions and velocities:
+the kinematics the measurement reads), the controller, then ``mj_step2`` (forces, integration):
+MuJoCo's own split for control, so the state is measured once per step. The state of the loop (steps taken, the settle
 measurement, the unloaded time, h_c's switch) lives in a ``Loop`` structure that Python owns.
 
 The library is compiled once per controller and Bezier degree against the MuJoCo the ``mujoco``
@@ -107,15 +109,13 @@ static void plate_forces(const mjModel* m, const mjData* d, const Loop* L, doubl
   }
 }
 
-static void measure(const mjModel* m, const mjData* d, mjData* s, Loop* L) {
+static void measure(const mjModel* m, const mjData* d, Loop* L) {  /* after mj_step1: d's kinematics are now's */
   int st = L->stance, mir = st == 1;
-  mju_copy(s->qpos, d->qpos, m->nq); mju_copy(s->qvel, d->qvel, m->nv);
-  mj_kinematics(m, s); mj_comPos(m, s); mj_comVel(m, s);
-  double R[9]; const double* X = s->xmat + 9 * L->tibia[st];
+  double R[9]; const double* X = d->xmat + 9 * L->tibia[st];
   for (int i = 0; i < 9; i++) R[i] = X[i];
   if (mir) { R[1] = -R[1]; R[3] = -R[3]; R[5] = -R[5]; R[7] = -R[7]; }
   zyx(R, L->q);
-  const double* cv = s->cvel + 6 * L->tibia[st];
+  const double* cv = d->cvel + 6 * L->tibia[st];
   double w[3] = {cv[0], cv[1], cv[2]};
   if (mir) { w[0] = -w[0]; w[2] = -w[2]; }  /* an axial vector under y -> -y */
   double a = L->q[0], b = L->q[1], sa = sin(a), ca = cos(a), sb = sin(b), cb = cos(b);
@@ -128,7 +128,7 @@ static void measure(const mjModel* m, const mjData* d, mjData* s, Loop* L) {
   }
 }
 
-static void apply(const mjModel* m, mjData* d, Loop* L, const double* u) {
+static void apply(const mjModel* m, mjData* d, Loop* L, const double* u, const double* Rt) {
   int st = L->stance, sw = 1 - st;
   mju_zero(d->ctrl, m->nu);
   double lim = L->cop_margin * L->plate_half * L->force[st];
@@ -138,7 +138,6 @@ static void apply(const mjModel* m, mjData* d, Loop* L, const double* u) {
     d->ctrl[L->act[7 * st + k]] = L->act_sign[7 * st + k] * v;
     L->u[k] = v;
   }
-  const double* Rt = d->xmat + 9 * L->tibia[sw];
   double psi = atan2(Rt[3], Rt[0]), c = cos(psi), s = sin(psi), M[9], e[3];
   for (int j = 0; j < 3; j++) {  /* M = Rz(-psi) Rt */
     M[j] = c * Rt[j] + s * Rt[3 + j]; M[3 + j] = -s * Rt[j] + c * Rt[3 + j]; M[6 + j] = Rt[6 + j];
@@ -149,13 +148,16 @@ static void apply(const mjModel* m, mjData* d, Loop* L, const double* u) {
     d->ctrl[L->hold_act[3 * sw + j]] = L->foot_hold_kp * wrap(tgt[j] - d->qpos[L->hold_qadr[3 * sw + j]]);
 }
 
-int walk(const mjModel* m, mjData* d, mjData* s, Loop* L, int budget) {
+int walk(const mjModel* m, mjData* d, Loop* L, int budget) {
   static const casadi_real* arg[8]; static casadi_real* res[8]; static casadi_int iw[%(IW)d]; static casadi_real w[%(W)d];
   double x[18], xd[18], grf[3], toe[3], hc, kp = L->kp, kd = L->kd, dt = m->opt.timestep;
   int st = L->stance, sw = 1 - st;
   if (!L->forces_known) { plate_forces(m, d, L, L->force); L->forces_known = 1; }
+  double Rt[9];
   for (;;) {
-    measure(m, d, s, L);
+    mju_copy(Rt, d->xmat + 9 * L->tibia[sw], 9);  /* the swing tibia as the last kinematics had it */
+    mj_step1(m, d);  /* kinematics and velocities at the present state; the controls come next */
+    measure(m, d, L);
     if (L->n == L->settle) {
       for (int i = 0; i < 9; i++) L->qd_settled[i] = L->qd[i];
       L->toe0[0] = d->xpos[3 * L->foot[st]]; L->toe0[1] = d->xpos[3 * L->foot[st] + 1]; L->settled = 1;
@@ -170,10 +172,10 @@ int walk(const mjModel* m, mjData* d, mjData* s, Loop* L, int budget) {
     closed_loop(arg, res, iw, w, 0);
     for (int k = 0; k < 7; k++) if (fabs(L->y[k]) > L->ymax) L->ymax = fabs(L->y[k]);
     for (int k = 0; k < 7; k++) L->u_law[k] = L->u[k];
-    apply(m, d, L, L->u_law);
+    apply(m, d, L, L->u_law, Rt);
     if (L->push_at == L->push_at && L->theta >= L->push_at) { L->push_at = NAN; return %(PUSH)d; }
     L->t_before = d->time;
-    mj_step(m, d);
+    mj_step2(m, d);
     if (d->warning[mjWARN_BADQACC].number) return %(UNSTABLE)d;
     L->n += 1;
     plate_forces(m, d, L, L->force);
@@ -207,7 +209,7 @@ def compiled_loop(controller: BipedModel, degree: int):
     Args:
         controller: the controller's model; degree: M of its gaits.
     Returns:
-        ctypes function walk(m, d, scratch, Loop*, budget) -> event.
+        ctypes function walk(m, d, Loop*, budget) -> event.
     """
     key = (controller.params_hash, degree)
     if key not in _LOADED:
@@ -226,7 +228,7 @@ def _build(controller: BipedModel, degree: int):
                                   {e.name: int(e) for e in Event})
     lib = compile_c(f"mujoco_loop_{controller.params_hash}_d{degree}", src, _mujoco_flags())
     fn = lib.walk
-    fn.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p, ctypes.POINTER(Loop), ctypes.c_int]
+    fn.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.POINTER(Loop), ctypes.c_int]
     fn.restype = ctypes.c_int
     return fn
 

@@ -193,7 +193,7 @@ class MujocoWalker(OwnState):
         dt = pl.m.opt.timestep
         walk = self._begin(step, push)
         rec, window, budget = _StepRun(), None, BUDGET_ALL
-        ptrs = (pl.m._address, pl.d._address, pl.scratch._address)
+        ptrs = (pl.m._address, pl.d._address)
         while True:
             event = walk(*ptrs, ctypes.byref(L), budget)
             if event == Event.TOUCHDOWN:
