@@ -15,7 +15,7 @@ demo: $(STAMP)
 	$(BIN)/driftless reproduce --out out/reproduce
 
 test: $(STAMP)
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n 2 --dist loadfile
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/run_all.py

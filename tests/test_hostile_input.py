@@ -627,7 +627,7 @@ def test_27_5_a_plan_that_starts_at_its_goal_is_walked_and_reported(cache, warm,
         out = json.loads(r.stdout)
         assert out.get("reached_goal", out.get("reached")) in (True, 2), r.describe()
     cfg = tmp_path / "quick.toml"
-    cfg.write_text("[report]\ntrials = 1\npush_ns = [0.0]\nmass_errors = [0.0]\npolar_directions = 0\nmujoco = false\n"
+    cfg.write_text("[report]\ntrials = 1\npush_ns = [0.0]\nmass_errors = [0.0]\npolar_directions = 0\nmujoco = false\nmoving_trials = 0\n"
                    "[drift]\nsequences = 2\nlength = 5\n")
     out = tmp_path / "report"
     r = run_cli(["reproduce", "--out", out, "--env", env, "--config", cfg, "--quiet"], cache, timeout=600)

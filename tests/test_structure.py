@@ -19,6 +19,8 @@ LAZY = {
     ("driftless.cli", "driftless.commands"): "the whole library, loaded after parsing: --help stays quick",
     ("driftless.walk.spec", "driftless.walk.mujoco_walker"): "mujoco, loaded only when a MuJoCo walker is built",
     ("driftless.sweep", "distributed"): "Dask, loaded only when a sweep runs on a cluster",
+    ("driftless.viz.figure", "matplotlib"): "matplotlib, loaded on the first figure: commands that draw nothing "
+                                           "start about 0.7 s sooner",
 }
 # Module-level numbers of the walk, policy and MuJoCo modules that are not tuning: (module, name).
 NOT_TUNING = {

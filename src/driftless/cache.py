@@ -6,15 +6,27 @@ A cached stage's file is ``<stage>-<hash>.json`` in the cache folder, ``hash`` t
 itself, the optimiser's start point) and the config sections the stage reads. Files are written
 atomically and checked against their recorded hash on load; an unreadable one is recomputed with
 a one-line notice.
+
+The report's studies (robustness curves, survivable pushes, the MuJoCo section, the moving
+obstacles) are cached too, as ``<study>-<hash>.pkl``: their records hold whole walks, so they are
+pickled, and their key (``study_key``) holds everything they read, the package's own source among
+it, so that any change of the code recomputes them. Such a file is this user's own cache, like the
+compiled library beside it: it is loaded only when the SHA-256 of its bytes matches its header.
 """
 
 from __future__ import annotations
 
+import functools
+import hashlib
+import json
+import pickle
+import platform
 import time
+from importlib.metadata import version
 from pathlib import Path
 
 from . import __version__
-from .artifacts import content_hash, load_artifact, save_artifact
+from .artifacts import atomic_write, content_hash, load_artifact, save_artifact
 from .control.codegen import cache_dir
 from .errors import ConfigError
 from .gaits.optimize import initial_guess
@@ -47,6 +59,39 @@ def stage_key(stage: str, cfg, library_config: dict | None = None) -> dict:
     for name in STAGE_SECTIONS[stage]:
         key[name] = getattr(cfg, name).to_dict()
     return key
+
+
+@functools.lru_cache(maxsize=1)
+def source_hash() -> str:
+    """SHA-256 (16 hex digits) of the package's Python source and data files: a study cached under
+    one version of the code is never read by another.
+
+    Returns:
+        str.
+    """
+    root = Path(__file__).resolve().parent
+    h = hashlib.sha256()
+    for f in sorted(p for p in root.rglob("*") if p.suffix in (".py", ".json") and p.is_file()):
+        h.update(str(f.relative_to(root)).encode() + b"\0" + f.read_bytes() + b"\0")
+    return h.hexdigest()[:16]
+
+
+def study_key(study: str, cfg, library, *inputs) -> dict:
+    """The inputs of a cached report study.
+
+    Args:
+        study: its name; cfg: the whole ``RunConfig`` (a study may read any section).
+        library: the ``GaitLibrary`` (its config and its primitives' reports).
+        inputs: anything else it reads (environments, plans): hashed through their pickles.
+    Returns:
+        dict of the package's version and source, the Python and library versions that decide the
+        bits, the config, the library and the inputs' hashes.
+    """
+    return {"study": study, "driftless": __version__, "source": source_hash(), "python": platform.python_version(),
+            **{lib: version(lib) for lib in ("numpy", "scipy", "mujoco", "pin")},
+            "config": cfg.to_dict(), "library": library.config(),
+            "reports": content_hash([r.to_dict() for r in library.reports]),
+            "inputs": [hashlib.sha256(pickle.dumps(x, protocol=4)).hexdigest() for x in inputs]}
 
 
 def artifact_dir() -> Path:
@@ -93,4 +138,34 @@ class ArtifactCache:
                 self.notice(f"driftless: cached {stage} {path.name} is unreadable ({why}); recomputing it")
         out = compute()
         save_artifact(path, stage, dump(out), key, make_parents=True)
+        return out, time.perf_counter() - t0
+
+    def study(self, name: str, key: dict, compute):
+        """A report study's result: unpickled when a file of these inputs exists with the bytes its
+        header records, else computed and saved (atomically).
+
+        Args:
+            name: the study; key: its inputs (``study_key``); compute: () -> result.
+        Returns:
+            (result, seconds spent).
+        """
+        path = self.folder / f"{name}-{content_hash(key)}.pkl"
+        t0 = time.perf_counter()
+        if path.exists():
+            try:
+                with open(path, "rb") as f:
+                    header, body = json.loads(f.readline()), f.read()
+                if header.get("sha256") != hashlib.sha256(body).hexdigest():
+                    raise ValueError("its bytes do not match the hash it records")
+                return pickle.loads(body), time.perf_counter() - t0
+            except Exception as exc:  # noqa: BLE001 -- any unreadable file is recomputed, never trusted
+                self.notice(f"driftless: cached {name} {path.name} is unreadable "
+                            f"({str(exc).splitlines()[0] if str(exc) else type(exc).__name__}); recomputing it")
+        out = compute()
+        body = pickle.dumps(out, protocol=4)
+
+        def write(tmp: Path):
+            tmp.write_bytes(json.dumps({"study": name, "sha256": hashlib.sha256(body).hexdigest()}).encode()
+                            + b"\n" + body)
+        atomic_write(path, write, make_parents=True)
         return out, time.perf_counter() - t0

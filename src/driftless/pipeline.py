@@ -21,7 +21,7 @@ import numpy as np
 from .arcs import NWA, WAF
 from .arcs.fit import PAPER_FIT, AwafBuild, build_awaf
 from .artifacts import content_hash, load_artifact, save_artifact
-from .cache import STAGE_SECTIONS, ArtifactCache, artifact_dir, stage_key
+from .cache import STAGE_SECTIONS, ArtifactCache, artifact_dir, stage_key, study_key
 from .config import DriftConfig, RunConfig
 from .control.event_feedback import design_event_feedback
 from .control.stride_map import StrideMaps
@@ -123,6 +123,11 @@ class Pipeline:
 
     def _cached(self, stage: str, compute, dump, load):
         out, self.timings[stage] = self.store.get(stage, self._stage_key(stage), compute, dump, load)
+        return out
+
+    def _study(self, name: str, compute, *inputs):
+        """A report study, cached on the whole config, the library, ``inputs`` and the code."""
+        out, self.timings[name] = self.store.study(name, study_key(name, self.cfg, self.library, *inputs), compute)
         return out
 
     # --- stages -------------------------------------------------------------------------------
@@ -447,12 +452,13 @@ class Pipeline:
         ("horizon") and its baseline ("replan") on each variant of ``[report] moving_speeds`` and
         ``moving_counts``, ``moving_trials`` trials a point. Returns MovingCurves."""
         rc = self.cfg.report
-        variants = scene_variants(env, rc.moving_speeds, rc.moving_counts)
-        runs = {key: {p: self.robustness_run(v, p) for p in ("horizon", "replan")} for key, v in variants.items()}
-        out = moving_curves(self.walker_spec(), self.library.gaits, variants, runs, rc.moving_trials, rc.seed,
-                            self.library.reports[0].speed_mps, self.engine, self.progress)
-        self.timings["moving"] = out.wall_s
-        return out
+
+        def compute():
+            variants = scene_variants(env, rc.moving_speeds, rc.moving_counts)
+            runs = {key: {p: self.robustness_run(v, p) for p in ("horizon", "replan")} for key, v in variants.items()}
+            return moving_curves(self.walker_spec(), self.library.gaits, variants, runs, rc.moving_trials, rc.seed,
+                                 self.library.reports[0].speed_mps, self.engine, self.progress)
+        return self._study("moving", compute, env)
 
     def reproduce(self, out_dir: str | Path, env, log=print, moving_env=None) -> Path:
         """Every stage, the paper's figures and the report (``driftless reproduce``) in ``out_dir``
@@ -492,25 +498,24 @@ class Pipeline:
                 skipped = f"robustness curves skipped: {exc}"
                 log(f"      {skipped}")
             else:
-                curves = robustness_curves(self.walker_spec(), lib.gaits, runs_by_policy, env, rc, self.engine,
-                                           self.progress)
-                self.timings["robustness"] = curves.wall_s
+                curves = self._study("robustness", lambda: robustness_curves(
+                    self.walker_spec(), lib.gaits, runs_by_policy, env, rc, self.engine, self.progress), env)
         polar = None
         if rc.polar_directions:
             log(f"[7/10] largest survivable push of each primitive in {rc.polar_directions} directions "
                 "([report] polar_directions = 0 skips it)")
-            t0, search = time.perf_counter(), SurvivableConfig(rc.polar_directions, rc.polar_phases, rc.polar_strides,
-                                                               rc.polar_max_ns, rc.polar_tol_ns)
-            polar = [survivable_push(self.walker_spec(samples=0), g, z, g.name, search, self.engine, self.progress)
-                     for g, z in zip(lib.gaits, self.fixed_points)]
-            self.timings["survivable_push"] = time.perf_counter() - t0
+            search = SurvivableConfig(rc.polar_directions, rc.polar_phases, rc.polar_strides, rc.polar_max_ns,
+                                      rc.polar_tol_ns)
+            polar = self._study("survivable_push", lambda: [
+                survivable_push(self.walker_spec(samples=0), g, z, g.name, search, self.engine, self.progress)
+                for g, z in zip(lib.gaits, self.fixed_points)])
         mujoco = None
         if rc.mujoco and walked is not None:
             log(f"[8/10] MuJoCo: R1 for {rc.mujoco_strides} strides, the AWAF plan open loop and replanned "
                 "([report] mujoco = false skips it)")
-            mujoco = mujoco_study(self.walker_spec("mujoco"), lib.gaits, lib.reports[0].z_star, runs["awaf"][0], env,
-                                  self.supervision(env), rc.mujoco_strides)
-            self.timings["mujoco"] = mujoco.wall_s
+            mujoco = self._study("mujoco", lambda: mujoco_study(
+                self.walker_spec("mujoco"), lib.gaits, lib.reports[0].z_star, runs["awaf"][0], env,
+                self.supervision(env), rc.mujoco_strides), env, runs["awaf"][0])
         moving = None
         if rc.moving_trials and moving_env is not None:
             log(f"[9/10] walking among moving obstacles in '{moving_env.name}' ({rc.moving_trials} trials a point; "

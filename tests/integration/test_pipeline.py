@@ -134,3 +134,37 @@ def test_keys_that_moved_out_of_execute_are_read_where_they_went(tmp_path):
     assert cfg.feedback.event_feedback and cfg.feedback.feedback_r == 0.5
     assert len(notices) == 3 and all("\n" not in n and "is now [" in n for n in notices)
     assert RunConfig.load(None).supervisor == RunConfig().supervisor
+
+
+def test_a_report_study_is_computed_once_per_input_and_a_damaged_file_recomputed(pipe, tmp_path):
+    """The report's studies are cached by everything they read: the same inputs load the walk
+    computed before (not recomputed), another input, config or source computes again, and a file
+    whose bytes do not match its header is recomputed with a one-line notice."""
+    from driftless.cache import ArtifactCache, source_hash, study_key
+    from driftless.planning.environment import load_environment
+    env = load_environment(ROOT / "environments" / "fig5.toml")
+    notices, calls = [], []
+    store = ArtifactCache(tmp_path, notices.append)
+    key = study_key("robustness", pipe.cfg, pipe.library, env)
+
+    def compute():
+        calls.append(1)
+        return {"walk": np.arange(5.0), "n": len(calls)}
+    first, _ = store.study("robustness", key, compute)
+    again, _ = store.study("robustness", key, compute)
+    assert calls == [1] and again["n"] == 1 and np.array_equal(again["walk"], first["walk"])
+    # what it reads is in the key: the environment, any config section, the library, the code
+    assert study_key("robustness", pipe.cfg, pipe.library, env.inflated_by(0.01, "a test")) != key
+    assert study_key("robustness", pipe.cfg.replace(supervisor={"replan_z": 0.1}), pipe.library, env) != key
+    assert study_key("moving", pipe.cfg, pipe.library, env) != key
+    assert key["source"] == source_hash() and len(key["source"]) == 16
+    (path,) = tmp_path.glob("robustness-*.pkl")
+    raw = bytearray(path.read_bytes())
+    raw[-3] ^= 0xFF
+    path.write_bytes(bytes(raw))
+    redone, _ = store.study("robustness", key, compute)
+    assert calls == [1, 1] and redone["n"] == 2
+    assert len(notices) == 1 and "\n" not in notices[0] and path.name in notices[0] and "recomputing" in notices[0]
+    path.write_bytes(b"not a header\n")  # a truncated or foreign file: recomputed too
+    assert store.study("robustness", key, compute)[0]["n"] == 3 and len(notices) == 2
+    assert not [p for p in tmp_path.iterdir() if ".part" in p.name]

@@ -34,6 +34,9 @@ polar_directions = 2
 polar_phases = 1
 polar_strides = 1
 polar_tol_ns = 2.0
+moving_trials = 1
+moving_speeds = [0.4]
+moving_counts = [1]
 """
 BACKGROUND = np.array([0xcf, 0xe3, 0xf5]) / 255.0  # the replay's sky
 
@@ -65,12 +68,12 @@ def test_reproduce_writes_every_section(report):
     md = (out / "report.md").read_text()
     for section in ("## Model", "## Gait primitives", "## Certificate (Theorem 1)", "## AWAF fits (18)",
                     "## Table I", "## Planning and execution", "## Robustness", "## Push recovery",
-                    "## Execution in MuJoCo",
+                    "## Execution in MuJoCo", "## Walking among moving obstacles",
                     "## Wall time of each stage"):
         assert section in md
     assert "| AWAF plan replanned: strides, replans, reached goal, collision, fell |" in md
     for fig in ("fig3.png", "fig4.png", "fig5.png", "fig5_mujoco.png", "robustness.png", "fig5_pushed.png",
-                "push_polar.png"):
+                "push_polar.png", "moving.png"):
         assert (out / fig).is_file() and fig in md
         with Image.open(out / fig) as im:
             assert im.format == "PNG" and im.size[0] > 100
@@ -81,8 +84,13 @@ def test_reproduce_writes_every_section(report):
     with Image.open(out / "robustness.png") as im:
         assert im.format == "PNG"
     # every reach rate in the robustness table is a percentage of the one trial
-    rates = re.findall(r"<td>(\d+) %</td>", html)
+    robust = html.split(">Robustness: plants that are not the model, and pushes</h2>")[1].split("<h2")[0]
+    rates = re.findall(r"<td>(\d+) %</td>", robust)
     assert len(rates) == 2 * (2 + 2) and set(rates) <= {"0", "100"}
+    # the moving study: two policies, one speed and one count each, one trial a point
+    moving = html.split(">Walking among moving obstacles</h2>")[1].split("<h2")[0]
+    rates = re.findall(r"<td>(\d+) %</td>", moving)
+    assert len(rates) == 2 * (1 + 1) and set(rates) <= {"0", "100"}
     # the push-recovery table: a row per primitive, impulses within the search's [0, 10] N s
     push = md.split("## Push recovery")[1].split("##")[0]
     rows = [ln for ln in push.splitlines() if re.match(r"\| R\d \|", ln)]

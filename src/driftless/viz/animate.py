@@ -16,11 +16,8 @@ import numpy as np
 from ..artifacts import atomic_write, check_output_path
 from ..errors import ConfigError
 from ..policy import Execution
+from .figure import animation, new_figure
 from .walk import walk_frames
-import matplotlib
-from matplotlib.animation import FFMpegWriter, FuncAnimation, PillowWriter
-from matplotlib.figure import Figure
-
 
 GIF_MAX_FPS = 50  # a GIF's frame delay is a whole number of centiseconds, and 1 cs is played as 10
 
@@ -72,14 +69,13 @@ def animate(execution: Execution, plan, env, names, out: str | Path, fps: int = 
     Raises:
         ConfigError: a bad number or output path; DriftlessError: nothing to animate.
     """
-    matplotlib.use("Agg")
-
+    mpl_animation = animation()
     out = check_animation(out, fps, max_frames)
     w = walk_frames(execution, max_strides)
     sk, torso, com = w.skeleton, w.torso, w.com
     labels = [f"stride {k + 1}/{w.strides}: {names[w.primitives[k]]}" for k in w.stride]
     idx = np.unique(np.linspace(0, len(sk) - 1, min(max_frames, len(sk))).round().astype(int))
-    fig = Figure(figsize=(6, 5))
+    fig = new_figure(figsize=(6, 5))
     ax = fig.add_subplot(111, projection="3d")
     if env is not None:
         for geom in env.inflated:
@@ -105,12 +101,12 @@ def animate(execution: Execution, plan, env, names, out: str | Path, fps: int = 
         ax.set_title(f"frame {i + 1}/{len(idx)} - {labels[k]}", fontsize=9)
         return legs, body, trail
 
-    anim = FuncAnimation(fig, draw, frames=len(idx), blit=False)
+    anim = mpl_animation.FuncAnimation(fig, draw, frames=len(idx), blit=False)
     gif = mp4 = None
     if out.suffix.lower() == ".gif":
-        gif = atomic_write(out, lambda tmp: anim.save(tmp, writer=PillowWriter(fps=fps)))
+        gif = atomic_write(out, lambda tmp: anim.save(tmp, writer=mpl_animation.PillowWriter(fps=fps)))
         if shutil.which("ffmpeg"):
-            mp4 = atomic_write(out.with_suffix(".mp4"), lambda tmp: anim.save(tmp, writer=FFMpegWriter(fps=fps)))
+            mp4 = atomic_write(out.with_suffix(".mp4"), lambda tmp: anim.save(tmp, writer=mpl_animation.FFMpegWriter(fps=fps)))
     else:
-        mp4 = atomic_write(out, lambda tmp: anim.save(tmp, writer=FFMpegWriter(fps=fps)))
+        mp4 = atomic_write(out, lambda tmp: anim.save(tmp, writer=mpl_animation.FFMpegWriter(fps=fps)))
     return Animation(gif, mp4, len(idx), w.strides)

@@ -4,9 +4,8 @@ is the trapping set M-bar(kappa) of Theorem 1, and the certified domains."""
 from __future__ import annotations
 
 import numpy as np
-from matplotlib.figure import Figure
 
-from .figure import FigureResult
+from .figure import FigureResult, new_figure
 
 COLORS = ("tab:blue", "tab:red", "tab:green", "tab:purple", "tab:orange", "tab:brown")
 
@@ -21,7 +20,7 @@ def plot_fig3(cert, names=None, mesh_n: int = 20) -> FigureResult:
     Returns:
         FigureResult.
     """
-    fig = Figure(figsize=(6.4, 5.2))
+    fig = new_figure(figsize=(6.4, 5.2))
     ax = fig.add_subplot(111)
     zb, R = np.asarray(cert.z_bar), cert.R
     g = np.linspace(-R, R, mesh_n)

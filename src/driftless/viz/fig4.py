@@ -5,9 +5,8 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-from matplotlib.figure import Figure
 
-from .figure import FigureResult
+from .figure import FigureResult, new_figure
 
 
 def plot_drift(result, sequence: int = 0, path: str | Path | None = None) -> FigureResult:
@@ -21,7 +20,7 @@ def plot_drift(result, sequence: int = 0, path: str | Path | None = None) -> Fig
     Returns:
         FigureResult.
     """
-    fig = Figure(figsize=(6.0, 3.6), layout="constrained")
+    fig = new_figure(figsize=(6.0, 3.6), layout="constrained")
     ax = fig.add_subplot()
     strides = np.arange(1, result.length + 1)
     ax.semilogy(strides, result.nwa_errors[sequence, 1:], color="tab:blue", label="NWA")

@@ -2,20 +2,21 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
 
 import numpy as np
 import shapely
-from matplotlib.axes import Axes
-from matplotlib.figure import Figure
-from matplotlib.patches import Circle
-from matplotlib.patches import Polygon as PolygonPatch
 
 from ..planning.environment import CircleObstacle, Environment
 from ..planning.plan import Plan
-from .figure import FigureResult
+from .figure import FigureResult, new_figure, patches
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
 
 
 def _draw_environment(ax: Axes, env: Environment):
+    Circle, PolygonPatch = patches().Circle, patches().Polygon
     xmin, xmax, ymin, ymax = env.bounds
     for obstacle, inflated in zip(env.obstacles, env.inflated):
         if isinstance(obstacle, CircleObstacle):
@@ -58,7 +59,7 @@ def plot_plan(env: Environment, plan: Plan | None = None, com: np.ndarray | None
         FigureResult.
     """
     if ax is None:
-        fig = Figure(figsize=(7, 7))
+        fig = new_figure(figsize=(7, 7))
         ax = fig.add_subplot()
     else:
         fig = ax.figure

@@ -1,16 +1,47 @@
-"""The object every plotting function returns: the figure and its axes, so callers can restyle."""
+"""The object every plotting function returns: the figure and its axes, so callers can restyle;
+and the one door to matplotlib (``new_figure``, ``patches``, ``animation``), which is imported on
+the first figure drawn, so the commands that draw nothing (plan, execute, navigate, ...) start
+without it (about 0.7 s sooner)."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-
-from matplotlib.axes import Axes
-from matplotlib.figure import Figure
+from typing import TYPE_CHECKING
 
 from ..artifacts import atomic_write, check_output_path
 
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
 FIGURE_SUFFIXES = (".png", ".pdf", ".svg", ".jpg", ".jpeg")
+
+
+def new_figure(**kwargs) -> Figure:
+    """A matplotlib ``Figure`` (no pyplot, no window): matplotlib is loaded here on first use.
+
+    Args:
+        kwargs: ``matplotlib.figure.Figure``'s (figsize, layout, ...).
+    Returns:
+        Figure.
+    """
+    from matplotlib.figure import Figure
+    return Figure(**kwargs)
+
+
+def patches():
+    """The ``matplotlib.patches`` module (loaded on first use)."""
+    import matplotlib.patches
+    return matplotlib.patches
+
+
+def animation():
+    """The ``matplotlib.animation`` module, with the Agg backend selected (loaded on first use)."""
+    import matplotlib
+    import matplotlib.animation
+    matplotlib.use("Agg")
+    return matplotlib.animation
 
 
 def format_length(m: float) -> str:

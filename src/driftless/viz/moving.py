@@ -6,9 +6,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from matplotlib.figure import Figure
-
-from .figure import FigureResult
+from .figure import FigureResult, new_figure
 
 STYLE = {"horizon": dict(color="tab:green", marker="o", label="receding horizon"),
          "replan": dict(color="tab:red", marker="s", label="static plan, replanned")}
@@ -24,7 +22,7 @@ def plot_moving(curves, path: str | Path | None = None) -> FigureResult:
     Returns:
         FigureResult (its ax is the speed panel).
     """
-    fig = Figure(figsize=(8.0, 3.4), layout="constrained")
+    fig = new_figure(figsize=(8.0, 3.4), layout="constrained")
     ax_v, ax_n = fig.subplots(1, 2, sharey=True)
     for policy, rates in curves.success_speed.items():
         ax_v.plot(curves.speeds, [100 * r for r in rates], **STYLE.get(policy, {"label": policy}))

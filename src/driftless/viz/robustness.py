@@ -7,9 +7,8 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-from matplotlib.figure import Figure
 
-from .figure import FigureResult
+from .figure import FigureResult, new_figure
 
 STYLE = {"open-loop": dict(color="tab:blue", marker="o", label="open loop"),
          "replan": dict(color="tab:red", marker="s", label="replanning")}
@@ -27,7 +26,7 @@ def plot_robustness(curves, path: str | Path | None = None) -> FigureResult:
         FigureResult (its ax is the push panel).
     """
     s = curves.settings
-    fig = Figure(figsize=(8.0, 3.4), layout="constrained")
+    fig = new_figure(figsize=(8.0, 3.4), layout="constrained")
     ax_push, ax_err = fig.subplots(1, 2, sharey=True)
     for policy, rates in curves.reach_push.items():
         ax_push.plot(curves.push_ns, [100 * r for r in rates], **STYLE.get(policy, {"label": policy}))
@@ -62,7 +61,7 @@ def plot_survivable_push(results, path: str | Path | None = None) -> FigureResul
     Returns:
         FigureResult.
     """
-    fig = Figure(figsize=(4.6, 4.4), layout="constrained")
+    fig = new_figure(figsize=(4.6, 4.4), layout="constrained")
     ax = fig.add_subplot(projection="polar")
     top = 0.0
     for res in results:
