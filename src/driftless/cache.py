@@ -82,7 +82,8 @@ def study_key(study: str, cfg, library, *inputs) -> dict:
     Args:
         study: its name; cfg: the whole ``RunConfig`` (a study may read any section).
         library: the ``GaitLibrary`` (its config and its primitives' reports).
-        inputs: anything else it reads (environments, plans): hashed through their pickles.
+        inputs: anything else it reads (an environment, a plan's ``to_dict()``, which leaves out
+            its wall time): hashed through their pickles.
     Returns:
         dict of the package's version and source, the Python and library versions that decide the
         bits, the config, the library and the inputs' hashes.

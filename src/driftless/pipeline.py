@@ -515,7 +515,7 @@ class Pipeline:
                 "([report] mujoco = false skips it)")
             mujoco = self._study("mujoco", lambda: mujoco_study(
                 self.walker_spec("mujoco"), lib.gaits, lib.reports[0].z_star, runs["awaf"][0], env,
-                self.supervision(env), rc.mujoco_strides), env, runs["awaf"][0])
+                self.supervision(env), rc.mujoco_strides), env, runs["awaf"][0].to_dict())
         moving = None
         if rc.moving_trials and moving_env is not None:
             log(f"[9/10] walking among moving obstacles in '{moving_env.name}' ({rc.moving_trials} trials a point; "
