@@ -16,6 +16,13 @@ when the loop came to measure on MuJoCo's own ``mj_step1`` kinematics (1.5 times
 stride within 1e-7 of the Python loop's). ``tests/walk/test_mujoco_walker.py`` checks the first
 strides against the Python loop's.
 
+Changed on purpose, again (issue 30): the law solves with the mass matrix by its LDL^T factors
+instead of a general QR (``control.closed_loop._spd_solve``: 19-23 % fewer operations a call). The
+same walks to rounding: ``execute`` and ``execute_replan`` moved by 7e-12 m in drift (of 1.3e-7 m),
+``push`` by 1.4e-14 in worst_dz and 2e-11 N s in bound_ns; the MuJoCo open-loop walk, which
+amplifies a difference about 60 times a stride, ends 1.3 cm elsewhere after 65 strides (3.018 m of
+drift against 3.006 m). Those four cases were re-captured; ``robustness`` holds within its tolerance.
+
 Where the integrator itself changed, a key is compared to a stated tolerance instead (``TOLERANT``):
 the plants of the robustness study run on the compiled DOP853 of the foreign closed loop since
 issue 30 instead of SciPy's DOP853 on Pinocchio (the same method at the same tolerances; the two

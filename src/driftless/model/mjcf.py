@@ -102,9 +102,7 @@ def floating_mjcf(params: RobotParams, name: str = "driftless_biped") -> str:
     out = [f"<mujoco model={quoteattr(name)}>",
            '  <compiler angle="radian" autolimits="true"/>',
            f'  <option gravity="0 0 {-p.gravity!r}" timestep="{TIMESTEP_S!r}" integrator="implicitfast" '
-           'solver="Newton" cone="elliptic" impratio="10" iterations="100" tolerance="1e-10">',
-           '    <flag energy="enable"/>',
-           "  </option>",
+           'solver="Newton" cone="elliptic" impratio="10" iterations="100" tolerance="1e-10"/>',
            "  <default>",
            '    <joint damping="0" armature="0" limited="false"/>',
            '    <geom contype="0" conaffinity="0" density="0" rgba="0.6 0.6 0.6 1"/>',
