@@ -75,8 +75,28 @@ def _steps(w, lib, mirrored, n, cop_margin=None):
     for _ in range(n):
         before = w.plant.plate_force(w.stance)
         w.measured = w.plant.d.qpos.copy(), w.plant.d.qvel.copy()  # the state the loop measures (its mj_step1)
-        assert walk(w.plant.m._address, w.plant.d._address, ctypes.byref(L), 1) in (Event.BUDGET, Event.SAMPLE)
+        assert walk(w.plant.m._address, w.plant.d._address, ctypes.byref(L), 1) == Event.BUDGET
     return before, L
+
+
+@pytest.mark.parametrize("mirrored", [False, True], ids=["left_stance", "right_stance"])
+def test_the_loop_writes_a_sample_every_sample_every_steps(walker, mirrored):
+    """The C loop's samples: one every ``[mujoco] sample_every`` steps, the loop's own q, qd, u and
+    y of that step, and the ground's force on the stance plate equal to the plant's Python sum
+    over its contacts (world axes)."""
+    w, lib = walker
+    every = w._loop.sample_every
+    _, L = _steps(w, lib, mirrored, 2 * every + 3)
+    got = w._samples.taken()
+    assert L.n_samples == 2 and all(len(a) == 2 for a in got.values())
+    from driftless.walk.mujoco_loop import as_array
+    _, L = _steps(w, lib, mirrored, 2 * every)  # the last step is a sample's: compare with that state
+    got = w._samples.taken()
+    for name in ("q", "qd", "u", "y"):
+        assert np.array_equal(got[name][-1], as_array(getattr(L, name))), name
+    assert np.allclose(got["grf"][-1], w.plant.ground_force(w.stance), rtol=1e-12, atol=1e-12)
+    assert got["grf"][-1][2] > 100.0  # the stance plate carries the robot
+    assert got["t"][-1, 0] == pytest.approx(L.t_before)
 
 
 @pytest.mark.parametrize("mirrored", [False, True], ids=["left_stance", "right_stance"])

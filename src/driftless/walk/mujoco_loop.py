@@ -1,6 +1,7 @@
 """The MuJoCo walker's control loop in C: one call runs simulation steps with the HZD law until
-something needs Python (a touchdown, a push, a sample, a fall), with no Python between steps
-(docs/mujoco.md).
+something needs Python (a touchdown, a push, a fall), with no Python between steps
+(docs/mujoco.md). Every ``sample_every`` steps the loop writes a sample (t, q, qd, u, y and the
+ground's force on the stance plate, world axes) into buffers that Python owns (``Samples``).
 
 Each step is today's controller step, in the same order: the model's (q, qd) from MuJoCo's state
 (q1..q3 the ZYX angles of the stance tibia, the other six joint angles with their signs, mirrored
@@ -38,7 +39,6 @@ class Event(enum.IntEnum):
 
     TOUCHDOWN = 1  # the swing plate landed (the step not taken)
     PUSH = 2  # the push's phase is reached (the step not taken: the push's force first)
-    SAMPLE = 3  # a step taken, and a sample is due
     BUDGET = 4  # the steps asked for are taken
     UNSTABLE = 5
     FALL = 6
@@ -49,6 +49,9 @@ class Event(enum.IntEnum):
 
 MAX_P = 128  # room for the path parameters of Bezier degrees up to 12
 _LOADED: dict = {}  # (controller's hash, degree) -> the loaded loop
+
+
+_DOUBLES = ctypes.POINTER(ctypes.c_double)
 
 
 class Loop(ctypes.Structure):
@@ -72,7 +75,33 @@ class Loop(ctypes.Structure):
         ("y", ctypes.c_double * 7), ("theta", ctypes.c_double), ("t_before", ctypes.c_double),
         ("qd_settled", ctypes.c_double * 9), ("ymax", ctypes.c_double), ("slide", ctypes.c_double),
         ("u_law", ctypes.c_double * 7),
+        ("cap", ctypes.c_int), ("n_samples", ctypes.c_int),  # the sample buffers' rows, and those written
+        ("s_t", _DOUBLES), ("s_q", _DOUBLES), ("s_qd", _DOUBLES), ("s_u", _DOUBLES), ("s_y", _DOUBLES),
+        ("s_grf", _DOUBLES),
     ]
+
+
+class Samples:
+    """The buffers the C loop writes a step's samples into (rows: samples), tied to a ``Loop``.
+
+    Args:
+        loop: the Loop whose pointers are set to these buffers.
+        cap: the most samples a step can take (its timeout's steps over ``sample_every``, plus one).
+    """
+
+    WIDTHS = {"t": 1, "q": 9, "qd": 9, "u": 7, "y": 7, "grf": 3}
+
+    def __init__(self, loop: Loop, cap: int):
+        self.arrays = {k: np.zeros((cap, n)) for k, n in self.WIDTHS.items()}
+        for k, a in self.arrays.items():
+            setattr(loop, f"s_{k}", a.ctypes.data_as(_DOUBLES))
+        loop.cap, loop.n_samples = cap, 0
+        self.loop = loop
+
+    def taken(self) -> dict:
+        """Copies of the samples written since the step began ({name: (n, width)})."""
+        n = self.loop.n_samples
+        return {k: a[:n].copy() for k, a in self.arrays.items()}
 
 
 _LOOP_C = r"""
@@ -90,6 +119,7 @@ typedef struct {
   int n, hc; double unloaded; int settled; double toe0[2]; double force[2]; int forces_known;
   double q[9], qd[9], u[7], y[7], theta, t_before, qd_settled[9], ymax, slide;
   double u_law[7];
+  int cap, n_samples; double *s_t, *s_q, *s_qd, *s_u, *s_y, *s_grf;
 } Loop;
 
 static double wrap(double a) { double r = fmod(a + M_PI, 2 * M_PI); if (r < 0) r += 2 * M_PI; return r - M_PI; }
@@ -107,6 +137,28 @@ static void plate_forces(const mjModel* m, const mjData* d, const Loop* L, doubl
     for (int leg = 0; leg < 2; leg++)
       if (c->geom[0] == L->plate[leg] || c->geom[1] == L->plate[leg]) { mj_contactForce(m, d, i, r); f[leg] += r[0]; }
   }
+}
+
+static void stance_force(const mjModel* m, const mjData* d, const Loop* L, double* g) {
+  /* the ground's force on the stance plate, world axes: each contact's frame rows are its normal and
+     tangents, and the force acts on geom[1] */
+  double r[6]; int plate = L->plate[L->stance];
+  g[0] = g[1] = g[2] = 0.0;
+  for (int i = 0; i < d->ncon; i++) {
+    const mjContact* c = d->contact + i;
+    if (c->geom[0] != plate && c->geom[1] != plate) continue;
+    mj_contactForce(m, d, i, r);
+    double s = c->geom[1] == plate ? 1.0 : -1.0;
+    for (int j = 0; j < 3; j++) g[j] += s * (c->frame[j] * r[0] + c->frame[3 + j] * r[1] + c->frame[6 + j] * r[2]);
+  }
+}
+
+static void sample(const mjModel* m, const mjData* d, Loop* L) {
+  int k = L->n_samples++;
+  L->s_t[k] = L->t_before;
+  for (int i = 0; i < 9; i++) { L->s_q[9 * k + i] = L->q[i]; L->s_qd[9 * k + i] = L->qd[i]; }
+  for (int i = 0; i < 7; i++) { L->s_u[7 * k + i] = L->u[i]; L->s_y[7 * k + i] = L->y[i]; }
+  stance_force(m, d, L, L->s_grf + 3 * k);
 }
 
 static void measure(const mjModel* m, const mjData* d, Loop* L) {  /* after mj_step1: d's kinematics are now's */
@@ -189,7 +241,7 @@ int walk(const mjModel* m, mjData* d, Loop* L, int budget) {
     if (L->n * dt > L->step_timeout_s) return %(TIMEOUT)d;
     L->unloaded = L->force[st] < 1e-6 ? L->unloaded + dt : 0.0;
     if (L->unloaded > L->lift_s && L->n * dt > L->lift_s) return %(LIFTOFF)d;
-    if (L->n %% L->sample_every == 0) return %(SAMPLE)d;
+    if (L->n %% L->sample_every == 0 && L->n_samples < L->cap) sample(m, d, L);
     if (--budget == 0) return %(BUDGET)d;
   }
 }

@@ -33,11 +33,12 @@ from ..control.gait import GaitParams
 from ..control.law import HZDLaw, StepLaw
 from ..errors import GaitFailure
 from ..model.impact import impact
+from ..model.mirror import S_MIRROR
 from ..model.params import RobotParams
 from ..model.robot import BipedModel
 from ..model.simulate import StepRecord
 from .model_walker import initial_state
-from .mujoco_loop import Event, as_array, compiled_loop
+from .mujoco_loop import Event, Samples, as_array, compiled_loop
 from .mujoco_plant import MujocoBiped
 from .outcome import Frame, PushRecord, StrideOutcome, WalkState
 from .push import Push
@@ -49,32 +50,21 @@ BUDGET_ALL = 1 << 30  # steps a call of the C loop may take: unbounded (it retur
 
 @dataclass
 class _StepRun:
-    """What one step records: samples (t, q, qd, u, grf, y), its largest |y|, the qd measured
-    ``impact_settle_s`` into the step, and a push's bookkeeping."""
+    """What one step records: the samples the C loop wrote (t, q, qd, u, grf, y), its largest |y|,
+    the qd measured ``impact_settle_s`` into the step, and a push's bookkeeping."""
 
-    t: list = field(default_factory=list)
-    q: list = field(default_factory=list)
-    qd: list = field(default_factory=list)
-    u: list = field(default_factory=list)
-    grf: list = field(default_factory=list)
-    y: list = field(default_factory=list)
+    samples: dict = field(default_factory=dict)
     ymax: float = 0.0
     settled: np.ndarray | None = None
     push: PushRecord | None = None
 
-    def record(self, frame: Frame, t, q, qd, u, grf_world, y):
-        self.t.append(t)
-        self.q.append(q)
-        self.qd.append(qd)
-        self.u.append(np.array(u, float))
-        self.grf.append(frame.vector(grf_world))
-        self.y.append(np.array(y, float))
-
-    def step_record(self, t_end, q_end, qd_end, imp) -> StepRecord:
-        def arr(xs, n):
-            return np.array(xs, float).reshape(-1, n)
-        return StepRecord(np.array(self.t, float), arr(self.q, 9), arr(self.qd, 9), arr(self.u, 7), arr(self.grf, 3),
-                          float(t_end), q_end, qd_end, True, imp, arr(self.y, 7))
+    def step_record(self, frame: Frame, t0, t_end, q_end, qd_end, imp) -> StepRecord:
+        """The step's record: sample times from the step's start t0, the ground force in the
+        step's frame."""
+        s = self.samples
+        grf = s["grf"] @ S_MIRROR.T if frame.mirrored else s["grf"]
+        return StepRecord(s["t"][:, 0] - t0, s["q"], s["qd"], s["u"], grf, float(t_end), q_end, qd_end, True, imp,
+                          s["y"])
 
 
 class _PushWindow:
@@ -123,6 +113,7 @@ class MujocoWalker(OwnState):
         L.touchdown_n, L.cop_margin, L.foot_hold_kp = c.touchdown_n, c.cop_margin, c.foot_hold_kp
         L.fall_height, L.slip_m, L.lift_s, L.step_timeout_s = c.fall_height_fraction, c.slip_m, c.lift_s, c.step_timeout_s
         L.sample_every = c.sample_every
+        self._samples = Samples(L, int(c.step_timeout_s / self.plant.m.opt.timestep) // c.sample_every + 1)
 
     @property
     def stance(self) -> str:
@@ -167,11 +158,12 @@ class MujocoWalker(OwnState):
         for k, sign in enumerate((1.0, -1.0)):
             step = self.law.begin_step(gait, run, self.q, self.qd, sign)
             pre_frame = self.frame
-            q_pre, qd_pre, rec = self._step(step, t0, push if push is not None and push.step == k else None)
+            q_pre, qd_pre, rec = self._step(step, push if push is not None and push.step == k else None)
             if k == 0 and rec.settled is not None:
                 impact_error = float(np.max(np.abs(rec.settled - predicted)))
             imp = impact(self.law.model, q_pre, qd_pre)  # the controller's prediction: the next step's h_c
-            records.append((pre_frame, rec.step_record(float(self.plant.d.time) - t0, q_pre, qd_pre, imp)))
+            records.append((pre_frame, rec.step_record(pre_frame, t0, float(self.plant.d.time) - t0, q_pre, qd_pre,
+                                                       imp)))
             ymax, pushed = max(ymax, rec.ymax), pushed or rec.push
             self.frame = Frame(pre_frame.point(imp.swing_toe), not pre_frame.mirrored)
             self.q, self.qd = imp.q, imp.qd
@@ -182,9 +174,10 @@ class MujocoWalker(OwnState):
                              pre_frame.yaw(kin.heading(q_pre)), float(self.plant.d.time) - t0, ymax, records, kin,
                              pushed, impact_error)
 
-    def _step(self, step: StepLaw, t0: float, push: Push | None):
+    def _step(self, step: StepLaw, push: Push | None):
         """One step from the current post-impact state until touchdown, in the C loop
-        (``mujoco_loop``); Python takes the samples, a push's force and the loop's events.
+        (``mujoco_loop``, which writes the samples); Python applies a push's force and answers
+        the loop's events.
 
         Returns:
             (q, qd) pre-impact, in the step's coordinates, and the step's ``_StepRun``.
@@ -199,16 +192,13 @@ class MujocoWalker(OwnState):
             if event == Event.TOUCHDOWN:
                 if window is not None:
                     rec.push = window.finish(pl)
-                rec.ymax = L.ymax
+                rec.ymax, rec.samples = L.ymax, self._samples.taken()
                 rec.settled = as_array(L.qd_settled).copy() if L.settled else None
                 return as_array(L.q).copy(), as_array(L.qd).copy(), rec
             if event == Event.PUSH:
                 window, budget = _PushWindow(push, cfg.push_steps, dt, pl), 1
                 continue
-            if event in (Event.SAMPLE, Event.BUDGET):
-                if event == Event.SAMPLE:
-                    rec.record(self.frame, L.t_before - t0, as_array(L.q).copy(), as_array(L.qd).copy(),
-                               as_array(L.u).copy(), pl.ground_force(self.stance), as_array(L.y).copy())
+            if event == Event.BUDGET:
                 if window is not None:
                     rec.push = window.after_step(pl)
                     window, budget = (None, BUDGET_ALL) if rec.push is not None else (window, 1)
@@ -223,6 +213,7 @@ class MujocoWalker(OwnState):
         span = surf.theta_minus - surf.theta_plus
         P = step.outputs.path_params()
         L.stance, L.n, L.hc, L.unloaded, L.settled, L.ymax = int(self.frame.mirrored), 0, 1, 0.0, 0, 0.0
+        L.n_samples = 0
         L.P[:len(P)] = P
         L.kp, L.kd, L.theta_c = self.law.kp, self.law.kd, step.theta_c
         L.earliest = surf.theta_plus + self.min_progress * span
