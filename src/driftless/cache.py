@@ -11,7 +11,9 @@ The report's studies (robustness curves, survivable pushes, the MuJoCo section, 
 obstacles) are cached too, as ``<study>-<hash>.pkl``: their records hold whole walks, so they are
 pickled, and their key (``study_key``) holds everything they read, the package's own source among
 it, so that any change of the code recomputes them. Such a file is this user's own cache, like the
-compiled library beside it: it is loaded only when the SHA-256 of its bytes matches its header.
+compiled library beside it: it is loaded only when the SHA-256 of its bytes matches its header,
+which guards against damage, not against another user: do not point ``--cache`` at a folder that
+others can write.
 """
 
 from __future__ import annotations
@@ -22,12 +24,16 @@ import json
 import pickle
 import platform
 import time
-from importlib.metadata import version
+from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
+
+import numpy as np
+import pinocchio
+import scipy
 
 from . import __version__
 from .artifacts import atomic_write, content_hash, load_artifact, save_artifact
-from .control.codegen import cache_dir
+from .control.codegen import build_identity, cache_dir
 from .errors import ConfigError
 from .gaits.optimize import initial_guess
 
@@ -76,6 +82,14 @@ def source_hash() -> str:
     return h.hexdigest()[:16]
 
 
+def _distribution_version(name: str) -> str:
+    """An installed package's version from its metadata, without importing it ("" when none)."""
+    try:
+        return version(name)
+    except PackageNotFoundError:
+        return ""
+
+
 def study_key(study: str, cfg, library, *inputs) -> dict:
     """The inputs of a cached report study.
 
@@ -85,11 +99,13 @@ def study_key(study: str, cfg, library, *inputs) -> dict:
         inputs: anything else it reads (an environment, a plan's ``to_dict()``, which leaves out
             its wall time): hashed through their pickles.
     Returns:
-        dict of the package's version and source, the Python and library versions that decide the
-        bits, the config, the library and the inputs' hashes.
+        dict of the package's version and source, the Python and library versions and the C
+        build (compiler, flags, CPU) that decide the bits, the config, the library and the
+        inputs' hashes.
     """
     return {"study": study, "driftless": __version__, "source": source_hash(), "python": platform.python_version(),
-            **{lib: version(lib) for lib in ("numpy", "scipy", "mujoco", "pin")},
+            "numpy": np.__version__, "scipy": scipy.__version__, "pinocchio": pinocchio.__version__,
+            "mujoco": _distribution_version("mujoco"), "build": build_identity(),
             "config": cfg.to_dict(), "library": library.config(),
             "reports": content_hash([r.to_dict() for r in library.reports]),
             "inputs": [hashlib.sha256(pickle.dumps(x, protocol=4)).hexdigest() for x in inputs]}

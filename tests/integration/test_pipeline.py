@@ -141,6 +141,7 @@ def test_a_report_study_is_computed_once_per_input_and_a_damaged_file_recomputed
     computed before (not recomputed), another input, config or source computes again, and a file
     whose bytes do not match its header is recomputed with a one-line notice."""
     from driftless.cache import ArtifactCache, source_hash, study_key
+    from driftless.control.codegen import build_identity
     from driftless.planning.environment import load_environment
     env = load_environment(ROOT / "environments" / "fig5.toml")
     notices, calls = [], []
@@ -158,6 +159,7 @@ def test_a_report_study_is_computed_once_per_input_and_a_damaged_file_recomputed
     assert study_key("robustness", pipe.cfg.replace(supervisor={"replan_z": 0.1}), pipe.library, env) != key
     assert study_key("moving", pipe.cfg, pipe.library, env) != key
     assert key["source"] == source_hash() and len(key["source"]) == 16
+    assert key["build"] == build_identity() and key["build"]["casadi"]  # the C build decides the bits too
     (path,) = tmp_path.glob("robustness-*.pkl")
     raw = bytearray(path.read_bytes())
     raw[-3] ^= 0xFF

@@ -63,23 +63,18 @@ def report(files):
     return out
 
 
-def _stage_times(md: str) -> dict:
-    table = md.split("## Wall time of each stage")[1]
-    return {m[0]: float(m[1]) for m in re.findall(r"^\| (\w+) \| ([\d.]+) \|$", table, re.M)}
-
-
 def test_a_second_reproduce_loads_the_studies_and_reports_the_same(files, report):
     """Warm caches: the same code and config load every study (robustness, pushes, MuJoCo, moving)
     instead of walking it again, and the report's results are the same."""
-    assert {p.name.split("-")[0] for p in (files / "cache").glob("*.pkl")} == {
-        "robustness", "survivable_push", "mujoco", "moving"}
+    studies = {p: p.stat().st_mtime_ns for p in (files / "cache").glob("*.pkl")}
+    assert {p.name.split("-")[0] for p in studies} == {"robustness", "survivable_push", "mujoco", "moving"}
     out = files / "again"
     r = run("reproduce", "--out", str(out), "--config", str(files / "run.toml"), "--env", str(files / "small.toml"),
             "--cache", str(files / "cache"), "--quiet")
     assert r.returncode == 0 and "recomputing" not in r.stderr, r.stderr
+    # loaded, not walked again: no study file written anew, none added
+    assert {p: p.stat().st_mtime_ns for p in (files / "cache").glob("*.pkl")} == studies
     first, second = (report / "report.md").read_text(), (out / "report.md").read_text()
-    times = _stage_times(second)
-    assert all(times[s] < 0.5 for s in ("robustness", "survivable_push", "mujoco", "moving")), times
     for section in ("## Robustness", "## Push recovery", "## Execution in MuJoCo", "## Walking among moving"):
         assert first.split(section)[1].split("\n## ")[0] == second.split(section)[1].split("\n## ")[0], section
 

@@ -108,9 +108,12 @@ def _build(cc: str, flags, src: str, lib: Path, extra: tuple = ()):
         if r.returncode != 0:
             first = next((ln for ln in r.stderr.splitlines() if ln.strip()), "no message")
             raise DriftlessError(f"compiling {lib.name} with {cc} failed: {first}")
-        for target, data in ((lib, out.read_bytes()), (lib.with_name(lib.name + ".sha256"), None)):
+        # the stamp first: a process that finds the library (another worker building the same one)
+        # then always finds its stamp beside it
+        stamp = (_digest(out) + "\n").encode()
+        for target, data in ((lib.with_name(lib.name + ".sha256"), stamp), (lib, out.read_bytes())):
             part = Path(tmp, target.name + ".part")  # in the build folder: renamed into place, or removed with it
-            part.write_bytes(data if data is not None else (_digest(lib) + "\n").encode())
+            part.write_bytes(data)
             os.replace(part, target)
 
 
@@ -177,6 +180,19 @@ def compile_functions(name: str, functions: list[ca.Function], flags=None) -> di
         src = Path(tmp, f"{name}.c").read_text()
     lib = _library(cc, name, src, flags)
     return {f.name(): ca.external(f.name(), str(lib)) for f in functions}
+
+
+def build_identity() -> dict:
+    """What decides the bits of the compiled functions here: CasADi's version, the compiler and its
+    flags (none: CasADi's virtual machine), and the CPU a native build is for.
+
+    Returns:
+        dict.
+    """
+    cc = _compiler()
+    flags = default_flags(cc) if cc else ()
+    return {"casadi": ca.__version__, "compiler": cc or "", "flags": list(flags),
+            "cpu": cpu_identity() if "-march=native" in flags else ""}
 
 
 def _compiler() -> str | None:

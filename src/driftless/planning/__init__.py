@@ -1,6 +1,6 @@
 """RRT motion planning over walking-arc actions among obstacles (paper Section V-B, Fig. 5).
 
-The figure lives in ``driftless.viz.fig5`` (imports matplotlib).
+The figure lives in ``driftless.viz.fig5`` (matplotlib is loaded when it draws).
 """
 
 from .environment import CircleObstacle, Environment, PolygonObstacle, load_environment
