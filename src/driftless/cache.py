@@ -37,6 +37,7 @@ from .control.codegen import build_identity, cache_dir
 from .errors import ConfigError
 from .gaits.optimize import initial_guess
 
+STUDY_FILES_KEPT = 4  # files kept per report study: a few configurations side by side
 STAGE_VERSION = 4  # bump when a stage's computation changes, so cached artifacts are recomputed
 
 # The sections each cached stage depends on (beyond the gait library it is computed from).
@@ -185,4 +186,15 @@ class ArtifactCache:
             tmp.write_bytes(json.dumps({"study": name, "sha256": hashlib.sha256(body).hexdigest()}).encode()
                             + b"\n" + body)
         atomic_write(path, write, make_parents=True)
+        self._evict(name, path)
         return out, time.perf_counter() - t0
+
+    def _evict(self, name: str, kept: Path):
+        """Keep the ``STUDY_FILES_KEPT`` newest files of a study (a code change leaves its old
+        walks behind, several MB each); ``kept``, just written, always stays."""
+        files = sorted(self.folder.glob(f"{name}-*.pkl"), key=lambda p: p.stat().st_mtime_ns, reverse=True)
+        for old in [p for p in files if p != kept][STUDY_FILES_KEPT - 1:]:
+            try:
+                old.unlink()
+            except FileNotFoundError:  # another process evicted it first
+                pass

@@ -1,6 +1,7 @@
 """The pipeline's wiring and its artifact cache: keys, invalidation, corrupt artifacts, reuse."""
 
 import json
+import os
 import re
 import shutil
 from pathlib import Path
@@ -170,3 +171,19 @@ def test_a_report_study_is_computed_once_per_input_and_a_damaged_file_recomputed
     path.write_bytes(b"not a header\n")  # a truncated or foreign file: recomputed too
     assert store.study("robustness", key, compute)[0]["n"] == 3 and len(notices) == 2
     assert not [p for p in tmp_path.iterdir() if ".part" in p.name]
+
+
+def test_only_the_newest_files_of_a_study_are_kept(pipe, tmp_path):
+    """A code or config change leaves a study's old walks behind: the cache keeps the newest
+    STUDY_FILES_KEPT of each study (and never the one just written), other studies untouched."""
+    from driftless.cache import STUDY_FILES_KEPT, ArtifactCache, study_key
+    store = ArtifactCache(tmp_path, lambda line: None)
+    store.study("moving", study_key("moving", pipe.cfg, pipe.library), lambda: "other study")
+    paths = []
+    for seed in range(STUDY_FILES_KEPT + 2):
+        key = study_key("robustness", pipe.cfg.replace(report={"seed": seed}), pipe.library)
+        store.study("robustness", key, lambda: seed)
+        paths.append(next(p for p in tmp_path.glob("robustness-*.pkl") if p not in paths))
+        os.utime(paths[-1], ns=((seed + 1) * 10**9,) * 2)  # distinct ages (file clocks tick coarsely)
+    left = set(tmp_path.glob("robustness-*.pkl"))
+    assert left == set(paths[-STUDY_FILES_KEPT:]) and len(list(tmp_path.glob("moving-*.pkl"))) == 1
