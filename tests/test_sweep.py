@@ -164,7 +164,9 @@ def test_cli_scheduler_where_nothing_listens_exits_2_quickly(tmp_path):
     elapsed = time.perf_counter() - t0
     assert r.returncode == 2, r.stderr
     assert "no Dask scheduler answers" in r.stderr and len(r.stderr.strip().splitlines()) == 1
-    assert elapsed < 10.0
+    # our 5 s, not Dask's own 30 s connect timeout (the start-up and import beside another test worker
+    # take a few seconds more)
+    assert elapsed < 20.0
 
 
 @pytest.mark.parametrize("argv", [["--workers", "0"], ["--workers", "2", "--scheduler", "tcp://127.0.0.1:9"],
