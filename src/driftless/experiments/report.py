@@ -239,7 +239,7 @@ def _moving_section(rep: Report, r: Reproduction, out: Path):
     for policy in m.success_speed:
         rows += [[labels.get(policy, policy), f"every mover at {v:g} m/s", f"{100 * s:.0f} %", c]
                  for v, s, c in zip(m.speeds, m.success_speed[policy], m.collisions_speed[policy])]
-        rows += [[labels.get(policy, policy), f"{n} movers", f"{100 * s:.0f} %", c]
+        rows += [[labels.get(policy, policy), f"{n} mover{'' if n == 1 else 's'}", f"{100 * s:.0f} %", c]
                  for n, s, c in zip(m.counts, m.success_count[policy], m.collisions_count[policy])]
     rep.table(["policy", "movers", "success", "collisions"], rows)
     plot_moving(m).save(out / "moving.png")
