@@ -231,10 +231,19 @@ def cmd_drift(args) -> int:
     return 0
 
 
+def _check_engine(command: str, engine: str):
+    """--engine names a plant we have (``walk.ENGINES``).
+
+    Raises:
+        ConfigError: it does not.
+    """
+    if engine not in ENGINES:
+        raise ConfigError(f"{command}: --engine must be one of {', '.join(ENGINES)}, got {engine!r}", "--engine",
+                          engine)
+
+
 def cmd_navigate(args) -> int:
-    if args.engine not in ENGINES:
-        raise ConfigError(f"navigate: --engine must be one of {', '.join(ENGINES)}, got {args.engine!r}", "--engine",
-                          args.engine)
+    _check_engine("navigate", args.engine)
     if args.replay:
         check_output_path(args.replay, (".html",))
     if args.seed is not None and (isinstance(args.seed, bool) or not 0 <= args.seed <= SEED_MAX):
@@ -318,9 +327,7 @@ def _load_plan(args, pipe):
 
 
 def cmd_execute(args) -> int:
-    if args.engine not in ENGINES:
-        raise ConfigError(f"execute: --engine must be one of {', '.join(ENGINES)}, got {args.engine!r}",
-                          "--engine", args.engine)
+    _check_engine("execute", args.engine)
     if args.reduced and (args.engine == "mujoco" or args.replan or args.replay):
         other = "--engine mujoco" if args.engine == "mujoco" else "--replan" if args.replan else "--replay"
         raise ConfigError(f"execute: --reduced runs the reduced map only; it cannot be combined with {other}",
@@ -381,9 +388,7 @@ def cmd_animate(args) -> int:
 
 @with_engine
 def cmd_push(args) -> int:
-    if args.engine not in ENGINES:
-        raise ConfigError(f"push: --engine must be one of {', '.join(ENGINES)}, got {args.engine!r}", "--engine",
-                          args.engine)
+    _check_engine("push", args.engine)
     pipe = _pipe(args, push={"primitive": args.primitive, "impulse_ns": args.impulse_ns, "phases": args.phases,
                              "directions": args.directions, "strides": args.strides})
     lib, c = pipe.library, pipe.cfg.push
@@ -411,9 +416,7 @@ def cmd_push(args) -> int:
 
 @with_engine
 def cmd_robustness(args) -> int:
-    if args.engine not in ENGINES:
-        raise ConfigError(f"robustness: --engine must be one of {', '.join(ENGINES)}, got {args.engine!r}",
-                          "--engine", args.engine)
+    _check_engine("robustness", args.engine)
     env = load_environment(args.env)
     pipe = _pipe(args, robustness={"trials": args.trials, "seed": args.seed, "mass_error": args.mass_error,
                                    "length_error": args.length_error, "push_ns": args.push_ns,
@@ -438,7 +441,7 @@ def cmd_robustness(args) -> int:
 @with_engine
 def cmd_reproduce(args) -> int:
     env = load_environment(args.env or _default_env())  # a bad file fails now, not after the stages
-    moving = load_environment(args.moving_env or _default_env("crossing"))
+    moving = load_environment(args.moving_env or _default_env("crossing", "--moving-env"))
     if not moving.movers:
         raise ConfigError(f"reproduce: --moving-env {args.moving_env}: the scene '{moving.name}' has no moving "
                           "obstacles", "--moving-env", args.moving_env)
@@ -456,11 +459,10 @@ def cmd_reproduce(args) -> int:
     return 0
 
 
-def _default_env(name: str = "fig5") -> str:
-    """environments/NAME.toml of the working folder or of the source tree."""
+def _default_env(name: str = "fig5", option: str = "--env") -> str:
+    """environments/NAME.toml of the working folder or of the source tree (else: give ``option``)."""
     here = Path(__file__).resolve()
     for cand in (Path.cwd() / "environments" / f"{name}.toml", here.parents[2] / "environments" / f"{name}.toml"):
         if cand.is_file():
             return str(cand)
-    option = "--env" if name == "fig5" else "--moving-env"
     raise DriftlessError(f"reproduce: environments/{name}.toml not found; give {option} FILE")

@@ -44,6 +44,29 @@ def animation():
     return matplotlib.animation
 
 
+def rate_panels(panels, style: dict, ylabel: str) -> FigureResult:
+    """Two panels side by side of rates in % (y shared, -5 to 105 %), a line per policy, the
+    legend in the left one; the caller labels the x axes.
+
+    Args:
+        panels: two (x values, {policy: rates as fractions}).
+        style: {policy: line style}; a policy without one is labelled with its name.
+        ylabel: the left panel's y label.
+    Returns:
+        FigureResult (its ax the left panel; ``fig.axes`` both).
+    """
+    fig = new_figure(figsize=(8.0, 3.4), layout="constrained")
+    axes = fig.subplots(1, 2, sharey=True)
+    for ax, (x, by_policy) in zip(axes, panels):
+        for policy, rates in by_policy.items():
+            ax.plot(x, [100 * r for r in rates], **style.get(policy, {"label": policy}))
+        ax.set_ylim(-5, 105)
+        ax.grid(True, alpha=0.3)
+    axes[0].set_ylabel(ylabel)
+    axes[0].legend(loc="lower left")
+    return FigureResult(fig, axes[0])
+
+
 def format_length(m: float) -> str:
     """A distance for figures and pages: m from 1 m, mm, um below 0.01 mm, nm below 0.01 um; 3
     significant digits.

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .figure import FigureResult, new_figure
+from .figure import FigureResult, rate_panels
 
 STYLE = {"horizon": dict(color="tab:green", marker="o", label="receding horizon"),
          "replan": dict(color="tab:red", marker="s", label="static plan, replanned")}
@@ -22,12 +22,9 @@ def plot_moving(curves, path: str | Path | None = None) -> FigureResult:
     Returns:
         FigureResult (its ax is the speed panel).
     """
-    fig = new_figure(figsize=(8.0, 3.4), layout="constrained")
-    ax_v, ax_n = fig.subplots(1, 2, sharey=True)
-    for policy, rates in curves.success_speed.items():
-        ax_v.plot(curves.speeds, [100 * r for r in rates], **STYLE.get(policy, {"label": policy}))
-    for policy, rates in curves.success_count.items():
-        ax_n.plot(curves.counts, [100 * r for r in rates], **STYLE.get(policy, {"label": policy}))
+    out = rate_panels([(curves.speeds, curves.success_speed), (curves.counts, curves.success_count)], STYLE,
+                      f"reached, untouched [% of {curves.trials} trials]")
+    ax_v, ax_n = out.fig.axes
     ax_v.axvline(curves.robot_speed, color="0.5", ls="--", lw=1)
     ax_v.text(curves.robot_speed, 50, " the robot's speed", color="0.4", fontsize=8, rotation=90, va="center")
     ax_v.set_xlabel("movers' speed [m/s]")
@@ -35,12 +32,6 @@ def plot_moving(curves, path: str | Path | None = None) -> FigureResult:
     ax_n.set_xlabel("movers")
     ax_n.set_title(f"'{curves.scene}', its first n movers", fontsize=9)
     ax_n.set_xticks(list(curves.counts))
-    ax_v.set_ylabel(f"reached, untouched [% of {curves.trials} trials]")
-    for ax in (ax_v, ax_n):
-        ax.set_ylim(-5, 105)
-        ax.grid(True, alpha=0.3)
-    ax_v.legend(loc="lower left")
-    out = FigureResult(fig, ax_v)
     if path is not None:
         out.save(path)
     return out

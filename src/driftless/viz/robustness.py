@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .figure import FigureResult, new_figure
+from .figure import FigureResult, new_figure, rate_panels
 
 STYLE = {"open-loop": dict(color="tab:blue", marker="o", label="open loop"),
          "replan": dict(color="tab:red", marker="s", label="replanning")}
@@ -26,24 +26,15 @@ def plot_robustness(curves, path: str | Path | None = None) -> FigureResult:
         FigureResult (its ax is the push panel).
     """
     s = curves.settings
-    fig = new_figure(figsize=(8.0, 3.4), layout="constrained")
-    ax_push, ax_err = fig.subplots(1, 2, sharey=True)
-    for policy, rates in curves.reach_push.items():
-        ax_push.plot(curves.push_ns, [100 * r for r in rates], **STYLE.get(policy, {"label": policy}))
-    for policy, rates in curves.reach_error.items():
-        ax_err.plot([100 * f for f in curves.mass_errors], [100 * r for r in rates],
-                    **STYLE.get(policy, {"label": policy}))
+    errors = [100 * f for f in curves.mass_errors]
+    out = rate_panels([(curves.push_ns, curves.reach_push), (errors, curves.reach_error)], STYLE,
+                      f"reached the goal [% of {s['trials']} trials]")
+    ax_push, ax_err = out.fig.axes
     ax_push.set_xlabel(f"push every {s['push_every']} strides [N s]")
     ax_push.set_title(f"plant: mass +-{100 * s['push_mass_error']:.0f} %, length +-{100 * s['push_length_error']:.0f} %",
                       fontsize=9)
     ax_err.set_xlabel("mass error F [%]")
     ax_err.set_title(f"no pushes; length error {s['length_per_mass']:g} F", fontsize=9)
-    ax_push.set_ylabel(f"reached the goal [% of {s['trials']} trials]")
-    for ax in (ax_push, ax_err):
-        ax.set_ylim(-5, 105)
-        ax.grid(True, alpha=0.3)
-    ax_push.legend(loc="lower left")
-    out = FigureResult(fig, ax_push)
     if path is not None:
         out.save(path)
     return out
