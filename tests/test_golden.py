@@ -23,6 +23,14 @@ same walks to rounding: ``execute`` and ``execute_replan`` moved by 7e-12 m in d
 amplifies a difference about 60 times a stride, ends 1.3 cm elsewhere after 65 strides (3.018 m of
 drift against 3.006 m). Those four cases were re-captured; ``robustness`` holds within its tolerance.
 
+Changed on purpose, a third time (issue 28): on our model the stance ankle-roll torque u3 is now
+clipped to the 0.06 m plate the MJCF writes (``control.closed_loop.foot_limited``; MuJoCo's walker
+always clipped it), because pushed and perturbed walks leaned on a centre of pressure of up to
+0.22 m, a foot the robot lacks. The unpushed walks never reach the limit: ``execute`` and
+``execute_replan`` moved by 2e-14 m in drift (rounding of the re-ordered expression). ``push``
+(2 N s, 8 x 8, R1) now falls 11 times instead of 7, and the robustness plants' final CoM errors
+moved (mean 0.0135 -> 0.0180 m, max 0.0311 -> 0.0259 m): those are the honest numbers, re-captured.
+
 Where the integrator itself changed, a key is compared to a stated tolerance instead (``TOLERANT``):
 the plants of the robustness study run on the compiled DOP853 of the foreign closed loop since
 issue 30 instead of SciPy's DOP853 on Pinocchio (the same method at the same tolerances; the two

@@ -133,6 +133,8 @@ def own_cache(cache, warm, tmp_path) -> Path:
 CONFIG_CASES = [
     ("execute_kp_inf", "[execute]\nkp = inf\n", "kp", "execute"),
     ("execute_kd_nan", "[execute]\nkd = nan\n", "kd", "execute"),
+    ("execute_max_cop_beyond_the_foot", "[execute]\nmax_cop_m = 0.17\n", "max_cop_m", "execute"),
+    ("execute_max_cop_zero", "[execute]\nmax_cop_m = 0\n", "max_cop_m", "execute"),
     ("reduced_steps_per_step_1e8", "[reduced]\nsteps_per_step = 100000000\n", "steps_per_step", "drift"),
     ("fit_mesh_n_1e5", "[fit]\nmesh_n = 100000\n", "mesh_n", "drift"),
     ("planner_max_iter_0", "[planner]\nmax_iter = 0\n", "max_iter", "drift"),

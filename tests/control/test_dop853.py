@@ -10,6 +10,7 @@ from driftless.control.dop853 import Stepper
 from driftless.control.hzd import StepOutputs
 from driftless.errors import GaitFailure
 from driftless.gaits import load_library
+from driftless.model.mjcf import PLATE_HALF_M
 from driftless.model.simulate import MAX_EVALUATIONS
 from tests.walkers import model_walker
 
@@ -66,7 +67,8 @@ def _stepper(model, lib, **kw):
     from driftless.model.impact import impact
     imp = impact(model, st.q, st.qd)
     out = StepOutputs.after_impact(g, surf, imp.q, imp.qd, 1.0)
-    args = dict(hc_on=0.0, kp=100.0, kd=20.0, friction=0.7, rtol=5e-10, atol=5e-11) | kw
+    args = dict(hc_on=0.0, kp=100.0, kd=20.0, friction=0.7, rtol=5e-10, atol=5e-11,
+                extra=(np.array([PLATE_HALF_M]),)) | kw
     return Stepper(compiled_closed_loop(model, g.degree), out.path_params(), **args), np.concatenate([imp.q, imp.qd])
 
 

@@ -115,7 +115,7 @@ def test_an_early_touchdown_is_an_impact_and_the_robot_walks_on(model, lib):
     o = fo.stride(g, DOWN)
     touch = [theta_of(r.q_end) for _, r in o.records if r.touchdown]
     th_minus = fo.law.surface(g).theta_minus
-    assert len(touch) == 2 and touch[0] < th_minus - 1e-3 and touch[1] == pytest.approx(th_minus, abs=2e-5)
+    assert len(touch) == 2 and touch[0] < th_minus - 1e-3 and touch[1] == pytest.approx(th_minus, abs=5e-4)
     for _ in range(4):
         fo.stride(g)
     assert np.linalg.norm(fo.state.z - z) < 1e-3

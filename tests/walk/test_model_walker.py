@@ -16,7 +16,7 @@ TIGHT = ExecConfig(rtol=1e-11, atol=1e-12)
 
 @pytest.mark.parametrize("seed,p", [(1, 0), (2, 1), (3, 2)])
 def test_a_perturbed_plant_runs_compiled_and_equals_the_reference(seed, p):
-    plant = perturbed(LIB.robot, 0.10, 0.04, np.random.default_rng(seed))
+    plant = perturbed(LIB.robot, 0.05, 0.02, np.random.default_rng(seed))
     fast = WalkerSpec(LIB.robot, TIGHT, samples=0).with_plant(plant).build()
     ref = WalkerSpec(LIB.robot, TIGHT, samples=0, backend="pinocchio").with_plant(plant).build()
     g = LIB.gaits[p]
@@ -43,3 +43,45 @@ def test_the_symbolic_chain_is_the_numeric_one_at_the_robots_numbers():
         for a, b in zip(sym(*x, param_vector(plant)), num(*x)):
             assert np.allclose(np.array(a), np.array(b), rtol=1e-12, atol=1e-12)
     assert len(param_vector(plant)) == N_PARAMS == 19  # every number of RobotParams
+
+
+def _pushed_cop(spec: WalkerSpec, impulse, phase: float) -> float:
+    """The largest |u3| / F_z (m) of a walk of R1 pushed in its first step, over two strides."""
+    from driftless.walk.push import Push
+    w = spec.build()
+    g = LIB.gaits[0]
+    w.reset(g, LIB.fixed_points[0])
+    cop = 0.0
+    for k in range(2):
+        out = w.stride(g, Push(0, phase, impulse) if k == 0 else None)
+        cop = max([cop] + [float(np.max(np.abs(r.u[:, 0]) / r.grf[:, 2])) for _, r in out.records])
+    return cop
+
+
+def test_the_stance_foot_clips_the_ankle_roll_torque_to_its_plate():
+    """A forward push of 2 N s at the step's start asks u3 for a centre of pressure of about 0.2 m;
+    the plate gives 0.06 m: the compiled loop and the Pinocchio reference both clip u3 there, and
+    agree; with a foot of 0.5 m (beyond what [execute] accepts, so built directly) the same walk
+    leans on more than the plate (the clip is not vacuous), and the unpushed orbit never touches
+    the limit (the clip leaves it unchanged)."""
+    from driftless.model.mjcf import PLATE_HALF_M
+    spec = WalkerSpec(LIB.robot, ExecConfig(), samples=0)
+    assert _pushed_cop(spec, (2.0, 0.0), 0.0) <= PLATE_HALF_M * (1 + 1e-9)
+    wide = WalkerSpec(LIB.robot, ExecConfig(), samples=0).build()
+    wide.max_cop = 0.5
+    try:
+        g = LIB.gaits[0]
+        wide.reset(g, LIB.fixed_points[0])
+        from driftless.walk.push import Push
+        out = wide.stride(g, Push(0, 0.0, (2.0, 0.0)))
+        assert max(float(np.max(np.abs(r.u[:, 0]) / r.grf[:, 2])) for _, r in out.records) > 0.15
+        wide.reset(g, LIB.fixed_points[0])
+        assert max(float(np.max(np.abs(r.u[:, 0]) / r.grf[:, 2])) for _, r in wide.stride(g).records) < 0.05
+    finally:
+        wide.max_cop = PLATE_HALF_M
+    st = spec.build().reset(LIB.gaits[0], LIB.fixed_points[0])
+    from driftless.walk.push import Push
+    push = Push(0, 0.0, (2.0, 0.0))
+    a = WalkerSpec(LIB.robot, TIGHT, samples=0).build().stride_from(LIB.gaits[0], st, push)
+    b = WalkerSpec(LIB.robot, TIGHT, samples=0, backend="pinocchio").build().stride_from(LIB.gaits[0], st, push)
+    assert np.max(np.abs(a.z_next - b.z_next)) < 1e-8

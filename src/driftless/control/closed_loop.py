@@ -5,6 +5,11 @@ The same CasADi RNEA as the zero dynamics gives M(q) (its Jacobian in qdd) and h
 IO-linearising law of ``hzd.py`` is then formed symbolically and the whole right-hand side compiled
 to C. ``hzd.IOLinearizingController`` with Pinocchio is the reference it is tested against.
 
+The stance foot is a plate (the MJCF's): the ankle-roll torque u3 is clipped so that the plant's
+ground force keeps the lateral centre of pressure |u3| / F_z within ``cop`` (m, the last input;
+``foot_limited``), as MuJoCo's walker clips it with the measured force. The other torques are
+u*'s. The unpushed library needs at most 0.048 m, so the clip never acts on its orbits.
+
 A plant that is not the controller's model (``foreign_closed_loop_function``): the law's u* comes
 from the controller's numbers, the motion from the plant's, whose parameters are an input
 (``symbolic.param_vector``). One library per controller serves every plant of the structure, so a
@@ -44,6 +49,30 @@ def _spd_solve(Mm, rhs):
     return ca.ldl_solve(rhs, D, LT, p)
 
 
+NO_LIMIT = 1e9  # m: a ``cop`` input that never clips (a plant that clips u3 itself)
+
+
+def foot_limited(u, X, JF, F0, cop):
+    """u with u3 clipped to the foot: |u3| <= cop F_z, F_z the plant's normal force under u.
+
+    F_z is affine in u (qdd = X[:, :7] u - X[:, 7], F = JF qdd + F0): F_z = a + b u, so the clipped
+    u3 solves u3 = sign(u3*) cop (a + b u) with the other torques held. Without load (F_z <= 0:
+    the walker's normal-force event ends the step there) u is left alone.
+
+    Args:
+        u: (7,) torques; X: the plant's M^-1 [B h] (9 x 8); JF, F0: its ground force's terms;
+        cop: the largest |u3| / F_z (m).
+    Returns:
+        (7,) torques (CasADi).
+    """
+    b = JF[2, :] @ X[:, :7]
+    a = F0[2] - JF[2, :] @ X[:, 7]
+    sgn, fz = ca.sign(u[0]), a + b @ u
+    clipped = sgn * cop * (a + b[1:] @ u[1:]) / (1 - sgn * cop * b[0])
+    u0 = ca.if_else(ca.logic_and(fz > 0, ca.fabs(u[0]) > cop * fz), clipped, u[0])
+    return ca.vertcat(u0, u[1:])
+
+
 def _law(chain, M: int, q, qd, P, hc_on, kp, kd):
     """u* + PD of the outputs under ``chain``'s dynamics, and the outputs y."""
     alpha, th_p, th_m, th_c, y0, dy0, hs = _unpack_path(P, M)
@@ -60,32 +89,46 @@ def _law(chain, M: int, q, qd, P, hc_on, kp, kd):
     return u, y, (X, JF, F0, toe)
 
 
-def closed_loop_function(model: BipedModel, M: int) -> ca.Function:
-    """The closed loop with the controller's model as the plant: (x, P, hc_on, kp, kd) -> (xd,
-    ground force, u, y, swing toe)."""
+def closed_loop_function(model: BipedModel, M: int, foot: bool = True) -> ca.Function:
+    """The closed loop with the controller's model as the plant: (x, P, hc_on, kp, kd, cop) ->
+    (xd, ground force, u, y, swing toe), u3 clipped to the foot (``foot_limited``).
+
+    Args:
+        model: the robot; M: the Bezier degree.
+        foot: clip u3 (an input ``cop``); False: no clip and no ``cop`` input (a plant that clips
+            u3 itself, MuJoCo's loop).
+    Returns:
+        CasADi Function.
+    """
     x = ca.SX.sym("x", 18)
     P = ca.SX.sym("P", n_path_params(M))
-    hc_on, kp, kd = ca.SX.sym("hc_on"), ca.SX.sym("kp"), ca.SX.sym("kd")
+    hc_on, kp, kd, cop = ca.SX.sym("hc_on"), ca.SX.sym("kp"), ca.SX.sym("kd"), ca.SX.sym("cop")
     q, qd = x[:9], x[9:]
     u, y, (X, JF, F0, toe) = _law(model.chain, M, q, qd, P, hc_on, kp, kd)
+    if foot:
+        u = foot_limited(u, X, JF, F0, cop)
     qdd = X[:, :7] @ u - X[:, 7]
     grf = JF @ qdd + F0
-    return ca.Function("closed_loop", [x, P, hc_on, kp, kd], [ca.vertcat(qd, qdd), grf, u, y, toe])
+    return ca.Function("closed_loop", [x, P, hc_on, kp, kd] + ([cop] if foot else []),
+                       [ca.vertcat(qd, qdd), grf, u, y, toe])
 
 
 def foreign_closed_loop_function(controller: BipedModel, M: int) -> ca.Function:
     """The controller's law on a plant of the same structure whose parameters are the last input:
-    (x, P, hc_on, kp, kd, theta) -> (xd, ground force, u, y, swing toe), theta the plant's
-    ``symbolic.param_vector``."""
+    (x, P, hc_on, kp, kd, theta, cop) -> (xd, ground force, u, y, swing toe), theta the plant's
+    ``symbolic.param_vector``; u3 clipped to the foot under the plant's ground force."""
     x = ca.SX.sym("x", 18)
     P = ca.SX.sym("P", n_path_params(M))
     hc_on, kp, kd, theta = ca.SX.sym("hc_on"), ca.SX.sym("kp"), ca.SX.sym("kd"), ca.SX.sym("theta", N_PARAMS)
+    cop = ca.SX.sym("cop")
     q, qd = x[:9], x[9:]
     u, y, _ = _law(controller.chain, M, q, qd, P, hc_on, kp, kd)
     Mp, hp, JF, F0, toe = _dynamics(symbolic_chain(theta), q, qd)
-    qdd = _spd_solve(Mp, ca.DM(B_MATRIX) @ u - hp)
+    Xp = _spd_solve(Mp, ca.horzcat(ca.DM(B_MATRIX), hp))
+    u = foot_limited(u, Xp, JF, F0, cop)
+    qdd = Xp[:, :7] @ u - Xp[:, 7]
     grf = JF @ qdd + F0
-    return ca.Function("closed_loop", [x, P, hc_on, kp, kd, theta], [ca.vertcat(qd, qdd), grf, u, y, toe])
+    return ca.Function("closed_loop", [x, P, hc_on, kp, kd, theta, cop], [ca.vertcat(qd, qdd), grf, u, y, toe])
 
 
 def compiled_closed_loop(model: BipedModel, M: int) -> dict[str, ca.Function]:
@@ -95,7 +138,7 @@ def compiled_closed_loop(model: BipedModel, M: int) -> dict[str, ca.Function]:
         model: the robot.
         M: the Bezier degree.
     Returns:
-        dict with "closed_loop" (x, P, hc_on, kp, kd) -> (xd, grf, u, y, swing toe) and
+        dict with "closed_loop" (x, P, hc_on, kp, kd, cop) -> (xd, grf, u, y, swing toe) and
         "dop853_step".
     """
     key = (model.params_hash, M)
@@ -111,7 +154,8 @@ def compiled_foreign_closed_loop(controller: BipedModel, M: int) -> dict[str, ca
     Args:
         controller: the controller's model; M: the Bezier degree.
     Returns:
-        dict with "closed_loop" (x, P, hc_on, kp, kd, theta) and "dop853_step" (its inputs and theta).
+        dict with "closed_loop" (x, P, hc_on, kp, kd, theta, cop) and "dop853_step" (its inputs,
+        theta and cop).
     """
     key = ("foreign", controller.params_hash, M)
     if key not in _COMPILED:

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..model.robot import BipedModel
-from .closed_loop import compiled_closed_loop, compiled_foreign_closed_loop
+from .closed_loop import NO_LIMIT, compiled_closed_loop, compiled_foreign_closed_loop
 from .codegen import FastCall
 from .dop853 import Stepper
 from .event_feedback import EventFeedback
@@ -114,25 +114,29 @@ class StepLaw:
     def _compiled(self) -> dict:
         return compiled_closed_loop(self.law.model, self.outputs.gait.degree)
 
-    def stepper(self, hc_on: float, friction: float, rtol: float, atol: float, plant=None) -> Stepper:
+    def stepper(self, hc_on: float, friction: float, rtol: float, atol: float, plant=None,
+                max_cop: float = NO_LIMIT) -> Stepper:
         """Compiled DOP853 steps of the closed loop.
 
         Args:
             hc_on: 1.0 on [theta+, theta_c], 0.0 after.
             friction: mu_s of the friction event; rtol, atol: the tolerances.
             plant: the RobotParams of a plant that is not the controller's model (None: it is).
+            max_cop: the foot: u3 is clipped to |u3| <= max_cop F_z (m; ``closed_loop.foot_limited``).
         Returns:
             Stepper.
         """
+        cop = np.array([min(float(max_cop), NO_LIMIT)])
         if plant is None:
             return Stepper(self._compiled(), self.outputs.path_params(), hc_on, self.law.kp, self.law.kd, friction,
-                           rtol, atol)
+                           rtol, atol, (cop,))
         fns = compiled_foreign_closed_loop(self.law.model, self.outputs.gait.degree)
         return Stepper(fns, self.outputs.path_params(), hc_on, self.law.kp, self.law.kd, friction, rtol, atol,
-                       (param_vector(plant),))
+                       (param_vector(plant), cop))
 
     def control(self, hc_on: float):
-        """u(q, qd, M, h) of the controller's compiled closed loop, whatever the plant's M, h.
+        """u(q, qd, M, h) of the controller's compiled closed loop, whatever the plant's M, h (u3
+        unclipped: the plant's dynamics clip it, ``model.simulate.pinocchio_dynamics``).
 
         Args:
             hc_on: as ``stepper``.
@@ -140,14 +144,15 @@ class StepLaw:
             The control law, ``model.simulate.Control``.
         """
         f = FastCall(self._compiled()["closed_loop"])
-        f(np.zeros(18), self.outputs.path_params(), hc_on, self.law.kp, self.law.kd)
+        f(np.zeros(18), self.outputs.path_params(), hc_on, self.law.kp, self.law.kd, NO_LIMIT)
 
         def control(q, qd, M, h):
             return f(np.concatenate([q, qd]))[2].copy()
         return control
 
     def evaluator(self):
-        """(u, y) = f(q, qd) at measured states, h_c switched at the first theta past theta_c.
+        """(u, y) = f(q, qd) at measured states, h_c switched at the first theta past theta_c (u3
+        unclipped: the plant clips it with its measured force).
 
         Returns:
             A function (q, qd, theta) -> (u (7,), y (7,)), the buffers of one compiled call (copy
@@ -156,12 +161,12 @@ class StepLaw:
         f = FastCall(self._compiled()["closed_loop"])
         P, kp, kd = self.outputs.path_params(), self.law.kp, self.law.kd
         state = {"hc": 1.0}
-        f(np.zeros(18), P, 1.0, kp, kd)
+        f(np.zeros(18), P, 1.0, kp, kd, NO_LIMIT)
 
         def evaluate(q, qd, theta):
             if state["hc"] and theta >= self.outputs.theta_c:
                 state["hc"] = 0.0
-                f(np.zeros(18), P, 0.0, kp, kd)
+                f(np.zeros(18), P, 0.0, kp, kd, NO_LIMIT)
             res = f(np.concatenate([q, qd]))
             return res[2], res[3]
         return evaluate

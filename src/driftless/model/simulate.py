@@ -43,14 +43,22 @@ class StepRecord:
     y: np.ndarray | None = None  # (n, 7) outputs y of (6) at the samples, where the integrator gives them
 
 
-def pinocchio_dynamics(model: BipedModel, control: Control) -> Dynamics:
-    """The closed loop of (1) with Pinocchio's M, h and a control law."""
+def pinocchio_dynamics(model: BipedModel, control: Control, max_cop: float = np.inf) -> Dynamics:
+    """The closed loop of (1) with Pinocchio's M, h and a control law, the ankle-roll torque u3
+    clipped to the foot: |u3| <= max_cop F_z under the plant's own ground force (the reference of
+    ``control.closed_loop.foot_limited``; inf: no clip)."""
     def terms(x):
         q, qd = x[:9], x[9:]
         M, h = model.extended_terms(q, qd)
         M9, h9 = M[3:, 3:], h[3:]
-        u = control(q, qd, M9, h9)
-        qdd = np.linalg.solve(M9, B_MATRIX @ u - h9)
+        u = np.array(control(q, qd, M9, h9), float)
+        X = np.linalg.solve(M9, np.column_stack([B_MATRIX, h9]))
+        b, a = M[2, 3:] @ X[:, :7], h[2] - M[2, 3:] @ X[:, 7]  # F_z = a + b u
+        fz = a + b @ u
+        if fz > 0 and abs(u[0]) > max_cop * fz:
+            sgn = np.sign(u[0])
+            u[0] = sgn * max_cop * (a + b[1:] @ u[1:]) / (1 - sgn * max_cop * b[0])
+        qdd = X[:, :7] @ u - X[:, 7]
         grf = M[:3, 3:] @ qdd + h[:3]
         return qdd, u, grf
     return terms

@@ -10,6 +10,11 @@ compiled steps (``control.dop853``; a foreign plant's parameters are an input of
 loop). ``backend="pinocchio"`` is the reference: SciPy's DOP853 on Pinocchio's dynamics, with the
 law in Python (nominal plant) or the controller's compiled u* (a foreign plant).
 
+The stance foot is the MJCF's plate: the stance ankle-roll torque u3 is clipped so that the lateral
+centre of pressure |u3| / F_z stays within ``max_cop`` under the plant's ground force, as MuJoCo's
+walker clips it with the measured force (``control.closed_loop.foot_limited``; the unpushed library
+needs at most 0.048 m, so the clip acts only on pushed or perturbed walks).
+
 A swing-toe touchdown is an impact when theta has covered at least ``min_touchdown_progress`` of
 the step's range [theta+, theta-] (earlier: a fall, "clearance"), the toe moves down into the
 ground (else a fall, "scuff") and the impulse lies in the friction cone (else "impact_friction");
@@ -28,6 +33,7 @@ from ..control.law import HZDLaw, StepLaw
 from ..control.surface import Surface
 from ..model.impact import impact
 from ..model.mirror import S_MIRROR
+from ..model.mjcf import PLATE_HALF_M
 from ..model.robot import BipedModel
 from ..model.simulate import pinocchio_dynamics, simulate_phase
 from .outcome import Frame, PushRecord, StrideOutcome, WalkState
@@ -84,18 +90,19 @@ class ModelWalker(OwnState):
         n_samples: samples recorded per phase (0: the integrator's steps).
         backend: "compiled" or "pinocchio" (module docstring).
         min_touchdown_progress: the least progress in theta for a touchdown to be an impact.
+        max_cop: the foot's largest lateral centre of pressure |u3| / F_z (m; module docstring).
     """
 
     supports = frozenset({"push", "set_state"})
 
     def __init__(self, plant: BipedModel, law: HZDLaw, friction: float = 0.7, rtol: float = 5e-10,
                  atol: float = 5e-11, n_samples: int = 0, backend: str = "compiled",
-                 min_touchdown_progress: float = 0.5):
+                 min_touchdown_progress: float = 0.5, max_cop: float = PLATE_HALF_M):
         if backend not in BACKENDS:
             raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
         self.plant, self.law, self.backend = plant, law, backend
         self.friction, self.rtol, self.atol, self.n_samples = friction, rtol, atol, n_samples
-        self.min_touchdown_progress = min_touchdown_progress
+        self.min_touchdown_progress, self.max_cop = min_touchdown_progress, float(max_cop)
         self.foreign = law.model.params != plant.params  # a plant that is not the controller's model
 
     def reset(self, gait: GaitParams, z, pose=(0.0, 0.0, 0.0)) -> WalkState:
@@ -157,12 +164,12 @@ class ModelWalker(OwnState):
     def _phases(self, step: StepLaw) -> list[dict]:
         """The integrator's closed loop on [theta+, theta_c] and after."""
         if self.backend == "pinocchio" and not self.foreign:
-            dyn = pinocchio_dynamics(self.plant, step.reference())
+            dyn = pinocchio_dynamics(self.plant, step.reference(), self.max_cop)
             return [dict(dynamics=dyn), dict(dynamics=dyn)]
         if self.backend == "pinocchio":
-            return [dict(dynamics=pinocchio_dynamics(self.plant, step.control(on))) for on in (1.0, 0.0)]
+            return [dict(dynamics=pinocchio_dynamics(self.plant, step.control(on), self.max_cop)) for on in (1.0, 0.0)]
         plant = self.plant.params if self.foreign else None
-        return [dict(dynamics=None, stepper=step.stepper(on, self.friction, self.rtol, self.atol, plant))
+        return [dict(dynamics=None, stepper=step.stepper(on, self.friction, self.rtol, self.atol, plant, self.max_cop))
                 for on in (1.0, 0.0)]
 
     def _step(self, step: StepLaw, q, qd, frame, t0, records, k, push: Push | None):

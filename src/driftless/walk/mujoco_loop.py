@@ -270,7 +270,7 @@ def compiled_loop(controller: BipedModel, degree: int):
 
 
 def _build(controller: BipedModel, degree: int):
-    f = closed_loop_function(controller, degree)
+    f = closed_loop_function(controller, degree, foot=False)  # the loop clips u3 with the measured force
     gen = ca.CodeGenerator("closed_loop.c", {"with_header": False})
     gen.add(f)
     sz_arg, sz_res, sz_iw, sz_w = f.sz_arg(), f.sz_res(), f.sz_iw(), f.sz_w()

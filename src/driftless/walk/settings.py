@@ -7,6 +7,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from ..model.mjcf import PLATE_HALF_M
 from ..schema import Section, bounded
 
 
@@ -16,7 +17,9 @@ class ExecConfig(Section):
     integrator tolerances (DOP853; the defaults give a stride within 6e-11 in z of an rtol 1e-12
     run), the friction coefficient mu_s, the CoM samples per phase recorded for paths, and the
     least progress in theta (fraction of the step) at which a swing-toe touchdown is an impact (a
-    shorter step), not a fall."""
+    shorter step), not a fall, and the stance foot's largest lateral centre of pressure |u3| / F_z
+    on our model (m; more is a fall, "cop"; at most the MJCF plate's half-width, the foot the robot
+    has)."""
 
     kp: float = bounded(100.0, 0.0, 1e4)
     kd: float = bounded(20.0, 0.0, 1e3)
@@ -25,6 +28,7 @@ class ExecConfig(Section):
     friction: float = bounded(0.7, 0.0, 2.0, lo_open=True)
     samples_per_phase: int = bounded(8, 1, 1000)
     min_touchdown_progress: float = bounded(0.5, 0.0, 1.0)  # a touchdown before this fraction of the step is a fall
+    max_cop_m: float = bounded(PLATE_HALF_M, 0.0, PLATE_HALF_M, lo_open=True)
 
 
 @dataclass(frozen=True)

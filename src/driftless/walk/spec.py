@@ -95,4 +95,5 @@ class WalkerSpec:
         model = nominal if plant == self.controller else BipedModel(plant)
         n = self.loop.samples_per_phase if self.samples is None else self.samples
         c = self.loop
-        return ModelWalker(model, law, c.friction, c.rtol, c.atol, n, self.backend, c.min_touchdown_progress)
+        return ModelWalker(model, law, c.friction, c.rtol, c.atol, n, self.backend, c.min_touchdown_progress,
+                           c.max_cop_m)
