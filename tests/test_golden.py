@@ -30,6 +30,11 @@ always clipped it), because pushed and perturbed walks leaned on a centre of pre
 ``execute_replan`` moved by 2e-14 m in drift (rounding of the re-ordered expression). ``push``
 (2 N s, 8 x 8, R1) now falls 11 times instead of 7, and the robustness plants' final CoM errors
 moved (mean 0.0135 -> 0.0180 m, max 0.0311 -> 0.0259 m): those are the honest numbers, re-captured.
+Then the reaction within the step (``control.reaction``, ``[recovery]``, on by default) came:
+a measured push re-targets the rest of its step. ``push`` falls 5 times instead of 11 (worst_dz
+0.099 -> 0.045 rad/s); the robustness walks (4 trials at 1 N s) all reach the goal as before, by
+other walks: 31.5 replans instead of 35.5, final CoM errors mean 0.018 -> 0.038 m, max 0.026 ->
+0.119 m. Re-captured; the unpushed cases did not move.
 
 Where the integrator itself changed, a key is compared to a stated tolerance instead (``TOLERANT``):
 the plants of the robustness study run on the compiled DOP853 of the foreign closed loop since

@@ -21,7 +21,7 @@ def _common(p: argparse.ArgumentParser):
                    "(docs/architecture.md §2)")
     p.add_argument("--config", help="run configuration (TOML) with any of the tables [gaits], [reduced], "
                    "[certificate], [fit], [drift], [planner], [execute], [feedback], [supervisor], [mujoco], "
-                   "[robustness], [push], [report]")
+                   "[recovery], [robustness], [push], [report]")
     p.add_argument("--library", help="gait library JSON (default: the shipped one, or optimised "
                    "for a non-default robot)")
     p.add_argument("--cache", help="artifact cache folder (default: $DRIFTLESS_CACHE or ~/.cache/driftless)")

@@ -2,10 +2,12 @@
 
 ``RunConfig.load(path, robot)`` reads the tables ``[gaits]``, ``[reduced]``, ``[certificate]``,
 ``[fit]``, ``[drift]``, ``[planner]``, ``[horizon]``, ``[execute]``, ``[feedback]``, ``[supervisor]``,
-``[mujoco]``, ``[robustness]``, ``[push]``, ``[report]`` (each optional) and the robot parameters,
+``[mujoco]``, ``[recovery]``, ``[robustness]``, ``[push]``, ``[report]`` (each optional) and the robot
+parameters,
 and checks every value once (``driftless.schema``). Each stage owns its section's defaults
 (``GaitOptConfig`` in ``gaits``, ``CertificateConfig`` in ``stability``, ``FitConfig`` in ``arcs``,
-``PlannerConfig`` in ``planning``, ``FeedbackConfig`` in ``control.event_feedback``, ``ExecConfig``
+``PlannerConfig`` in ``planning``, ``FeedbackConfig`` in ``control.event_feedback``,
+``RecoveryConfig`` in ``control.reaction``, ``ExecConfig``
 and ``MujocoConfig`` in ``walk``, ``SupervisorConfig`` in ``policy``, ``RobustnessConfig`` and
 ``PushConfig`` in ``experiments``); the sections of no single stage live here. Command-line options
 override a section with ``RunConfig.replace`` (``commands.py``), never by a second route.
@@ -25,6 +27,7 @@ import sys
 
 from .arcs.fit import FitConfig
 from .control.event_feedback import FeedbackConfig
+from .control.reaction import RecoveryConfig
 from .control.zero_dynamics import METHODS
 from .errors import ConfigError
 from .experiments.push import PushConfig
@@ -40,7 +43,7 @@ from .stability.config import CertificateConfig
 from .walk.settings import ExecConfig, MujocoConfig
 
 __all__ = ["RunConfig", "ReducedConfig", "DriftConfig", "ExecConfig", "FeedbackConfig", "SupervisorConfig",
-           "MujocoConfig", "RobustnessConfig", "PushConfig", "ReportConfig", "RobotParams", "load_robot"]
+           "MujocoConfig", "RecoveryConfig", "RobustnessConfig", "PushConfig", "ReportConfig", "RobotParams", "load_robot"]
 
 
 @dataclass(frozen=True)
@@ -134,7 +137,7 @@ def _sections() -> dict[str, type]:
             "fit": FitConfig, "drift": DriftConfig, "planner": PlannerConfig, "horizon": HorizonConfig,
             "execute": ExecConfig,
             "feedback": FeedbackConfig, "supervisor": SupervisorConfig, "mujoco": MujocoConfig,
-            "robustness": RobustnessConfig, "push": PushConfig, "report": ReportConfig}
+            "recovery": RecoveryConfig, "robustness": RobustnessConfig, "push": PushConfig, "report": ReportConfig}
 
 
 def _moved_keys(data: dict, path, notice) -> dict:
@@ -177,6 +180,7 @@ class RunConfig:
     feedback: FeedbackConfig = field(default_factory=FeedbackConfig)
     supervisor: SupervisorConfig = field(default_factory=SupervisorConfig)
     mujoco: MujocoConfig = field(default_factory=MujocoConfig)
+    recovery: RecoveryConfig = field(default_factory=RecoveryConfig)
     robustness: RobustnessConfig = field(default_factory=RobustnessConfig)
     push: PushConfig = field(default_factory=PushConfig)
     report: ReportConfig = field(default_factory=ReportConfig)

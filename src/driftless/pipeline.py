@@ -305,11 +305,11 @@ class Pipeline:
 
     # --- walks --------------------------------------------------------------------------------
     def walker_spec(self, engine: str = "model", samples: int | None = None) -> WalkerSpec:
-        """The walker of this configuration: the robot's controller, ``[execute]``, ``[mujoco]``
-        and the event-based law, on ``engine`` ("model" or "mujoco"), recording ``samples`` per
+        """The walker of this configuration: the robot's controller, ``[execute]``, ``[mujoco]``,
+        the event-based law and ``[recovery]``, on ``engine`` ("model" or "mujoco"), recording ``samples`` per
         phase on the model (default ``[execute] samples_per_phase``; 0: the integrator's steps)."""
         return WalkerSpec(self.cfg.robot, self.cfg.execute, None, engine, samples, self.event_feedback,
-                          self.cfg.mujoco)
+                          self.cfg.mujoco, recovery=self.cfg.recovery)
 
     @cached_property
     def sway_margin(self) -> float:

@@ -63,11 +63,14 @@ def test_the_stance_foot_clips_the_ankle_roll_torque_to_its_plate():
     the plate gives 0.06 m: the compiled loop and the Pinocchio reference both clip u3 there, and
     agree; with a foot of 0.5 m (beyond what [execute] accepts, so built directly) the same walk
     leans on more than the plate (the clip is not vacuous), and the unpushed orbit never touches
-    the limit (the clip leaves it unchanged)."""
+    the limit (the clip leaves it unchanged). (The PD terms alone take the push here: the reaction
+    within the step, ``control.reaction``, is off.)"""
+    from driftless.control.reaction import RecoveryConfig
     from driftless.model.mjcf import PLATE_HALF_M
-    spec = WalkerSpec(LIB.robot, ExecConfig(), samples=0)
+    off = RecoveryConfig(enabled=False)
+    spec = WalkerSpec(LIB.robot, ExecConfig(), samples=0, recovery=off)
     assert _pushed_cop(spec, (2.0, 0.0), 0.0) <= PLATE_HALF_M * (1 + 1e-9)
-    wide = WalkerSpec(LIB.robot, ExecConfig(), samples=0).build()
+    wide = WalkerSpec(LIB.robot, ExecConfig(), samples=0, recovery=off).build()
     wide.max_cop = 0.5
     try:
         g = LIB.gaits[0]
@@ -82,6 +85,7 @@ def test_the_stance_foot_clips_the_ankle_roll_torque_to_its_plate():
     st = spec.build().reset(LIB.gaits[0], LIB.fixed_points[0])
     from driftless.walk.push import Push
     push = Push(0, 0.0, (2.0, 0.0))
-    a = WalkerSpec(LIB.robot, TIGHT, samples=0).build().stride_from(LIB.gaits[0], st, push)
-    b = WalkerSpec(LIB.robot, TIGHT, samples=0, backend="pinocchio").build().stride_from(LIB.gaits[0], st, push)
+    a = WalkerSpec(LIB.robot, TIGHT, samples=0, recovery=off).build().stride_from(LIB.gaits[0], st, push)
+    b = WalkerSpec(LIB.robot, TIGHT, samples=0, backend="pinocchio", recovery=off).build().stride_from(LIB.gaits[0],
+                                                                                                       st, push)
     assert np.max(np.abs(a.z_next - b.z_next)) < 1e-8

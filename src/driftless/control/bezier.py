@@ -36,3 +36,38 @@ def bezier(alpha, s, deriv: int = 0):
 
 def bezier_np(alpha: np.ndarray, s: float, deriv: int = 0) -> np.ndarray:
     return np.asarray(bezier(np.asarray(alpha, float), float(s), deriv), float)
+
+
+def elevate(alpha: np.ndarray) -> np.ndarray:
+    """The same polynomials as Bezier coefficients of one degree more (degree elevation).
+
+    Args:
+        alpha: (n, M+1) coefficients.
+    Returns:
+        (n, M+2) coefficients.
+    """
+    a = np.asarray(alpha, float)
+    M = a.shape[1] - 1
+    out = np.zeros((a.shape[0], M + 2))
+    for k in range(M + 2):
+        lo = a[:, k - 1] if k >= 1 else 0.0
+        hi = a[:, k] if k <= M else 0.0
+        out[:, k] = k / (M + 1) * lo + (1 - k / (M + 1)) * hi
+    return out
+
+
+def subdivide(alpha: np.ndarray, s: float) -> np.ndarray:
+    """The coefficients of the same curve on [s, 1], reparametrised to [0, 1] (de Casteljau).
+
+    Args:
+        alpha: (n, M+1) coefficients; s: where the piece starts, in [0, 1).
+    Returns:
+        (n, M+1) coefficients b with bezier(b, u) = bezier(alpha, s + u (1 - s)).
+    """
+    level = np.asarray(alpha, float)
+    M = level.shape[1] - 1
+    tails = [level[:, -1]]
+    for _ in range(M):
+        level = (1 - s) * level[:, :-1] + s * level[:, 1:]
+        tails.append(level[:, -1])
+    return np.column_stack(tails[::-1])

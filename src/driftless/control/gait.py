@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ConfigError
-from .bezier import bezier
+from .bezier import bezier, elevate
 
 
 @dataclass(frozen=True)
@@ -119,6 +119,28 @@ def path_terms(theta, alpha, th_p, th_m, th_c, y0, dy0, hs, hc_on):
     hc1 = y0 * h00d + dy0 * h10d
     hc2 = y0 * h00dd + dy0 * h10dd
     return (hd + hs * b + hc_on * hc, hd1 + hs * b1 + hc_on * hc1, hd2 + hs * b2 + hc_on * hc2)
+
+
+def turn_coefficients(hs: np.ndarray, degree: int) -> np.ndarray:
+    """h_s = hs 16 s^2 (1 - s)^2 of ``path_terms`` as Bezier coefficients of degree ``degree``.
+
+    16 s^2 (1 - s)^2 = (16 / 6) B_{2,4}(s), elevated to the degree: h_d + h_s is then one Bezier
+    polynomial (exactly), which ``hzd.StepOutputs.retargeted`` cuts where a step is re-targeted.
+
+    Args:
+        hs: (7,) amplitudes (rad); degree: M >= 4.
+    Returns:
+        (7, M+1) coefficients.
+    Raises:
+        ValueError: a degree below 4 (h_s is of degree 4).
+    """
+    if degree < 4:
+        raise ValueError(f"h_s is a polynomial of degree 4; Bezier degree {degree} cannot hold it")
+    c = np.zeros((7, 5))
+    c[:, 2] = np.asarray(hs, float) * 16.0 / 6.0
+    while c.shape[1] - 1 < degree:
+        c = elevate(c)
+    return c
 
 
 def configuration(theta, qa, dqa=None, ddqa=None, q1=0.0):

@@ -8,15 +8,15 @@ paper's u*_p = -(Lg Lf h)^-1 Lf^2 h, and the PD terms only guard against integra
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from ..model.chain import THETA_GRAD
 from ..model.robot import B_MATRIX
-from .gait import GaitParams, path_terms
+from .gait import GaitParams, path_terms, turn_coefficients
 from .surface import Surface
-from .bezier import bezier_np
+from .bezier import bezier_np, subdivide
 
 
 def theta_of(q: np.ndarray) -> float:
@@ -41,14 +41,36 @@ class StepOutputs:
     @classmethod
     def after_impact(cls, gait: GaitParams, surf: Surface, q: np.ndarray, qd: np.ndarray, sign: float):
         """h_c matched to the post-impact state (q, qd) so that y = y' = 0 at theta+."""
+        return cls._matched(gait, surf.theta_plus, surf.theta_minus, q, qd, sign)
 
+    @classmethod
+    def _matched(cls, gait: GaitParams, theta_plus: float, theta_minus: float, q, qd, sign: float):
         th = theta_of(q)
         thd = float(THETA_GRAD @ qd)
-        ds = 1.0 / (surf.theta_minus - surf.theta_plus)
-        s = (th - surf.theta_plus) * ds
+        ds = 1.0 / (theta_minus - theta_plus)
+        s = (th - theta_plus) * ds
         y0 = q[2:] - bezier_np(gait.alpha, s, 0)
         dy0 = qd[2:] / thd - bezier_np(gait.alpha, s, 1) * ds
-        return cls(gait, surf.theta_plus, surf.theta_minus, sign, y0, dy0)
+        return cls(gait, theta_plus, theta_minus, sign, y0, dy0)
+
+    def retargeted(self, q: np.ndarray, qd: np.ndarray, corr_frac: float) -> "StepOutputs":
+        """The rest of this step from the measured state (q, qd), re-targeted: the same h_d + h_s
+        on [theta, theta-] (cut from this step's by de Casteljau, so the curve is the same to
+        rounding), and a new h_c matched to (q, qd) that vanishes at ``corr_frac`` of the rest.
+        After a push this brings the outputs back along a path from where the push left them,
+        instead of the PD terms' chase of a jump.
+
+        Args:
+            q, qd: the measured state (theta inside this step, theta' > 0).
+            corr_frac: where the new h_c vanishes, as a fraction of [theta, theta-].
+        Returns:
+            StepOutputs (theta_plus = theta of q; its gait has beta 0, h_s folded into alpha).
+        """
+        g = self.gait
+        s = (theta_of(q) - self.theta_plus) / (self.theta_minus - self.theta_plus)
+        whole = g.alpha + turn_coefficients(self.sign * g.hs_vector(), g.degree)
+        rest = replace(g, alpha=subdivide(whole, s), beta=0.0, corr_frac=corr_frac)
+        return self._matched(rest, theta_of(q), self.theta_minus, q, qd, self.sign)
 
     def path_params(self) -> np.ndarray:
         """The parameter vector P of the compiled functions (``zero_dynamics._unpack_path``)."""

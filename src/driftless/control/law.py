@@ -33,6 +33,7 @@ from .dop853 import Stepper
 from .event_feedback import EventFeedback
 from .gait import GaitParams
 from .hzd import IOLinearizingController, StepOutputs
+from .reaction import Reaction
 from .surface import Surface, build_surface
 from .symbolic import param_vector
 
@@ -46,12 +47,14 @@ class HZDLaw:
             and disturbances (kp = kd = 0 is the paper's u*).
         feedback: the event-based stride law (``event_feedback.EventFeedback``), or None: the
             library's open-loop primitives.
+        reaction: the reaction within a step to a measured push (``reaction.Reaction``), or None.
     """
 
-    def __init__(self, model: BipedModel, kp: float, kd: float, feedback: EventFeedback | None = None):
+    def __init__(self, model: BipedModel, kp: float, kd: float, feedback: EventFeedback | None = None,
+                 reaction: Reaction | None = None):
         self.model = model
         self.kp, self.kd = float(kp), float(kd)
-        self.feedback = feedback
+        self.feedback, self.reaction = feedback, reaction
         self._surfaces: dict = {}
 
     def surface(self, gait: GaitParams) -> Surface:
@@ -106,6 +109,20 @@ class StepLaw:
     def theta_c(self) -> float:
         """Where h_c ends (rad)."""
         return self.outputs.theta_c
+
+    def react(self, q: np.ndarray, qd_before: np.ndarray, qd_after: np.ndarray) -> "StepLaw | None":
+        """The law of the rest of the step if the measured jump (q, qd_before) -> (q, qd_after)
+        is a push the law reacts to (``reaction.Reaction.react``), else None.
+
+        Args:
+            q: the configuration; qd_before, qd_after: the measured velocities around the jump.
+        Returns:
+            StepLaw (same surface, re-targeted outputs), or None.
+        """
+        if self.law.reaction is None:
+            return None
+        out = self.law.reaction.react(self.outputs, q, qd_before, qd_after)
+        return None if out is None else StepLaw(self.law, self.surface, out)
 
     def hc_on(self, theta: float) -> float:
         """1.0 while h_c acts (theta < theta_c), else 0.0."""

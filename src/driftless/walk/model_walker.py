@@ -173,22 +173,25 @@ class ModelWalker(OwnState):
                 for on in (1.0, 0.0)]
 
     def _step(self, step: StepLaw, q, qd, frame, t0, records, k, push: Push | None):
-        """One step until touchdown: (its last StepRecord, max |y|, the PushRecord or None)."""
+        """One step until touchdown: (its last StepRecord, max |y|, the PushRecord or None). The
+        state jumps only at a push: the law sees it on both sides there, and a law that reacts
+        (``StepLaw.react``) re-targets the rest of the step."""
         common = dict(friction=self.friction, rtol=self.rtol, atol=self.atol, n_samples=self.n_samples,
                       step_index=k)
-        phases = self._phases(step)
         surf = step.surface
         th0, span = surf.theta_plus, surf.theta_minus - surf.theta_plus
         earliest = th0 + self.min_touchdown_progress * span
-        # segments (phase, theta where it stops or None for touchdown): h_c acts until theta_c; a
-        # push splits the segment it falls in
+        # segments (phase, theta where it stops or None for touchdown, pushed): h_c acts until
+        # theta_c; a push splits the segment it falls in
         segments = [(0, step.theta_c, False), (1, None, False)]
         if push is not None:
             th_p = th0 + push.phase * span
             i = 0 if th_p <= step.theta_c else 1
             segments.insert(i, (i, th_p, True))
+        phases = self._phases(step)
         ymax, t, r, rec = 0.0, t0, None, None
-        for phase, th_stop, pushed in segments:
+        while segments:
+            phase, th_stop, pushed = segments.pop(0)
             if th_stop is None or theta_of(q) < th_stop:  # (a push exactly at theta_c: nothing to integrate)
                 stop = None if th_stop is None else (lambda qq, a=th_stop: theta_of(qq) - a)
                 r = simulate_phase(self.plant, q, qd, t0=t, stop=stop,
@@ -201,7 +204,12 @@ class ModelWalker(OwnState):
                 if r.touchdown:
                     break
             if pushed:
+                before = qd
                 qd, rec = self._push(push, q, qd, frame)
+                reacted = step.react(q, before, qd)
+                if reacted is not None:
+                    step, phases = reacted, self._phases(reacted)
+                    segments = [(0, step.theta_c, False), (1, None, False)]
         return r, ymax, rec
 
     def _push(self, push: Push, q, qd, frame: Frame):

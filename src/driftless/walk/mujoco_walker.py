@@ -15,6 +15,8 @@ simulation step the walker:
 
 A push is a force on the pelvis over ``[mujoco] push_steps`` simulation steps, applied when the
 measured theta first reaches the push's phase; MuJoCo's own dynamics (contact included) take it.
+The walker measures the state before the force and after it, and the law's reaction (``[recovery]``,
+``control.reaction``) re-targets the rest of the step from the measured state.
 
 Falls: hips below ``fall_height_fraction`` of the leg, a stance plate that slides more than
 ``slip_m`` from where it rests once the impact has settled (``impact_settle_s``), a stance plate
@@ -196,14 +198,30 @@ class MujocoWalker(OwnState):
                 rec.settled = as_array(L.qd_settled).copy() if L.settled else None
                 return as_array(L.q).copy(), as_array(L.qd).copy(), rec
             if event == Event.PUSH:
+                before = pl.model_state(self.stance, cfg.fd_step)
                 window, budget = _PushWindow(push, cfg.push_steps, dt, pl), 1
                 continue
             if event == Event.BUDGET:
                 if window is not None:
                     rec.push = window.after_step(pl)
                     window, budget = (None, BUDGET_ALL) if rec.push is not None else (window, 1)
+                    if rec.push is not None:
+                        step = self._react(step, before)
                 continue
             raise self._failure(event)
+
+    def _react(self, step: StepLaw, before) -> StepLaw:
+        """After a push's force: the law's reaction to the measured jump (``StepLaw.react``; the
+        state measured before the force and now), loaded into the C loop; the step's law as it
+        was when the law does not react."""
+        q, qd = self.plant.model_state(self.stance, self.config.fd_step)
+        reacted = step.react(q, before[1], qd)
+        if reacted is None:
+            return step
+        L, P = self._loop, reacted.outputs.path_params()
+        L.P[:len(P)] = P
+        L.theta_c, L.hc = reacted.theta_c, 1
+        return reacted
 
     def _begin(self, step: StepLaw, push: Push | None):
         """Set the C loop up for ``step`` (the law's numbers, the touchdown rule, a push's phase);

@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 from ..artifacts import content_hash
 from ..control.event_feedback import EventFeedback
 from ..control.law import HZDLaw
+from ..control.reaction import Reaction, RecoveryConfig
 from ..errors import ConfigError
 from ..model.params import RobotParams
 from ..model.robot import BipedModel
@@ -50,7 +51,8 @@ class WalkerSpec:
     "mujoco" (``MujocoWalker``). samples: samples recorded per phase on the model (None:
     ``loop.samples_per_phase``; 0: the integrator's steps). feedback: the event-based stride law
     (``control.event_feedback``), or None. mujoco: the MuJoCo loop (``[mujoco]``). backend: the
-    model walker's "compiled" loop or the "pinocchio" reference.
+    model walker's "compiled" loop or the "pinocchio" reference. recovery: the law's reaction to a
+    measured push (``[recovery]``, ``control.reaction``).
     """
 
     controller: RobotParams
@@ -61,6 +63,7 @@ class WalkerSpec:
     feedback: EventFeedback | None = None
     mujoco: MujocoConfig = field(default_factory=MujocoConfig)
     backend: str = "compiled"
+    recovery: RecoveryConfig = field(default_factory=RecoveryConfig)
 
     def __post_init__(self):
         if self.engine not in ENGINES:
@@ -87,7 +90,8 @@ class WalkerSpec:
 
     def _make(self) -> Walker:
         nominal = controller_model(self.controller)
-        law = HZDLaw(nominal, self.loop.kp, self.loop.kd, self.feedback)
+        reaction = Reaction(self.recovery) if self.recovery.enabled else None
+        law = HZDLaw(nominal, self.loop.kp, self.loop.kd, self.feedback, reaction)
         plant = self.plant or self.controller
         if self.engine == "mujoco":
             from .mujoco_walker import MujocoWalker  # optional heavy import: mujoco

@@ -1,0 +1,68 @@
+"""The reaction within a step (issue 28, item 2; docs/push_recovery.md): a push is detected from
+the measured state, and the step's outputs are re-targeted from there.
+
+A push makes the measured state jump: the outputs' velocity error y' = dq_a/dt - dh/dtheta theta'
+jumps with it while y (a function of q) does not. The walker measures the state on both sides of
+every instant where its plant's state can jump (an impulse on our model; a push's force window in
+MuJoCo) and asks ``Reaction.react``; a jump of ||y'||_inf above ``detect_rad_s`` re-targets the
+step (``hzd.StepOutputs.retargeted``): the rest of h_d + h_s unchanged, and a new h_c from the
+measured state that vanishes at ``corr_frac`` of the rest of the step. A push with less than
+``min_rest`` of the step left is not re-targeted: an h_c squeezed into the last few percent of a
+step asks for accelerations (and ground forces) the foot cannot give, so the PD terms take it to the
+touchdown and the next step's h_c absorbs the rest. Without it the PD terms
+chase the jump with kp, kd (a torque spike, and the ground's force leaves the friction cone a step
+or two later); with it the outputs return along a path. The step still ends on an impact, which
+the next step's h_c absorbs. An unpushed walk never jumps, so its orbit is the library's, bit for
+bit.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..model.chain import THETA_GRAD
+from ..schema import Section, bounded
+from .hzd import StepOutputs, theta_of
+
+
+@dataclass(frozen=True)
+class RecoveryConfig(Section):
+    """``[recovery]``: ``enabled`` turns the reaction within the step on (the default: it keeps
+    every paper figure, which are of unpushed walks); a jump of ||y'||_inf above
+    ``detect_rad_s`` (rad/s) is a push; the re-targeted h_c vanishes at ``corr_frac`` of the rest
+    of the step; a push with less than ``min_rest`` of the step's theta range left is left to the
+    PD terms."""
+
+    enabled: bool = True
+    detect_rad_s: float = bounded(0.05, 0.0, 100.0, lo_open=True)
+    corr_frac: float = bounded(0.5, 0.05, 0.95)
+    min_rest: float = bounded(0.1, 0.0, 0.9)
+
+
+@dataclass(frozen=True)
+class Reaction:
+    """The reaction of ``RecoveryConfig`` (module docstring)."""
+
+    config: RecoveryConfig
+
+    def react(self, outputs: StepOutputs, q: np.ndarray, qd_before: np.ndarray,
+              qd_after: np.ndarray) -> StepOutputs | None:
+        """The re-targeted outputs if (q, qd_before) -> (q, qd_after) is a push, else None.
+
+        Args:
+            outputs: the step's outputs now.
+            q: the configuration (it does not jump); qd_before, qd_after: the measured velocity
+                on both sides of the instant (rad/s).
+        Returns:
+            StepOutputs, or None (no push detected; theta' no longer positive: a walk that rolls
+            back is not re-targeted; or less than ``min_rest`` of the step left).
+        """
+        jump = outputs.output(q, qd_after)[1] - outputs.output(q, qd_before)[1]
+        if np.max(np.abs(jump)) <= self.config.detect_rad_s:
+            return None
+        s = (theta_of(q) - outputs.theta_plus) / (outputs.theta_minus - outputs.theta_plus)
+        if not 0.0 <= s < 1.0 - self.config.min_rest or float(THETA_GRAD @ qd_after) <= 0:
+            return None
+        return outputs.retargeted(q, qd_after, self.config.corr_frac)

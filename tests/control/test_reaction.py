@@ -1,0 +1,117 @@
+"""The reaction within a step (``control.reaction``): a push detected from the measured state
+re-targets the rest of the step; an unpushed walk is never touched; a pushed walk that falls
+without it walks on with it, on our model and in MuJoCo."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from driftless.control.hzd import StepOutputs, theta_of
+from driftless.control.reaction import Reaction, RecoveryConfig
+from driftless.errors import GaitFailure
+from driftless.gaits import load_library
+from driftless.model.chain import THETA_GRAD
+from driftless.model.impact import impact
+from driftless.walk import ExecConfig, WalkerSpec
+from driftless.walk.push import Push
+
+LIB = load_library()
+SPEC = WalkerSpec(LIB.robot, ExecConfig(), samples=0)
+OFF = dataclasses.replace(SPEC, recovery=RecoveryConfig(enabled=False))
+
+
+def _mid_step(p: int, frac: float):
+    """A step's outputs (R2 carries h_s) and a state of its orbit at ``frac`` of the step."""
+    w = SPEC.build()
+    g = LIB.gaits[p]
+    st = w.reset(g, LIB.fixed_points[p])
+    imp = impact(w.plant, st.q, st.qd)
+    out = StepOutputs.after_impact(g, w.law.surface(g), imp.q, imp.qd, 1.0)
+    stride = w.stride_from(g, st)
+    q, qd = np.vstack([r.q for _, r in stride.records[:2]]), np.vstack([r.qd for _, r in stride.records[:2]])
+    th = q @ THETA_GRAD
+    i = int(np.argmin(np.abs(th - (out.theta_plus + frac * (out.theta_minus - out.theta_plus)))))
+    return out, q[i], qd[i]
+
+
+@pytest.mark.parametrize("p", [0, 1])
+def test_the_retargeted_step_starts_matched_and_ends_on_the_steps_own_path(p):
+    """At the measured state y = y' = 0; past the new theta_c the path is the step's own h_d + h_s
+    (h_c of the impact long gone), to rounding: the step still ends on S cap Z."""
+    out, q, qd = _mid_step(p, 0.6)
+    kick = qd.copy()
+    kick[4:] += np.array([0.3, -0.2, 0.4, 0.1, -0.3])
+    new = out.retargeted(q, kick, 0.5)
+    y, yd = new.output(q, kick)
+    assert np.max(np.abs(y)) < 1e-12 and np.max(np.abs(yd)) < 1e-12
+    assert new.theta_c == pytest.approx(theta_of(q) + 0.5 * (out.theta_minus - theta_of(q)))
+    for th in np.linspace(new.theta_c + 1e-9, out.theta_minus, 6):
+        for a, b in zip(new.path(th), out.path(th)):
+            assert np.allclose(a, b, atol=1e-12)
+
+
+def test_only_a_jump_above_the_threshold_is_a_push():
+    out, q, qd = _mid_step(0, 0.3)
+    r = Reaction(RecoveryConfig(detect_rad_s=0.05))
+    assert r.react(out, q, qd, qd) is None
+    small = qd.copy()
+    small[8] += 0.04
+    assert r.react(out, q, qd, small) is None
+    big = qd.copy()
+    big[8] += 0.2
+    assert r.react(out, q, qd, big) is not None
+    back = big.copy()
+    back[1] += 5.0  # theta' = -q2' - q4'/2 < 0: a walk rolling back is not re-targeted
+    assert r.react(out, q, qd, back) is None
+    late, ql, qdl = _mid_step(0, 0.95)  # less than min_rest (0.1) of the step left: the PD's
+    kick = qdl.copy()
+    kick[8] += 0.2
+    assert r.react(late, ql, qdl, kick) is None
+    assert Reaction(RecoveryConfig(min_rest=0.0)).react(late, ql, qdl, kick) is not None
+
+
+def test_the_unpushed_walk_is_the_same_bits_with_the_reaction_on():
+    g, z = LIB.gaits[1], LIB.fixed_points[1]
+    a, b = SPEC.build(), OFF.build()
+    sa, sb = a.reset(g, z), b.reset(g, z)
+    for _ in range(2):
+        oa, ob = a.stride_from(g, sa), b.stride_from(g, sb)
+        assert np.array_equal(oa.z_next, ob.z_next) and np.array_equal(oa.com_end, ob.com_end)
+        sa, sb = oa.state, ob.state
+
+
+def _walks(spec, push: Push, strides: int = 4) -> str:
+    w = spec.build()
+    g = LIB.gaits[0]
+    w.reset(g, LIB.fixed_points[0])
+    try:
+        for k in range(strides):
+            w.stride(g, push if k == 0 else None)
+    except GaitFailure as exc:
+        return exc.kind
+    return ""
+
+
+BACK_LATE = Push(0, 0.75, (-2.0, 0.0))  # 2 N s backward at 3/4 of the step (below its bound, 2.98 N s)
+
+
+def test_a_late_backward_push_that_fells_the_robot_is_walked_off_with_the_reaction():
+    assert _walks(OFF, BACK_LATE) == "friction"
+    assert _walks(SPEC, BACK_LATE) == ""
+
+
+def test_the_reaction_works_in_mujoco_too():
+    mj = dataclasses.replace(SPEC, engine="mujoco")
+    assert _walks(dataclasses.replace(mj, recovery=RecoveryConfig(enabled=False)), BACK_LATE) != ""
+    assert _walks(mj, BACK_LATE) == ""
+
+
+def test_the_reacting_walk_is_the_same_on_the_compiled_loop_and_the_pinocchio_reference():
+    tight = ExecConfig(rtol=1e-11, atol=1e-12)
+    st = SPEC.build().reset(LIB.gaits[0], LIB.fixed_points[0])
+    a = dataclasses.replace(SPEC, loop=tight).build().stride_from(LIB.gaits[0], st, BACK_LATE)
+    b = dataclasses.replace(SPEC, loop=tight, backend="pinocchio").build().stride_from(LIB.gaits[0], st, BACK_LATE)
+    assert np.max(np.abs(a.z_next - b.z_next)) < 1e-8
+    with pytest.raises(GaitFailure, match="friction"):  # the reaction acted: without it this stride slips
+        dataclasses.replace(OFF, loop=tight).build().stride_from(LIB.gaits[0], st, BACK_LATE)
