@@ -53,22 +53,27 @@ def test_the_retargeted_step_starts_matched_and_ends_on_the_steps_own_path(p):
 
 def test_only_a_jump_above_the_threshold_is_a_push():
     out, q, qd = _mid_step(0, 0.3)
+    whole = (out.theta_plus, out.theta_minus)
     r = Reaction(RecoveryConfig(detect_rad_s=0.05))
-    assert r.react(out, q, qd, qd) is None
+    assert r.react(out, q, qd, qd, whole) is None
     small = qd.copy()
     small[8] += 0.04
-    assert r.react(out, q, qd, small) is None
+    assert r.react(out, q, qd, small, whole) is None
     big = qd.copy()
     big[8] += 0.2
-    assert r.react(out, q, qd, big) is not None
+    assert r.react(out, q, qd, big, whole) is not None
     back = big.copy()
     back[1] += 5.0  # theta' = -q2' - q4'/2 < 0: a walk rolling back is not re-targeted
-    assert r.react(out, q, qd, back) is None
+    assert r.react(out, q, qd, back, whole) is None
     late, ql, qdl = _mid_step(0, 0.95)  # less than min_rest (0.1) of the step left: the PD's
     kick = qdl.copy()
     kick[8] += 0.2
-    assert r.react(late, ql, qdl, kick) is None
-    assert Reaction(RecoveryConfig(min_rest=0.0)).react(late, ql, qdl, kick) is not None
+    assert r.react(late, ql, qdl, kick, whole) is None
+    assert Reaction(RecoveryConfig(min_rest=0.0)).react(late, ql, qdl, kick, whole) is not None
+    # a second push in a step re-targeted at 0.9 of it: min_rest is of the whole step, not of the rest
+    again, qa, qda = _mid_step(0, 0.9)
+    retargeted = again.retargeted(qa, qda, 0.5)
+    assert r.react(retargeted, ql, qdl, kick, whole) is None
 
 
 def test_the_unpushed_walk_is_the_same_bits_with_the_reaction_on():

@@ -121,7 +121,8 @@ class StepLaw:
         """
         if self.law.reaction is None:
             return None
-        out = self.law.reaction.react(self.outputs, q, qd_before, qd_after)
+        out = self.law.reaction.react(self.outputs, q, qd_before, qd_after,
+                                      (self.surface.theta_plus, self.surface.theta_minus))
         return None if out is None else StepLaw(self.law, self.surface, out)
 
     def hc_on(self, theta: float) -> float:

@@ -47,14 +47,16 @@ class Reaction:
 
     config: RecoveryConfig
 
-    def react(self, outputs: StepOutputs, q: np.ndarray, qd_before: np.ndarray,
-              qd_after: np.ndarray) -> StepOutputs | None:
+    def react(self, outputs: StepOutputs, q: np.ndarray, qd_before: np.ndarray, qd_after: np.ndarray,
+              step_range: tuple[float, float]) -> StepOutputs | None:
         """The re-targeted outputs if (q, qd_before) -> (q, qd_after) is a push, else None.
 
         Args:
-            outputs: the step's outputs now.
+            outputs: the step's outputs now (perhaps re-targeted already).
             q: the configuration (it does not jump); qd_before, qd_after: the measured velocity
                 on both sides of the instant (rad/s).
+            step_range: (theta+, theta-) of the whole step (rad), which ``min_rest`` is a
+                fraction of.
         Returns:
             StepOutputs, or None (no push detected; theta' no longer positive: a walk that rolls
             back is not re-targeted; or less than ``min_rest`` of the step left).
@@ -62,7 +64,9 @@ class Reaction:
         jump = outputs.output(q, qd_after)[1] - outputs.output(q, qd_before)[1]
         if np.max(np.abs(jump)) <= self.config.detect_rad_s:
             return None
-        s = (theta_of(q) - outputs.theta_plus) / (outputs.theta_minus - outputs.theta_plus)
-        if not 0.0 <= s < 1.0 - self.config.min_rest or float(THETA_GRAD @ qd_after) <= 0:
+        lo, hi = step_range
+        s = (theta_of(q) - lo) / (hi - lo)
+        inside = outputs.theta_plus <= theta_of(q) < outputs.theta_minus
+        if not inside or s >= 1.0 - self.config.min_rest or float(THETA_GRAD @ qd_after) <= 0:
             return None
         return outputs.retargeted(q, qd_after, self.config.corr_frac)
