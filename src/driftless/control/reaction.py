@@ -61,12 +61,12 @@ class Reaction:
             StepOutputs, or None (no push detected; theta' no longer positive: a walk that rolls
             back is not re-targeted; or less than ``min_rest`` of the step left).
         """
-        jump = outputs.output(q, qd_after)[1] - outputs.output(q, qd_before)[1]
+        jump = outputs.output(q, qd_after - qd_before)[1]  # y' is linear in qd at a fixed q
         if np.max(np.abs(jump)) <= self.config.detect_rad_s:
             return None
-        lo, hi = step_range
-        s = (theta_of(q) - lo) / (hi - lo)
-        inside = outputs.theta_plus <= theta_of(q) < outputs.theta_minus
+        theta, (lo, hi) = theta_of(q), step_range
+        s = (theta - lo) / (hi - lo)
+        inside = outputs.theta_plus <= theta < outputs.theta_minus
         if not inside or s >= 1.0 - self.config.min_rest or float(THETA_GRAD @ qd_after) <= 0:
             return None
         return outputs.retargeted(q, qd_after, self.config.corr_frac)

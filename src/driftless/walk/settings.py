@@ -18,8 +18,8 @@ class ExecConfig(Section):
     run), the friction coefficient mu_s, the CoM samples per phase recorded for paths, and the
     least progress in theta (fraction of the step) at which a swing-toe touchdown is an impact (a
     shorter step), not a fall, and the stance foot's largest lateral centre of pressure |u3| / F_z
-    on our model (m; more is a fall, "cop"; at most the MJCF plate's half-width, the foot the robot
-    has)."""
+    on our model (m; u3 is clipped there, ``control.closed_loop.foot_limited``; at most the MJCF
+    plate's half-width, the foot the robot has)."""
 
     kp: float = bounded(100.0, 0.0, 1e4)
     kd: float = bounded(20.0, 0.0, 1e3)
