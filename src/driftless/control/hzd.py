@@ -53,24 +53,37 @@ class StepOutputs:
         dy0 = qd[2:] / thd - bezier_np(gait.alpha, s, 1) * ds
         return cls(gait, theta_plus, theta_minus, sign, y0, dy0)
 
-    def retargeted(self, q: np.ndarray, qd: np.ndarray, corr_frac: float) -> "StepOutputs":
+    def retargeted(self, q: np.ndarray, qd: np.ndarray, corr_frac: float, landing=None) -> "StepOutputs":
         """The rest of this step from the measured state (q, qd), re-targeted: the same h_d + h_s
         on [theta, theta-] (cut from this step's by de Casteljau, so the curve is the same to
         rounding), and a new h_c matched to (q, qd) that vanishes at ``corr_frac`` of the rest.
         After a push this brings the outputs back along a path from where the push left them,
-        instead of the PD terms' chase of a jump.
+        instead of the PD terms' chase of a jump. With a ``landing`` the rest of the path ends at
+        its posture instead (foot placement, ``control.placement``): Bezier coefficients 2..M of
+        the cut path move by the change of the end, so the path's start (value and slope) stays
+        and its end slope too, and theta- becomes the landing's theta.
 
         Args:
             q, qd: the measured state (theta inside this step, theta' > 0).
             corr_frac: where the new h_c vanishes, as a fraction of [theta, theta-].
+            landing: a ``placement.Landing`` (its theta past the present one), or None.
         Returns:
             StepOutputs (theta_plus = theta of q; its gait has beta 0, h_s folded into alpha).
+        Raises:
+            ValueError: a landing at or before the present theta.
         """
         g = self.gait
-        s = (theta_of(q) - self.theta_plus) / (self.theta_minus - self.theta_plus)
-        whole = g.alpha + turn_coefficients(self.sign * g.hs_vector(), g.degree)
-        rest = replace(g, alpha=subdivide(whole, s), beta=0.0, corr_frac=corr_frac)
-        return self._matched(rest, theta_of(q), self.theta_minus, q, qd, self.sign)
+        th = theta_of(q)
+        s = (th - self.theta_plus) / (self.theta_minus - self.theta_plus)
+        cut = subdivide(g.alpha + turn_coefficients(self.sign * g.hs_vector(), g.degree), s)
+        end = self.theta_minus
+        if landing is not None:
+            if not landing.theta > th:
+                raise ValueError(f"a landing at theta = {landing.theta:.4f} rad is not ahead of theta = {th:.4f} rad")
+            cut[:, 2:] += (np.asarray(landing.qa, float) - cut[:, -1])[:, None]
+            end = landing.theta
+        rest = replace(g, alpha=cut, beta=0.0, corr_frac=corr_frac, theta_minus=end)
+        return self._matched(rest, th, end, q, qd, self.sign)
 
     def path_params(self) -> np.ndarray:
         """The parameter vector P of the compiled functions (``zero_dynamics._unpack_path``)."""

@@ -32,7 +32,7 @@ from .codegen import FastCall
 from .dop853 import Stepper
 from .event_feedback import EventFeedback
 from .gait import GaitParams
-from .hzd import IOLinearizingController, StepOutputs
+from .hzd import IOLinearizingController, StepOutputs, theta_of
 from .reaction import Reaction
 from .surface import Surface, build_surface
 from .symbolic import param_vector
@@ -124,6 +124,29 @@ class StepLaw:
         out = self.law.reaction.react(self.outputs, q, qd_before, qd_after,
                                       (self.surface.theta_plus, self.surface.theta_minus))
         return None if out is None else StepLaw(self.law, self.surface, out)
+
+    @property
+    def places_feet(self) -> bool:
+        """Whether the law has a foot-placement law (``[recovery] placement``)."""
+        return self.law.reaction is not None and self.law.reaction.placement is not None
+
+    def placed(self, q: np.ndarray, qd: np.ndarray, unpushed, pushed) -> "StepLaw | None":
+        """The law of the rest of the step from the measured state (q, qd), landing where the
+        H-LIP law puts the swing foot (``placement.Placement.landing``), or None (no change).
+
+        Args:
+            q, qd: the measured state (model coordinates).
+            unpushed, pushed: the controller's predictions (q-, qd-, time to the touchdown s) of
+                this step's pre-impact state on the unpushed course and from (q, qd).
+        Returns:
+            StepLaw (same surface, the rest of the path re-targeted to the landing), or None.
+        """
+        if not self.places_feet:
+            return None
+        r, o = self.law.reaction, self.outputs
+        land = r.placement.landing(self.law.model, self.surface, o.theta_minus, o.gait.alpha[:, -1], unpushed, pushed,
+                                   theta_of(q))
+        return None if land is None else StepLaw(self.law, self.surface, o.retargeted(q, qd, r.config.corr_frac, land))
 
     def hc_on(self, theta: float) -> float:
         """1.0 while h_c acts (theta < theta_c), else 0.0."""

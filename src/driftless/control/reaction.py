@@ -25,6 +25,7 @@ import numpy as np
 from ..model.chain import THETA_GRAD
 from ..schema import Section, bounded
 from .hzd import StepOutputs, theta_of
+from .placement import Placement
 
 
 @dataclass(frozen=True)
@@ -33,19 +34,37 @@ class RecoveryConfig(Section):
     every paper figure, which are of unpushed walks); a jump of ||y'||_inf above
     ``detect_rad_s`` (rad/s) is a push; the re-targeted h_c vanishes at ``corr_frac`` of the rest
     of the step; a push with less than ``min_rest`` of the step's theta range left is left to the
-    PD terms."""
+    PD terms. ``placement`` (off by default: measured, it does not help this robot;
+    docs/push_recovery.md) also moves the landing point of the pushed step and of the
+    ``placement_steps`` steps after it by the H-LIP law (``control.placement``, ``walk.course``),
+    by at most ``max_shift_m`` per axis (m) and no nearer than ``min_width_m`` (m) to the stance
+    toe sideways; the controller's predictions it compares are integrated to ``predict_rtol``."""
 
     enabled: bool = True
     detect_rad_s: float = bounded(0.05, 0.0, 100.0, lo_open=True)
     corr_frac: float = bounded(0.5, 0.05, 0.95)
     min_rest: float = bounded(0.1, 0.0, 0.9)
+    placement: bool = False
+    max_shift_m: float = bounded(0.15, 0.0, 0.4)
+    min_width_m: float = bounded(0.1, 0.0, 0.5)
+    placement_steps: int = bounded(1, 0, 10)
+    predict_rtol: float = bounded(1e-8, 1e-12, 1e-4)
 
 
 @dataclass(frozen=True)
 class Reaction:
-    """The reaction of ``RecoveryConfig`` (module docstring)."""
+    """The reaction of ``RecoveryConfig`` (module docstring); ``placement`` the foot-placement
+    law, or None."""
 
     config: RecoveryConfig
+    placement: Placement | None = None
+
+    @classmethod
+    def of(cls, config: RecoveryConfig, min_progress: float) -> "Reaction":
+        """The reaction of ``config``, its placement bounded by the touchdown rule's least
+        progress ``min_progress`` (``[execute] min_touchdown_progress``)."""
+        c = config
+        return cls(c, Placement(c.max_shift_m, c.min_width_m, min_progress) if c.placement else None)
 
     def react(self, outputs: StepOutputs, q: np.ndarray, qd_before: np.ndarray, qd_after: np.ndarray,
               step_range: tuple[float, float]) -> StepOutputs | None:

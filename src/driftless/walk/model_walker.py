@@ -31,11 +31,13 @@ from ..control.gait import GaitParams
 from ..control.hzd import theta_of
 from ..control.law import HZDLaw, StepLaw
 from ..control.surface import Surface
+from ..errors import GaitFailure
 from ..model.impact import impact
 from ..model.mirror import S_MIRROR
 from ..model.mjcf import PLATE_HALF_M
 from ..model.robot import BipedModel
 from ..model.simulate import pinocchio_dynamics, simulate_phase
+from .course import Course, after_push, at_touchdown
 from .outcome import Frame, PushRecord, StrideOutcome, WalkState
 from .push import Push
 from .walker import OwnState
@@ -80,6 +82,21 @@ def pelvis_velocity_jump(model: BipedModel, q, impulse, frame: Frame) -> np.ndar
     return np.linalg.solve(model.mass_matrix(q), J.T @ P)
 
 
+def predictor(law: HZDLaw, friction: float, min_touchdown_progress: float, max_cop: float) -> "ModelWalker":
+    """The walker of the controller's predictions: ``law`` on its own model, at the integrator
+    tolerance ``[recovery] predict_rtol`` (atol a tenth of it), no samples
+    (``ModelWalker.finish_step``).
+
+    Args:
+        law: the controller (with its reaction); friction, min_touchdown_progress, max_cop: as
+            ``ModelWalker``'s.
+    Returns:
+        ModelWalker.
+    """
+    rtol = law.reaction.config.predict_rtol
+    return ModelWalker(law.model, law, friction, rtol, rtol / 10, 0, "compiled", min_touchdown_progress, max_cop)
+
+
 class ModelWalker(OwnState):
     """Walks primitives on our full-order model (module docstring). Implements ``walk.Walker``.
 
@@ -104,15 +121,17 @@ class ModelWalker(OwnState):
         self.friction, self.rtol, self.atol, self.n_samples = friction, rtol, atol, n_samples
         self.min_touchdown_progress, self.max_cop = min_touchdown_progress, float(max_cop)
         self.foreign = law.model.params != plant.params  # a plant that is not the controller's model
+        self._predictor: ModelWalker | None = None
+        self._course: Course | None = None
 
     def reset(self, gait: GaitParams, z, pose=(0.0, 0.0, 0.0)) -> WalkState:
         """Start on S cap Z of ``gait`` at z, placed as a plan's root node (``initial_state``)."""
-        self._state = initial_state(self.law.surface(gait), self.plant, z, tuple(pose))
+        self._state, self._course = initial_state(self.law.surface(gait), self.plant, z, tuple(pose)), None
         return self._state
 
     def set_state(self, state: WalkState):
         """Continue from any pre-impact state (the model's own coordinates)."""
-        self._state = state
+        self._state, self._course = state, None
 
     def stride(self, gait: GaitParams, push: Push | None = None) -> StrideOutcome:
         """One stride from the walker's state, which becomes the stride's end state.
@@ -124,7 +143,7 @@ class ModelWalker(OwnState):
         Raises:
             GaitFailure: a fall, named (the state stays where the stride started).
         """
-        out = self.stride_from(gait, self.state, push)
+        out, self._course = self._stride(gait, self.state, push, self._course)
         self._state = out.state
         return out
 
@@ -140,6 +159,11 @@ class ModelWalker(OwnState):
         Raises:
             GaitFailure: a fall, named.
         """
+        return self._stride(gait, state, push, None)[0]
+
+    def _stride(self, gait: GaitParams, state: WalkState, push: Push | None, course: Course | None):
+        """``stride_from``, and the unpushed course the foot placement steers back to
+        (``walk.course``) before and after the stride (None: none kept)."""
         run = self.law.stride_gait(gait, state.z)  # same S cap Z: the law moves interior coefficients only
         m = self.plant
         records: list = []
@@ -152,14 +176,17 @@ class ModelWalker(OwnState):
             q, qd = imp.q, imp.qd
             if heading_start is None:
                 heading_start = frame.yaw(m.heading(q))
-            step = self.law.begin_step(gait, run, q, qd, sign)
-            r, y, rec = self._step(step, q, qd, frame, t, records, k, push if push is not None and push.step == k else None)
+            step, course = at_touchdown(course, self.law.begin_step(gait, run, q, qd, sign), gait, run, q, qd, sign,
+                                        self.predict)
+            r, y, rec, pushed_course = self._step(step, q, qd, frame, t, records, k,
+                                                  push if push is not None and push.step == k else None)
+            course = pushed_course or course
             pushed = pushed or rec
             ymax = max(ymax, y)
             q, qd, t = r.q_end, r.qd_end, r.t_end
         end = WalkState(q, qd, frame)
         return StrideOutcome(end, end.z, com_start, frame.point(m.com(q)), heading_start, frame.yaw(m.heading(q)),
-                             t, ymax, records, m, pushed)
+                             t, ymax, records, m, pushed), course
 
     def _phases(self, step: StepLaw) -> list[dict]:
         """The integrator's closed loop on [theta+, theta_c] and after."""
@@ -173,9 +200,10 @@ class ModelWalker(OwnState):
                 for on in (1.0, 0.0)]
 
     def _step(self, step: StepLaw, q, qd, frame, t0, records, k, push: Push | None):
-        """One step until touchdown: (its last StepRecord, max |y|, the PushRecord or None). The
-        state jumps only at a push: the law sees it on both sides there, and a law that reacts
-        (``StepLaw.react``) re-targets the rest of the step."""
+        """One step until touchdown: (its last StepRecord, max |y|, the PushRecord or None, the
+        unpushed course from the push or None). The state jumps only at a push: the law sees it on
+        both sides there, and a law that reacts (``StepLaw.react``) re-targets the rest of the
+        step, landing where the foot placement puts it (``walk.course.after_push``)."""
         common = dict(friction=self.friction, rtol=self.rtol, atol=self.atol, n_samples=self.n_samples,
                       step_index=k)
         surf = step.surface
@@ -189,7 +217,7 @@ class ModelWalker(OwnState):
             i = 0 if th_p <= step.theta_c else 1
             segments.insert(i, (i, th_p, True))
         phases = self._phases(step)
-        ymax, t, r, rec = 0.0, t0, None, None
+        ymax, t, r, rec, course = 0.0, t0, None, None, None
         while segments:
             phase, th_stop, pushed = segments.pop(0)
             if th_stop is None or theta_of(q) < th_stop:  # (a push exactly at theta_c: nothing to integrate)
@@ -208,9 +236,38 @@ class ModelWalker(OwnState):
                 qd, rec = self._push(push, q, qd, frame)
                 reacted = step.react(q, before, qd)
                 if reacted is not None:
-                    step, phases = reacted, self._phases(reacted)
+                    step, course = after_push(step, reacted, q, before, qd, self.predict)
+                    phases = self._phases(step)
                     segments = [(0, step.theta_c, False), (1, None, False)]
-        return r, ymax, rec
+        return r, ymax, rec, course
+
+    def predict(self, step: StepLaw, q, qd):
+        """The controller's prediction of a step's pre-impact state (foot placement,
+        ``walk.course``): the rest of the step from (q, qd), unpushed, on the controller's model
+        (``predictor``'s ``finish_step``).
+
+        Args:
+            step: the step's law; q, qd: the state (model coordinates).
+        Returns:
+            (q-, qd-, time to the touchdown s), or None: the model says the step falls.
+        """
+        if self._predictor is None:
+            self._predictor = predictor(self.law, self.friction, self.min_touchdown_progress, self.max_cop)
+        return self._predictor.finish_step(step, q, qd)
+
+    def finish_step(self, step: StepLaw, q, qd):
+        """The rest of a step from (q, qd) on this walker's plant, unpushed.
+
+        Args:
+            step: the step's law; q, qd: the state (model coordinates).
+        Returns:
+            (q-, qd-, time to the touchdown s), or None: the step falls.
+        """
+        try:
+            r = self._step(step, q, qd, Frame(np.zeros(3), False), 0.0, [], 0, None)[0]
+        except GaitFailure:
+            return None
+        return r.q_end, r.qd_end, r.t_end
 
     def _push(self, push: Push, q, qd, frame: Frame):
         """qd after an impulse on the pelvis (``pelvis_velocity_jump``), and its record: the pin's

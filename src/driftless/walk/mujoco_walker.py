@@ -39,7 +39,8 @@ from ..model.mirror import S_MIRROR
 from ..model.params import RobotParams
 from ..model.robot import BipedModel
 from ..model.simulate import StepRecord
-from .model_walker import initial_state
+from .course import after_push, at_touchdown
+from .model_walker import initial_state, predictor
 from .mujoco_loop import Event, Samples, as_array, compiled_loop
 from .mujoco_plant import MujocoBiped
 from .outcome import Frame, PushRecord, StrideOutcome, WalkState
@@ -107,6 +108,9 @@ class MujocoWalker(OwnState):
     def __init__(self, plant_params: RobotParams, law: HZDLaw, loop: ExecConfig, config: MujocoConfig):
         self.law, self.config = law, config
         self.min_progress = loop.min_touchdown_progress
+        self._predict = (predictor(law, loop.friction, loop.min_touchdown_progress, loop.max_cop_m).finish_step
+                         if law.reaction is not None else None)
+        self._course = None
         self.kin = law.model if plant_params == law.model.params else BipedModel(plant_params)
         self.plant = MujocoBiped(plant_params)
         self._loop = self.plant.loop()
@@ -137,7 +141,7 @@ class MujocoWalker(OwnState):
         self.plant.set_state(self.q, self.qd, self.frame, self.kin, self.frame.yaw(self.kin.heading(self.q)),
                              self.config.fd_step)
         self._loop.forces_known = 0
-        self._com_start = st.frame.point(self.kin.com(st.q))
+        self._com_start, self._course = st.frame.point(self.kin.com(st.q)), None
         self._state = st
         return st
 
@@ -158,7 +162,8 @@ class MujocoWalker(OwnState):
         predicted, records, ymax, pushed, impact_error = self.qd.copy(), [], 0.0, None, float("nan")
         run = self.law.stride_gait(gait, self.state.z)
         for k, sign in enumerate((1.0, -1.0)):
-            step = self.law.begin_step(gait, run, self.q, self.qd, sign)
+            step, self._course = at_touchdown(self._course, self.law.begin_step(gait, run, self.q, self.qd, sign), gait,
+                                              run, self.q, self.qd, sign, self._predict)
             pre_frame = self.frame
             q_pre, qd_pre, rec = self._step(step, push if push is not None and push.step == k else None)
             if k == 0 and rec.settled is not None:
@@ -212,12 +217,15 @@ class MujocoWalker(OwnState):
 
     def _react(self, step: StepLaw, before) -> StepLaw:
         """After a push's force: the law's reaction to the measured jump (``StepLaw.react``; the
-        state measured before the force and now), loaded into the C loop; the step's law as it
-        was when the law does not react."""
+        state measured before the force and now), landing where the foot placement puts it
+        (``walk.course.after_push``, predicted on the controller's model), loaded into the C loop;
+        the step's law as it was when the law does not react."""
         q, qd = self.plant.model_state(self.stance, self.config.fd_step)
         reacted = step.react(q, before[1], qd)
         if reacted is None:
             return step
+        reacted, course = after_push(step, reacted, q, before[1], qd, self._predict)
+        self._course = course or self._course
         L, P = self._loop, reacted.outputs.path_params()
         L.P[:len(P)] = P
         L.theta_c, L.hc = reacted.theta_c, 1

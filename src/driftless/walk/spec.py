@@ -90,7 +90,7 @@ class WalkerSpec:
 
     def _make(self) -> Walker:
         nominal = controller_model(self.controller)
-        reaction = Reaction(self.recovery) if self.recovery.enabled else None
+        reaction = Reaction.of(self.recovery, self.loop.min_touchdown_progress) if self.recovery.enabled else None
         law = HZDLaw(nominal, self.loop.kp, self.loop.kd, self.feedback, reaction)
         plant = self.plant or self.controller
         if self.engine == "mujoco":
