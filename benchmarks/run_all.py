@@ -72,6 +72,14 @@ def bench_strides():
         fo = walker(rtol)
         out[f"full_order_stride_rtol{rtol:.0e}_ms"] = 1e3 * timeit(lambda: fo.stride_from(g, st), 5, 1)
         out[f"full_order_stride_rtol{rtol:.0e}_error"] = float(np.max(np.abs(fo.stride_from(g, st).z_next - z_ref)))
+    # the foot placement's prediction ([recovery] predict_rtol): the rest of a step from its impact on
+    # the controller's model; a placement decision takes two or three of them
+    from driftless.control.reaction import RecoveryConfig
+    from driftless.model.impact import impact
+    placing = WalkerSpec(pipe.cfg.robot, ExecConfig(), samples=0, recovery=RecoveryConfig(placement=True)).build()
+    imp = impact(placing.plant, st.q, st.qd)
+    step = placing.law.begin_step(g, g, imp.q, imp.qd, 1.0)
+    out["placement_predict_step_ms"] = 1e3 * timeit(lambda: placing.predict(step, imp.q, imp.qd), 5, 20)
     return out
 
 

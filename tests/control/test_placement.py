@@ -1,7 +1,7 @@
-"""Foot placement (``control.placement``, ``walk.course``): the H-LIP law is deadbeat on the
-pendulum it is derived from, the landing posture puts the toe where it is asked, the re-targeted
-path ends there, an unpushed walk is never touched, and a pushed walk lands where the law chose,
-on our model and in MuJoCo."""
+"""Foot placement (``control.placement``): the H-LIP law is deadbeat on the pendulum it is
+derived from, the landing posture puts the toe where it is asked, the re-targeted path ends there,
+and the law changes nothing without a deviation and keeps its limits. (The walkers' use of it:
+tests/walk/test_course.py.)"""
 
 import dataclasses
 import math
@@ -13,19 +13,14 @@ from scipy.linalg import expm
 from driftless.control.gait import configuration
 from driftless.control.hzd import StepOutputs, theta_of
 from driftless.control.placement import Placement, hlip_step, landing_posture
-from driftless.control.reaction import RecoveryConfig
 from driftless.errors import GaitFailure
 from driftless.gaits import load_library
 from driftless.model.impact import impact
 from driftless.model.chain import THETA_GRAD
 from driftless.walk import ExecConfig, WalkerSpec
-from driftless.walk.push import Push
 
 LIB = load_library()
-SPEC = WalkerSpec(LIB.robot, ExecConfig(), samples=0, recovery=RecoveryConfig(placement=True))
 OFF = WalkerSpec(LIB.robot, ExecConfig(), samples=0)
-# a push the placement answers with a landing moved by a centimetre (R1, 3 N s to the left at the step's start)
-PUSH = Push(0, 0.0, (0.0, 3.0))
 
 
 def test_the_hlip_change_is_deadbeat_on_the_linear_pendulum():
@@ -116,50 +111,3 @@ def test_the_law_changes_nothing_without_a_deviation_and_keeps_its_limits():
     shift = land.toe[:2] - model.swing_toe(configuration(out.theta_minus, out.gait.alpha[:, -1]))[:2]
     assert shift[0] == pytest.approx(0.05, abs=1e-6)  # clipped to max_shift_m
     assert abs(land.toe[1]) == pytest.approx(0.28, abs=1e-6)  # no nearer than min_width_m sideways
-
-
-def test_an_unpushed_walk_is_the_same_bits_with_the_placement_on():
-    g, z = LIB.gaits[1], LIB.fixed_points[1]
-    a, b = SPEC.build(), OFF.build()
-    sa, sb = a.reset(g, z), b.reset(g, z)
-    for _ in range(2):
-        oa, ob = a.stride(g), b.stride(g)
-        assert np.array_equal(oa.z_next, ob.z_next) and np.array_equal(oa.com_end, ob.com_end)
-
-
-def _pushed_landings(spec, monkeypatch=None):
-    """The touchdown points (stance foot's frame) of the pushed stride, and the landings chosen."""
-    chosen = []
-    if monkeypatch is not None:
-        real = Placement.landing
-
-        def spy(self, *args):
-            land = real(self, *args)
-            chosen.append(land)
-            return land
-        monkeypatch.setattr(Placement, "landing", spy)
-    w = spec.build()
-    g = LIB.gaits[0]
-    w.reset(g, LIB.fixed_points[0])
-    out = w.stride(g, PUSH)
-    w.stride(g)
-    toes = []
-    for _, r in out.records:
-        if r.touchdown:
-            c, s = math.cos(r.q_end[0]), math.sin(r.q_end[0])
-            toes.append(np.array([[c, s], [-s, c]]) @ w.law.model.swing_toe(r.q_end)[:2])
-    return toes, chosen
-
-
-@pytest.mark.parametrize("engine", ["model", "mujoco"])
-def test_a_pushed_step_lands_where_the_placement_chose(engine, monkeypatch):
-    """The pushed step's toe touches down on the chosen point (to the tracking of the outputs),
-    a centimetre from where it lands without the placement: the law acts, and the swing leg's
-    outputs carry it out."""
-    on, chosen = _pushed_landings(dataclasses.replace(SPEC, engine=engine), monkeypatch)
-    off, _ = _pushed_landings(dataclasses.replace(OFF, engine=engine))
-    assert chosen and chosen[0] is not None
-    tol = 1e-4 if engine == "model" else 2e-3  # measured 1.4e-6 and 5e-4 m (MuJoCo: its own contact)
-    assert np.max(np.abs(on[0] - chosen[0].toe[:2])) < tol
-    assert np.max(np.abs(on[0] - off[0])) > 0.005
-
