@@ -37,6 +37,8 @@ TABLE = [
     ("full-order stride at rtol 1e-9 / 1e-10",
      "{strides.full_order_stride_rtol1e-09_ms:.1f} ms ({strides.full_order_stride_rtol1e-09_error:.1e}) / "
      "{strides.full_order_stride_rtol1e-10_ms:.1f} ms ({strides.full_order_stride_rtol1e-10_error:.1e})", ""),
+    ("foot placement's prediction of a whole step on the controller's model (`[recovery] predict_rtol` 1e-8; a "
+     "placement decision takes two or three)", "{strides.placement_predict_step_ms:.1f} ms", ""),
     ("a stride of a perturbed plant (+-5 % mass, +-2 % length): its compiled closed loop, against "
      "Pinocchio + SciPy under the compiled controller",
      "{peers.perturbed_stride_ms:.1f} ms against {peers.perturbed_pinocchio_stride_ms:.0f} ms, equal to "
