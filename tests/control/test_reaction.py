@@ -120,3 +120,38 @@ def test_the_reacting_walk_is_the_same_on_the_compiled_loop_and_the_pinocchio_re
     assert np.max(np.abs(a.z_next - b.z_next)) < 1e-8
     with pytest.raises(GaitFailure, match="friction"):  # the reaction acted: without it this stride slips
         dataclasses.replace(OFF, loop=tight).build().stride_from(LIB.gaits[0], st, BACK_LATE)
+
+
+BACK_EARLY = Push(0, 0.0, (-1.5, 0.0))  # 1.5 N s backward at the step's start: above R1's bound (1.25 N s)
+
+
+def test_the_reaction_offers_one_path_per_h_c_length_in_order():
+    out, q, qd = _mid_step(0, 0.3)
+    kick = qd.copy()
+    kick[8] += 0.2
+    paths = Reaction(RecoveryConfig(corr_frac=0.5, alternatives=(0.7, 0.9))).react(out, q, qd, kick,
+                                                                                  (out.theta_plus, out.theta_minus))
+    th = theta_of(q)
+    assert [p.theta_c for p in paths] == pytest.approx([th + c * (out.theta_minus - th) for c in (0.5, 0.7, 0.9)])
+
+
+@pytest.mark.parametrize("engine", ["model", "mujoco"])
+def test_the_model_picks_a_longer_h_c_where_the_default_falls(engine, monkeypatch):
+    """Above the library's bound at the step's start, h_c over half the rest of the step rolls the
+    robot back; the controller's prediction picks a longer one that carries it over mid-stance
+    (the constraints are re-targeted, so the library's bound does not hold them), on both
+    engines. Without alternatives the same push falls."""
+    base = dataclasses.replace(SPEC, engine=engine)
+    chosen = []
+    real = Reaction.react
+
+    def spy(self, *args):
+        paths = real(self, *args)
+        chosen.append(paths)
+        return paths
+    monkeypatch.setattr(Reaction, "react", spy)
+    assert _walks(base, BACK_EARLY) == ""
+    assert chosen and len(chosen[0]) == 3
+    monkeypatch.undo()
+    alone = dataclasses.replace(base, recovery=RecoveryConfig(alternatives=()))
+    assert _walks(alone, BACK_EARLY) in ("clearance", "liftoff")

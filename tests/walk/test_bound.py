@@ -85,16 +85,19 @@ def test_the_bound_has_no_value_for_pushes_without_a_backward_component():
 
 @pytest.mark.parametrize("primitive", [0, 2])
 def test_below_the_bound_the_robot_walks_on_above_it_it_falls(pipe, primitive):
-    """From the same state (z*, the step's start), a backward push at 0.75 of the bound is walked
-    off and one at 1.3 of it falls: the bound is not vacuous. With the stance ankle-roll torque
-    clipped to the 0.06 m plate, the present controller reaches 0.77-0.84 of the bound there
-    (docs/push_recovery.md); above the bound no controller on these constraints can help."""
+    """From the same state (z*, the step's start), without the reaction (the library's own
+    constraints, which the bound is of), a backward push at 0.75 of the bound is walked off and one
+    at 1.3 of it falls: the bound is not vacuous. The reaction re-targets the constraints
+    themselves (a longer h_c where the model predicts the default falls), and walks off the push
+    at 1.3 of the library's bound (docs/push_recovery.md)."""
     spec = pipe.walker_spec(samples=0)
+    off = dataclasses.replace(spec, recovery=dataclasses.replace(spec.recovery, enabled=False))
     g, z = pipe.library.gaits[primitive], pipe.fixed_points[primitive]
-    J = gait_bound(spec, g, z).at(0.0, 180.0)
+    J = gait_bound(off, g, z).at(0.0, 180.0)
     assert 0.8 < J < 3.0
-    assert not pushed_trial(spec, g, z, 180.0, 0.0, 0.75 * J, 3, 1e-3).fell
-    assert pushed_trial(spec, g, z, 180.0, 0.0, 1.3 * J, 3, 1e-3).fell
+    assert not pushed_trial(off, g, z, 180.0, 0.0, 0.75 * J, 3, 1e-3).fell
+    assert pushed_trial(off, g, z, 180.0, 0.0, 1.3 * J, 3, 1e-3).fell
+    assert not pushed_trial(spec, g, z, 180.0, 0.0, 1.3 * J, 3, 1e-3).fell
 
 
 def test_push_json_carries_the_bound_per_direction_and_phase(pipe):

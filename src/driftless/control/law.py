@@ -22,6 +22,7 @@ only C1 there), MuJoCo's loop switches at the first measured theta past it.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -94,36 +95,49 @@ class HZDLaw:
             StepLaw.
         """
         surf = self.surface(gait)
-        return StepLaw(self, surf, StepOutputs.after_impact(outputs_gait, surf, q, qd, sign))
+        return StepLaw(self, surf, StepOutputs.after_impact(outputs_gait, surf, q, qd, sign), gait)
 
 
 @dataclass
 class StepLaw:
-    """The law of one step (h_d, h_s with the step's sign, h_c matched after its impact)."""
+    """The law of one step (h_d, h_s with the step's sign, h_c matched after its impact) of the
+    primitive ``gait``."""
 
     law: HZDLaw
     surface: Surface
     outputs: StepOutputs
+    gait: GaitParams
 
     @property
     def theta_c(self) -> float:
         """Where h_c ends (rad)."""
         return self.outputs.theta_c
 
-    def react(self, q: np.ndarray, qd_before: np.ndarray, qd_after: np.ndarray) -> "StepLaw | None":
+    def react(self, q: np.ndarray, qd_before: np.ndarray, qd_after: np.ndarray, stands=None) -> "StepLaw | None":
         """The law of the rest of the step if the measured jump (q, qd_before) -> (q, qd_after)
-        is a push the law reacts to (``reaction.Reaction.react``), else None.
+        is a push the law reacts to (``reaction.Reaction.react``), else None. Of the re-targeted
+        paths (h_c ending at ``[recovery] corr_frac``, then at each of ``alternatives``), the
+        first that ``stands`` says the walk survives; the first when none does, or without
+        ``stands``.
 
         Args:
             q: the configuration; qd_before, qd_after: the measured velocities around the jump.
+            stands: (StepLaw, q, qd) -> bool, the walker's prediction on the controller's model
+                that this step and the next stand (``walk.model_walker.ModelWalker.stands``), or
+                None.
         Returns:
             StepLaw (same surface, re-targeted outputs), or None.
         """
         if self.law.reaction is None:
             return None
-        out = self.law.reaction.react(self.outputs, q, qd_before, qd_after,
-                                      (self.surface.theta_plus, self.surface.theta_minus))
-        return None if out is None else StepLaw(self.law, self.surface, out)
+        outs = self.law.reaction.react(self.outputs, q, qd_before, qd_after,
+                                       (self.surface.theta_plus, self.surface.theta_minus))
+        if outs is None:
+            return None
+        laws = [dataclasses.replace(self, outputs=o) for o in outs]
+        if stands is None or len(laws) == 1:
+            return laws[0]
+        return next((s for s in laws if stands(s, q, qd_after)), laws[0])
 
     @property
     def places_feet(self) -> bool:
@@ -146,7 +160,7 @@ class StepLaw:
         r, o = self.law.reaction, self.outputs
         land = r.placement.landing(self.law.model, self.surface, o.theta_minus, o.gait.alpha[:, -1], unpushed, pushed,
                                    theta_of(q))
-        return None if land is None else StepLaw(self.law, self.surface, o.retargeted(q, qd, r.config.corr_frac, land))
+        return None if land is None else dataclasses.replace(self, outputs=o.retargeted(q, qd, r.config.corr_frac, land))
 
     def hc_on(self, theta: float) -> float:
         """1.0 while h_c acts (theta < theta_c), else 0.0."""

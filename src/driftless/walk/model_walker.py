@@ -234,7 +234,7 @@ class ModelWalker(OwnState):
             if pushed:
                 before = qd
                 qd, rec = self._push(push, q, qd, frame)
-                reacted = step.react(q, before, qd)
+                reacted = step.react(q, before, qd, lambda *a: self._prediction().stands(*a))
                 if reacted is not None:
                     step, course = after_push(step, reacted, q, before, qd, self.predict)
                     phases = self._phases(step)
@@ -251,9 +251,29 @@ class ModelWalker(OwnState):
         Returns:
             (q-, qd-, time to the touchdown s), or None: the model says the step falls.
         """
+        return self._prediction().finish_step(step, q, qd)
+
+    def _prediction(self) -> "ModelWalker":
         if self._predictor is None:
             self._predictor = predictor(self.law, self.friction, self.min_touchdown_progress, self.max_cop)
-        return self._predictor.finish_step(step, q, qd)
+        return self._predictor
+
+    def stands(self, step: StepLaw, q, qd) -> bool:
+        """Whether, on this walker's plant, the rest of the step from (q, qd) and the whole next
+        step stand: no fall, and an impulse in the friction cone at the touchdown between them
+        (the reaction's choice of its h_c, ``control.law.StepLaw.react``).
+
+        Args:
+            step: the step's law; q, qd: the state (model coordinates).
+        Returns:
+            bool.
+        """
+        end = self.finish_step(step, q, qd)
+        if end is None:
+            return False
+        imp = impact(self.plant, end[0], end[1])
+        nxt = self.law.begin_step(step.gait, step.gait, imp.q, imp.qd, -step.outputs.sign)
+        return self.finish_step(nxt, imp.q, imp.qd) is not None
 
     def finish_step(self, step: StepLaw, q, qd):
         """The rest of a step from (q, qd) on this walker's plant, unpushed.

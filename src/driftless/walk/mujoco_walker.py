@@ -108,8 +108,8 @@ class MujocoWalker(OwnState):
     def __init__(self, plant_params: RobotParams, law: HZDLaw, loop: ExecConfig, config: MujocoConfig):
         self.law, self.config = law, config
         self.min_progress = loop.min_touchdown_progress
-        self._predict = (predictor(law, loop.friction, loop.min_touchdown_progress, loop.max_cop_m).finish_step
-                         if law.reaction is not None else None)
+        self._predictor = (predictor(law, loop.friction, loop.min_touchdown_progress, loop.max_cop_m)
+                           if law.reaction is not None else None)
         self._course = None
         self.kin = law.model if plant_params == law.model.params else BipedModel(plant_params)
         self.plant = MujocoBiped(plant_params)
@@ -163,7 +163,8 @@ class MujocoWalker(OwnState):
         run = self.law.stride_gait(gait, self.state.z)
         for k, sign in enumerate((1.0, -1.0)):
             step, self._course = at_touchdown(self._course, self.law.begin_step(gait, run, self.q, self.qd, sign), gait,
-                                              run, self.q, self.qd, sign, self._predict)
+                                              run, self.q, self.qd, sign,
+                                              self._predictor.finish_step if self._predictor else None)
             pre_frame = self.frame
             q_pre, qd_pre, rec = self._step(step, push if push is not None and push.step == k else None)
             if k == 0 and rec.settled is not None:
@@ -221,10 +222,10 @@ class MujocoWalker(OwnState):
         (``walk.course.after_push``, predicted on the controller's model), loaded into the C loop;
         the step's law as it was when the law does not react."""
         q, qd = self.plant.model_state(self.stance, self.config.fd_step)
-        reacted = step.react(q, before[1], qd)
+        reacted = step.react(q, before[1], qd, self._predictor.stands if self._predictor else None)
         if reacted is None:
             return step
-        reacted, course = after_push(step, reacted, q, before[1], qd, self._predict)
+        reacted, course = after_push(step, reacted, q, before[1], qd, self._predictor.finish_step)
         self._course = course or self._course
         L, P = self._loop, reacted.outputs.path_params()
         L.P[:len(P)] = P
