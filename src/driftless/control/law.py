@@ -160,7 +160,8 @@ class StepLaw:
         r, o = self.law.reaction, self.outputs
         land = r.placement.landing(self.law.model, self.surface, o.theta_minus, o.gait.alpha[:, -1], unpushed, pushed,
                                    theta_of(q))
-        return None if land is None else dataclasses.replace(self, outputs=o.retargeted(q, qd, r.config.corr_frac, land))
+        # h_c keeps the length it has: the reaction's pick, or the gait's own after an impact
+        return None if land is None else dataclasses.replace(self, outputs=o.retargeted(q, qd, o.gait.corr_frac, land))
 
     def hc_on(self, theta: float) -> float:
         """1.0 while h_c acts (theta < theta_c), else 0.0."""
