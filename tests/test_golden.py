@@ -35,10 +35,11 @@ a measured push re-targets the rest of its step. ``push`` falls 5 times instead 
 0.099 -> 0.045 rad/s); the robustness walks (4 trials at 1 N s) all reach the goal as before, by
 other walks: 31.5 replans instead of 35.5, final CoM errors mean 0.018 -> 0.038 m, max 0.026 ->
 0.119 m. Re-captured; the unpushed cases did not move. Then the reaction came to choose its h_c's
-length by the controller's prediction (``[recovery] alternatives``: 0.7, 0.9 of the rest of the step
-where the model predicts that 0.5 falls in this step or the next): ``push`` falls 2 times instead
-of 5 (the backward pushes at 135 and 225 deg and at phase 1/8 are walked off). Re-captured; the
-robustness case holds as it was, and the unpushed cases did not move.
+length by the controller's prediction (``[recovery] alternatives``: 0.7, 0.9, 0.4 of the rest of
+the step where the model predicts that 0.5 falls in this step or the next): ``push`` falls once
+instead of 5 (the backward pushes at 135 and 225 deg and at phase 1/8, and the forward one at the
+step's start, are walked off). Re-captured; the robustness case holds as it was, and the unpushed
+cases did not move.
 
 Where the integrator itself changed, a key is compared to a stated tolerance instead (``TOLERANT``):
 the plants of the robustness study run on the compiled DOP853 of the foreign closed loop since

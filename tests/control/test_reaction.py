@@ -151,7 +151,7 @@ def test_the_model_picks_a_longer_h_c_where_the_default_falls(engine, monkeypatc
         return paths
     monkeypatch.setattr(Reaction, "react", spy)
     assert _walks(base, BACK_EARLY) == ""
-    assert chosen and len(chosen[0]) == 3
+    assert chosen and len(chosen[0]) == 1 + len(base.recovery.alternatives)
     monkeypatch.undo()
     alone = dataclasses.replace(base, recovery=RecoveryConfig(alternatives=()))
     assert _walks(alone, BACK_EARLY) in ("clearance", "liftoff")

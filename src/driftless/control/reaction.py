@@ -46,7 +46,7 @@ class RecoveryConfig(Section):
     enabled: bool = True
     detect_rad_s: float = bounded(0.05, 0.0, 100.0, lo_open=True)
     corr_frac: float = bounded(0.5, 0.05, 0.95)
-    alternatives: tuple[float, ...] = bounded((0.7, 0.9), 0.05, 0.95)
+    alternatives: tuple[float, ...] = bounded((0.7, 0.9, 0.4), 0.05, 0.95)
     min_rest: float = bounded(0.1, 0.0, 0.9)
     placement: bool = False
     max_shift_m: float = bounded(0.15, 0.0, 0.4)
