@@ -147,6 +147,7 @@ CONFIG_CASES = [
     ("recovery_predict_rtol_1", "[recovery]\npredict_rtol = 1\n", "predict_rtol", "execute"),
     ("recovery_alternatives_beyond_1", "[recovery]\nalternatives = [0.7, 1.5]\n", "alternatives", "execute"),
     ("recovery_alternatives_a_string", "[recovery]\nalternatives = \"0.7\"\n", "alternatives", "execute"),
+    ("recovery_impact_steps_negative", "[recovery]\nimpact_steps = -1\n", "impact_steps", "execute"),
     ("reduced_steps_per_step_1e8", "[reduced]\nsteps_per_step = 100000000\n", "steps_per_step", "drift"),
     ("fit_mesh_n_1e5", "[fit]\nmesh_n = 100000\n", "mesh_n", "drift"),
     ("planner_max_iter_0", "[planner]\nmax_iter = 0\n", "max_iter", "drift"),

@@ -155,3 +155,16 @@ def test_the_model_picks_a_longer_h_c_where_the_default_falls(engine, monkeypatc
     monkeypatch.undo()
     alone = dataclasses.replace(base, recovery=RecoveryConfig(alternatives=()))
     assert _walks(alone, BACK_EARLY) in ("clearance", "liftoff")
+
+
+BACK_LATE_3 = Push(0, 0.75, (-3.0, 0.0))  # 3 N s backward at 3/4 of the step: the next steps slip
+
+
+def test_the_impacts_after_a_push_are_steadied_by_the_model():
+    """After a hard late push the pushed step ends well, but the next step, with the gait's own
+    h_c from that impact, slips; predicted so on the controller's model, the step is re-targeted
+    from the post-impact state with a longer h_c that stands ([recovery] impact_steps), and the walk
+    goes on. With impact_steps = 0 the same push falls."""
+    assert _walks(SPEC, BACK_LATE_3) == ""
+    none = dataclasses.replace(SPEC, recovery=RecoveryConfig(impact_steps=0))
+    assert _walks(none, BACK_LATE_3) == "friction"

@@ -139,6 +139,27 @@ class StepLaw:
             return laws[0]
         return next((s for s in laws if stands(s, q, qd_after)), laws[0])
 
+    def steadied(self, q: np.ndarray, qd: np.ndarray, stands) -> "StepLaw":
+        """This step's law, or, where ``stands`` says that it falls from the post-impact state
+        (q, qd) in this step or the next, the step re-targeted from there with the first of
+        ``[recovery] alternatives`` that stands (the reaction's pick at the impacts after a push;
+        ``impact_steps``). This law when none stands or there is no reaction.
+
+        Args:
+            q, qd: the post-impact state (model coordinates).
+            stands: as for ``react``.
+        Returns:
+            StepLaw.
+        """
+        r = self.law.reaction
+        if r is None or stands(self, q, qd):
+            return self
+        for c in r.config.alternatives:
+            law = dataclasses.replace(self, outputs=self.outputs.retargeted(q, qd, c))
+            if stands(law, q, qd):
+                return law
+        return self
+
     @property
     def places_feet(self) -> bool:
         """Whether the law has a foot-placement law (``[recovery] placement``)."""

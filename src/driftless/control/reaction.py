@@ -36,7 +36,8 @@ class RecoveryConfig(Section):
     every paper figure, which are of unpushed walks); a jump of ||y'||_inf above
     ``detect_rad_s`` (rad/s) is a push; the re-targeted h_c vanishes at ``corr_frac`` of the rest
     of the step, or, when the controller's model predicts that this step or the next falls so, at
-    the first of ``alternatives`` it predicts to stand (``corr_frac`` itself when none does); a
+    the first of ``alternatives`` it predicts to stand (``corr_frac`` itself when none does), and
+    so at the ``impact_steps`` impacts after a push, where the gait's own h_c is predicted to fall; a
     push with less than ``min_rest`` of the step's theta range left is left to the PD terms. ``placement`` (off by default: measured, it does not help this robot;
     docs/push_recovery.md) also moves the landing point of the pushed step and of the
     ``placement_steps`` steps after it by the H-LIP law (``control.placement``, ``walk.course``),
@@ -47,6 +48,7 @@ class RecoveryConfig(Section):
     detect_rad_s: float = bounded(0.05, 0.0, 100.0, lo_open=True)
     corr_frac: float = bounded(0.5, 0.05, 0.95)
     alternatives: tuple[float, ...] = bounded((0.7, 0.9, 0.4), 0.05, 0.95)
+    impact_steps: int = bounded(2, 0, 10)
     min_rest: float = bounded(0.1, 0.0, 0.9)
     placement: bool = False
     max_shift_m: float = bounded(0.15, 0.0, 0.4)

@@ -123,15 +123,16 @@ class ModelWalker(OwnState):
         self.foreign = law.model.params != plant.params  # a plant that is not the controller's model
         self._predictor: ModelWalker | None = None
         self._course: Course | None = None
+        self._steady = 0
 
     def reset(self, gait: GaitParams, z, pose=(0.0, 0.0, 0.0)) -> WalkState:
         """Start on S cap Z of ``gait`` at z, placed as a plan's root node (``initial_state``)."""
-        self._state, self._course = initial_state(self.law.surface(gait), self.plant, z, tuple(pose)), None
+        self._state, self._course, self._steady = initial_state(self.law.surface(gait), self.plant, z, tuple(pose)), None, 0
         return self._state
 
     def set_state(self, state: WalkState):
         """Continue from any pre-impact state (the model's own coordinates)."""
-        self._state, self._course = state, None
+        self._state, self._course, self._steady = state, None, 0
 
     def stride(self, gait: GaitParams, push: Push | None = None) -> StrideOutcome:
         """One stride from the walker's state, which becomes the stride's end state.
@@ -143,7 +144,7 @@ class ModelWalker(OwnState):
         Raises:
             GaitFailure: a fall, named (the state stays where the stride started).
         """
-        out, self._course = self._stride(gait, self.state, push, self._course)
+        out, self._course, self._steady = self._stride(gait, self.state, push, self._course, self._steady)
         self._state = out.state
         return out
 
@@ -159,11 +160,12 @@ class ModelWalker(OwnState):
         Raises:
             GaitFailure: a fall, named.
         """
-        return self._stride(gait, state, push, None)[0]
+        return self._stride(gait, state, push, None, 0)[0]
 
-    def _stride(self, gait: GaitParams, state: WalkState, push: Push | None, course: Course | None):
-        """``stride_from``, and the unpushed course the foot placement steers back to
-        (``walk.course``) before and after the stride (None: none kept)."""
+    def _stride(self, gait: GaitParams, state: WalkState, push: Push | None, course: Course | None, steady: int):
+        """``stride_from``, and, before and after the stride, the unpushed course the foot
+        placement steers back to (``walk.course``; None: none kept) and the impacts still to be
+        steadied after a push (``control.law.StepLaw.steadied``, ``[recovery] impact_steps``)."""
         run = self.law.stride_gait(gait, state.z)  # same S cap Z: the law moves interior coefficients only
         m = self.plant
         records: list = []
@@ -176,17 +178,21 @@ class ModelWalker(OwnState):
             q, qd = imp.q, imp.qd
             if heading_start is None:
                 heading_start = frame.yaw(m.heading(q))
-            step, course = at_touchdown(course, self.law.begin_step(gait, run, q, qd, sign), gait, run, q, qd, sign,
-                                        self.predict)
+            step = self.law.begin_step(gait, run, q, qd, sign)
+            if steady > 0:
+                step, steady = step.steadied(q, qd, self._stands), steady - 1
+            step, course = at_touchdown(course, step, gait, run, q, qd, sign, self.predict)
             r, y, rec, pushed_course = self._step(step, q, qd, frame, t, records, k,
                                                   push if push is not None and push.step == k else None)
             course = pushed_course or course
+            if rec is not None and self.law.reaction is not None:
+                steady = self.law.reaction.config.impact_steps
             pushed = pushed or rec
             ymax = max(ymax, y)
             q, qd, t = r.q_end, r.qd_end, r.t_end
         end = WalkState(q, qd, frame)
         return StrideOutcome(end, end.z, com_start, frame.point(m.com(q)), heading_start, frame.yaw(m.heading(q)),
-                             t, ymax, records, m, pushed), course
+                             t, ymax, records, m, pushed), course, steady
 
     def _phases(self, step: StepLaw) -> list[dict]:
         """The integrator's closed loop on [theta+, theta_c] and after."""
@@ -234,7 +240,7 @@ class ModelWalker(OwnState):
             if pushed:
                 before = qd
                 qd, rec = self._push(push, q, qd, frame)
-                reacted = step.react(q, before, qd, lambda *a: self._prediction().stands(*a))
+                reacted = step.react(q, before, qd, self._stands)
                 if reacted is not None:
                     step, course = after_push(step, reacted, q, before, qd, self.predict)
                     phases = self._phases(step)
@@ -252,6 +258,9 @@ class ModelWalker(OwnState):
             (q-, qd-, time to the touchdown s), or None: the model says the step falls.
         """
         return self._prediction().finish_step(step, q, qd)
+
+    def _stands(self, step: StepLaw, q, qd) -> bool:
+        return self._prediction().stands(step, q, qd)
 
     def _prediction(self) -> "ModelWalker":
         if self._predictor is None:

@@ -110,7 +110,7 @@ class MujocoWalker(OwnState):
         self.min_progress = loop.min_touchdown_progress
         self._predictor = (predictor(law, loop.friction, loop.min_touchdown_progress, loop.max_cop_m)
                            if law.reaction is not None else None)
-        self._course = None
+        self._course, self._steady = None, 0
         self.kin = law.model if plant_params == law.model.params else BipedModel(plant_params)
         self.plant = MujocoBiped(plant_params)
         self._loop = self.plant.loop()
@@ -141,7 +141,7 @@ class MujocoWalker(OwnState):
         self.plant.set_state(self.q, self.qd, self.frame, self.kin, self.frame.yaw(self.kin.heading(self.q)),
                              self.config.fd_step)
         self._loop.forces_known = 0
-        self._com_start, self._course = st.frame.point(self.kin.com(st.q)), None
+        self._com_start, self._course, self._steady = st.frame.point(self.kin.com(st.q)), None, 0
         self._state = st
         return st
 
@@ -162,8 +162,10 @@ class MujocoWalker(OwnState):
         predicted, records, ymax, pushed, impact_error = self.qd.copy(), [], 0.0, None, float("nan")
         run = self.law.stride_gait(gait, self.state.z)
         for k, sign in enumerate((1.0, -1.0)):
-            step, self._course = at_touchdown(self._course, self.law.begin_step(gait, run, self.q, self.qd, sign), gait,
-                                              run, self.q, self.qd, sign,
+            step = self.law.begin_step(gait, run, self.q, self.qd, sign)
+            if self._steady > 0:  # an impact after a push (``StepLaw.steadied``)
+                step, self._steady = step.steadied(self.q, self.qd, self._predictor.stands), self._steady - 1
+            step, self._course = at_touchdown(self._course, step, gait, run, self.q, self.qd, sign,
                                               self._predictor.finish_step if self._predictor else None)
             pre_frame = self.frame
             q_pre, qd_pre, rec = self._step(step, push if push is not None and push.step == k else None)
@@ -173,6 +175,8 @@ class MujocoWalker(OwnState):
             records.append((pre_frame, rec.step_record(pre_frame, t0, float(self.plant.d.time) - t0, q_pre, qd_pre,
                                                        imp)))
             ymax, pushed = max(ymax, rec.ymax), pushed or rec.push
+            if rec.push is not None and self._predictor is not None:
+                self._steady = self.law.reaction.config.impact_steps
             self.frame = Frame(pre_frame.point(imp.swing_toe), not pre_frame.mirrored)
             self.q, self.qd = imp.q, imp.qd
         end = WalkState(q_pre, qd_pre, pre_frame)
