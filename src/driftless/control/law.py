@@ -23,6 +23,7 @@ only C1 there), MuJoCo's loop switches at the first measured theta past it.
 from __future__ import annotations
 
 import dataclasses
+import itertools
 from dataclasses import dataclass
 
 import numpy as np
@@ -135,9 +136,7 @@ class StepLaw:
         if outs is None:
             return None
         laws = [dataclasses.replace(self, outputs=o) for o in outs]
-        if stands is None or len(laws) == 1:
-            return laws[0]
-        return next((s for s in laws if stands(s, q, qd_after)), laws[0])
+        return laws[0] if stands is None or len(laws) == 1 else _first_standing(laws, q, qd_after, stands)
 
     def steadied(self, q: np.ndarray, qd: np.ndarray, stands) -> "StepLaw":
         """This step's law, or, where ``stands`` says that it falls from the post-impact state
@@ -152,13 +151,10 @@ class StepLaw:
             StepLaw.
         """
         r = self.law.reaction
-        if r is None or stands(self, q, qd):
+        if r is None:
             return self
-        for c in r.config.alternatives:
-            law = dataclasses.replace(self, outputs=self.outputs.retargeted(q, qd, c))
-            if stands(law, q, qd):
-                return law
-        return self
+        others = (dataclasses.replace(self, outputs=self.outputs.retargeted(q, qd, c)) for c in r.config.alternatives)
+        return _first_standing(itertools.chain([self], others), q, qd, stands)
 
     @property
     def places_feet(self) -> bool:
@@ -171,8 +167,8 @@ class StepLaw:
 
         Args:
             q, qd: the measured state (model coordinates).
-            unpushed, pushed: the controller's predictions (q-, qd-, time to the touchdown s) of
-                this step's pre-impact state on the unpushed course and from (q, qd).
+            unpushed, pushed: the controller's predictions (q-, qd-, time to the touchdown s, ...)
+                of this step's pre-impact state on the unpushed course and from (q, qd).
         Returns:
             StepLaw (same surface, the rest of the path re-targeted to the landing), or None.
         """
@@ -251,3 +247,11 @@ class StepLaw:
     def reference(self) -> IOLinearizingController:
         """The same law in Python with Pinocchio's M, h (the reference of the compiled one)."""
         return IOLinearizingController(self.outputs, self.law.kp, self.law.kd)
+
+
+def _first_standing(laws, q, qd, stands) -> StepLaw:
+    """The first of ``laws`` (an iterable, built lazily) that ``stands`` says the walk survives
+    from (q, qd), else the first of them."""
+    laws = iter(laws)
+    first = next(laws)
+    return next((law for law in itertools.chain([first], laws) if stands(law, q, qd)), first)

@@ -148,7 +148,7 @@ class Placement:
             model: the controller's robot; surface: the step's gait surface (its theta range).
             end_theta, end_qa: where the step's path ends now (rad; (7,) q_a): the landing it
                 would make, which the change moves.
-            unpushed, pushed: the predicted (q-, qd-, time to the touchdown s) of the step on the
+            unpushed, pushed: the predicted (q-, qd-, time to the touchdown s, ...) of the step on the
                 unpushed course and from the measured state.
             theta_now: the present theta (rad).
         Returns:

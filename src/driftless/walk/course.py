@@ -23,7 +23,6 @@ import numpy as np
 
 from ..control.gait import GaitParams
 from ..control.law import StepLaw
-from ..model.impact import impact
 
 Predict = Callable[[StepLaw, np.ndarray, np.ndarray], "tuple | None"]
 
@@ -31,8 +30,8 @@ Predict = Callable[[StepLaw, np.ndarray, np.ndarray], "tuple | None"]
 @dataclass(frozen=True)
 class Course:
     """A step of the unpushed course: its law, a state on it (model coordinates), the prediction
-    of its pre-impact state (``Predict``'s (q-, qd-, time) or None), and how many more steps the
-    placement may steer."""
+    of its pre-impact state (``Predict``'s (q-, qd-, time, impact) or None), and how many more
+    steps the placement may steer."""
 
     step: StepLaw
     q: np.ndarray
@@ -79,7 +78,7 @@ def at_touchdown(course: Course | None, step: StepLaw, gait: GaitParams, outputs
     if course is None or course.steps_left <= 0 or course.predicted is None:
         return step, None
     law = step.law
-    imp = impact(law.model, *course.predicted[:2])
+    imp = course.predicted[3]  # the predicted touchdown's impact
     ref = law.begin_step(gait, outputs_gait, imp.q, imp.qd, sign)
     nxt = Course(ref, imp.q, imp.qd, predict(ref, imp.q, imp.qd), course.steps_left - 1)
     mine = predict(step, q, qd)

@@ -255,7 +255,7 @@ class ModelWalker(OwnState):
         Args:
             step: the step's law; q, qd: the state (model coordinates).
         Returns:
-            (q-, qd-, time to the touchdown s), or None: the model says the step falls.
+            (q-, qd-, time to the touchdown s, its impact), or None: the model says the step falls.
         """
         return self._prediction().finish_step(step, q, qd)
 
@@ -280,7 +280,7 @@ class ModelWalker(OwnState):
         end = self.finish_step(step, q, qd)
         if end is None:
             return False
-        imp = impact(self.plant, end[0], end[1])
+        imp = end[3]
         nxt = self.law.begin_step(step.gait, step.gait, imp.q, imp.qd, -step.outputs.sign)
         return self.finish_step(nxt, imp.q, imp.qd) is not None
 
@@ -290,13 +290,14 @@ class ModelWalker(OwnState):
         Args:
             step: the step's law; q, qd: the state (model coordinates).
         Returns:
-            (q-, qd-, time to the touchdown s), or None: the step falls.
+            (q-, qd-, time to the touchdown s, the touchdown's ``ImpactResult``), or None: the
+            step falls.
         """
         try:
             r = self._step(step, q, qd, Frame(np.zeros(3), False), 0.0, [], 0, None)[0]
         except GaitFailure:
             return None
-        return r.q_end, r.qd_end, r.t_end
+        return r.q_end, r.qd_end, r.t_end, r.impact
 
     def _push(self, push: Push, q, qd, frame: Frame):
         """qd after an impulse on the pelvis (``pelvis_velocity_jump``), and its record: the pin's
