@@ -36,3 +36,19 @@ def pf01k(reference):
 @pytest.fixture(scope="session")
 def rng():
     return np.random.default_rng(12345)
+
+
+@pytest.fixture
+def returns_of(monkeypatch):
+    """Record what a method returns: ``returns_of(cls, name)`` patches ``cls.name`` for the test and
+    gives the list its calls fill."""
+    def spy(cls, name: str) -> list:
+        real, seen = getattr(cls, name), []
+
+        def recorded(self, *args):
+            out = real(self, *args)
+            seen.append(out)
+            return out
+        monkeypatch.setattr(cls, name, recorded)
+        return seen
+    return spy

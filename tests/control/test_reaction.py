@@ -136,20 +136,13 @@ def test_the_reaction_offers_one_path_per_h_c_length_in_order():
 
 
 @pytest.mark.parametrize("engine", ["model", "mujoco"])
-def test_the_model_picks_a_longer_h_c_where_the_default_falls(engine, monkeypatch):
+def test_the_model_picks_a_longer_h_c_where_the_default_falls(engine, monkeypatch, returns_of):
     """Above the library's bound at the step's start, h_c over half the rest of the step rolls the
     robot back; the controller's prediction picks a longer one that carries it over mid-stance
     (the constraints are re-targeted, so the library's bound does not hold them), on both
     engines. Without alternatives the same push falls."""
     base = dataclasses.replace(SPEC, engine=engine)
-    chosen = []
-    real = Reaction.react
-
-    def spy(self, *args):
-        paths = real(self, *args)
-        chosen.append(paths)
-        return paths
-    monkeypatch.setattr(Reaction, "react", spy)
+    chosen = returns_of(Reaction, "react")
     assert _walks(base, BACK_EARLY) == ""
     assert chosen and len(chosen[0]) == 1 + len(base.recovery.alternatives)
     monkeypatch.undo()

@@ -57,17 +57,10 @@ def test_an_unpushed_walk_is_the_same_bits_with_the_placement_on():
         assert np.array_equal(oa.z_next, ob.z_next) and np.array_equal(oa.com_end, ob.com_end)
 
 
-def _pushed_landings(spec, monkeypatch=None):
-    """The touchdown points (stance foot's frame) of the pushed stride, and the landings chosen."""
-    chosen = []
-    if monkeypatch is not None:
-        real = Placement.landing
-
-        def spy(self, *args):
-            land = real(self, *args)
-            chosen.append(land)
-            return land
-        monkeypatch.setattr(Placement, "landing", spy)
+def _pushed_landings(spec, returns_of=None):
+    """The touchdown points (stance foot's frame) of the pushed stride, and the landings chosen
+    (recorded with the ``returns_of`` fixture, when given)."""
+    chosen = returns_of(Placement, "landing") if returns_of is not None else []
     w = spec.build()
     g = LIB.gaits[0]
     w.reset(g, LIB.fixed_points[0])
@@ -82,11 +75,11 @@ def _pushed_landings(spec, monkeypatch=None):
 
 
 @pytest.mark.parametrize("engine", ["model", "mujoco"])
-def test_a_pushed_step_lands_where_the_placement_chose(engine, monkeypatch):
+def test_a_pushed_step_lands_where_the_placement_chose(engine, returns_of):
     """The pushed step's toe touches down on the chosen point (to the tracking of the outputs),
     a centimetre from where it lands without the placement: the law acts, and the swing leg's
     outputs carry it out."""
-    on, chosen = _pushed_landings(dataclasses.replace(SPEC, engine=engine), monkeypatch)
+    on, chosen = _pushed_landings(dataclasses.replace(SPEC, engine=engine), returns_of)
     off, _ = _pushed_landings(dataclasses.replace(OFF, engine=engine))
     assert chosen and chosen[0] is not None
     tol = 1e-4 if engine == "model" else 2e-3  # measured 1.4e-6 and 5e-4 m (MuJoCo: its own contact)
