@@ -39,7 +39,11 @@ length by the controller's prediction (``[recovery] alternatives``: 0.7, 0.9, 0.
 the step where the model predicts that 0.5 falls in this step or the next): ``push`` falls once
 instead of 5 (the backward pushes at 135 and 225 deg and at phase 1/8, and the forward one at the
 step's start, are walked off). Re-captured; the robustness case holds as it was, and the unpushed
-cases did not move.
+cases did not move. Then the pick came to move the pushed step's landing too where no h_c length
+stands (``[recovery] landing_dx_m``, ``landing_dy_m``) and to prefer a path that keeps theta' above
+``min_thetadot_rad_s`` (0.2 rad/s): ``push`` falls none of 64 (the 180 deg push at the step's start
+is walked off by a step 0.1 m shorter); recovered_strides 2.70 -> 2.72. Re-captured; the
+robustness case (1 N s) and the unpushed cases did not move.
 
 Where the integrator itself changed, a key is compared to a stated tolerance instead (``TOLERANT``):
 the plants of the robustness study run on the compiled DOP853 of the foreign closed loop since

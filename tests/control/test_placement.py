@@ -12,7 +12,7 @@ from scipy.linalg import expm
 
 from driftless.control.gait import configuration
 from driftless.control.hzd import StepOutputs, theta_of
-from driftless.control.placement import Placement, hlip_step, landing_posture
+from driftless.control.placement import Placement, hlip_step, landing_posture, shifted_landings
 from driftless.errors import GaitFailure
 from driftless.gaits import load_library
 from driftless.model.impact import impact
@@ -77,6 +77,24 @@ def _mid_step(frac: float):
     r = w.stride_from(g, st).records[1][1]
     i = int(np.argmin(np.abs(r.q @ THETA_GRAD - (out.theta_plus + frac * (out.theta_minus - out.theta_plus)))))
     return w, out, r.q[i], r.qd[i]
+
+
+def test_the_shifted_landings_put_the_toe_at_each_shift_in_order_and_leave_out_what_cannot_be():
+    """Each landing's toe is the path's own landing moved by its shift, in the order asked; a
+    shift out of the leg's reach (1 m) and one landing before ``earliest`` are left out."""
+    model, surf, end = _model_and_end()
+    base = surf.swing_toe[:2]
+    shifts = [(0.05, 0.0), (1.0, 0.0), (-0.1, 0.05), (0.0, -0.05)]
+    lands = list(shifted_landings(model, end, surf.theta_minus, shifts, surf.theta_plus))
+    assert len(lands) == 3
+    for land, du in zip(lands, [shifts[0], shifts[2], shifts[3]]):
+        toe = model.swing_toe(configuration(land.theta, land.qa))
+        assert np.max(np.abs(toe - [*(base + du), 0.0])) < 1e-9
+    # a shorter step lands earlier in theta: with earliest between the two, only the longer stays
+    short, long_ = lands[1].theta, lands[0].theta
+    assert short < surf.theta_minus < long_
+    kept = list(shifted_landings(model, end, surf.theta_minus, [shifts[2], shifts[0]], (short + long_) / 2))
+    assert [k.theta for k in kept] == pytest.approx([long_])
 
 
 def test_the_path_retargeted_to_a_landing_starts_matched_and_ends_on_the_landing():

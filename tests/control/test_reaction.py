@@ -7,7 +7,9 @@ import dataclasses
 import numpy as np
 import pytest
 
+from driftless.control.gait import configuration
 from driftless.control.hzd import StepOutputs, theta_of
+from driftless.control.law import StepLaw
 from driftless.control.reaction import Reaction, RecoveryConfig
 from driftless.errors import GaitFailure
 from driftless.gaits import load_library
@@ -146,18 +148,61 @@ def test_the_model_picks_a_longer_h_c_where_the_default_falls(engine, monkeypatc
     assert _walks(base, BACK_EARLY) == ""
     assert chosen and len(chosen[0]) == 1 + len(base.recovery.alternatives)
     monkeypatch.undo()
-    alone = dataclasses.replace(base, recovery=RecoveryConfig(alternatives=()))
+    alone = dataclasses.replace(base, recovery=RecoveryConfig(alternatives=(), landing_dx_m=(), landing_dy_m=()))
     assert _walks(alone, BACK_EARLY) in ("clearance", "liftoff")
 
 
-BACK_LATE_3 = Push(0, 0.75, (-3.0, 0.0))  # 3 N s backward at 3/4 of the step: the next steps slip
+BACK_LATE_3 = Push(0, 0.875, (-3.0, 0.0))  # 3 N s backward at 7/8 of the step: the next step rolls back
 
 
 def test_the_impacts_after_a_push_are_steadied_by_the_model():
     """After a hard late push the pushed step ends well, but the next step, with the gait's own
-    h_c from that impact, slips; predicted so on the controller's model, the step is re-targeted
-    from the post-impact state with a longer h_c that stands ([recovery] impact_steps), and the walk
-    goes on. With impact_steps = 0 the same push falls."""
+    h_c from that impact, rolls back over its stance toe (the swing toe lands behind); predicted so
+    on the controller's model, the step is re-targeted from the post-impact state with a path that
+    stands ([recovery] impact_steps), and the walk goes on. With impact_steps = 0 the same push
+    falls, in the step after the pushed one."""
     assert _walks(SPEC, BACK_LATE_3) == ""
     none = dataclasses.replace(SPEC, recovery=RecoveryConfig(impact_steps=0))
-    assert _walks(none, BACK_LATE_3) == "friction"
+    with pytest.raises(GaitFailure, match="clearance") as fell:
+        w = none.build()
+        w.reset(LIB.gaits[0], LIB.fixed_points[0])
+        w.stride(LIB.gaits[0], BACK_LATE_3)
+    assert fell.value.step == 1
+
+
+def test_the_landing_shifts_are_tried_nearest_first_without_the_null_shift():
+    r = Reaction(RecoveryConfig(landing_dx_m=(0.1, 0.0, -0.05), landing_dy_m=(0.0, 0.05)))
+    assert r.shifts == [(0.0, 0.05), (-0.05, 0.0), (-0.05, 0.05), (0.1, 0.0), (0.1, 0.05)]
+    assert Reaction(RecoveryConfig(landing_dx_m=(), landing_dy_m=(0.05,))).shifts == []
+    assert Reaction(RecoveryConfig(landing_dx_m=(0.0,), landing_dy_m=(0.0,))).shifts == []
+
+
+BACK_START_2 = Push(0, 0.0, (-2.0, 0.0))  # 2 N s backward at the step's start: 1.6 times R1's bound
+
+
+def test_where_no_h_c_length_stands_the_model_moves_the_landing(returns_of):
+    """2 N s backward at the step's start: every h_c length rolls R1 back, and the controller's
+    prediction finds a landing that stands, one of the shifts (a shorter step, which touches down
+    earlier in theta); the swing toe comes down there, and the walk goes on. Without shifts the same
+    push falls."""
+    chosen = returns_of(StepLaw, "react")
+    w = SPEC.build()
+    g = LIB.gaits[0]
+    w.reset(g, LIB.fixed_points[0])
+    first = w.stride(g, BACK_START_2)
+    for _ in range(3):
+        w.stride(g)
+    law = chosen[0]
+    m = w.law.model
+    own = m.swing_toe(configuration(law.surface.theta_minus, law.gait.alpha[:, -1]))
+    asked = m.swing_toe(configuration(law.outputs.theta_minus, law.outputs.gait.alpha[:, -1]))
+    shift = tuple(np.round(asked[:2] - own[:2], 9))
+    assert shift in w.law.reaction.shifts
+    assert law.outputs.theta_minus < law.surface.theta_minus and shift[0] < 0  # shorter, earlier
+    r = first.records[1][1]  # the pushed step's second phase ends at its touchdown
+    assert r.touchdown
+    c, sn = np.cos(r.q_end[0]), np.sin(r.q_end[0])  # in the stance foot's frame (its yaw q1 turned back)
+    toe = np.array([[c, sn, 0.0], [-sn, c, 0.0], [0.0, 0.0, 1.0]]) @ m.swing_toe(r.q_end)
+    assert np.max(np.abs(toe - asked)) < 1e-6  # the toe lands where it was asked (tracking to y = 0)
+    none = dataclasses.replace(SPEC, recovery=RecoveryConfig(landing_dx_m=(), landing_dy_m=()))
+    assert _walks(none, BACK_START_2) == "clearance"

@@ -89,3 +89,23 @@ def test_the_stance_foot_clips_the_ankle_roll_torque_to_its_plate():
     b = WalkerSpec(LIB.robot, TIGHT, samples=0, backend="pinocchio", recovery=off).build().stride_from(LIB.gaits[0],
                                                                                                        st, push)
     assert np.max(np.abs(a.z_next - b.z_next)) < 1e-8
+
+
+@pytest.mark.parametrize("p", [0, 2])
+def test_the_predicted_margin_on_the_orbit_is_the_gaits_least_theta_dot(p):
+    """``ModelWalker.margin`` from the orbit's post-impact state: the least theta' of a step and
+    the next, which on the orbit is the least theta' of the stride the walker walks (R1's is about
+    0.38 rad/s, at mid-stance); a state that rolls back falls (None)."""
+    from driftless.model.chain import THETA_GRAD
+    from driftless.model.impact import impact
+    w = WalkerSpec(LIB.robot, ExecConfig(), samples=0).build()
+    g = LIB.gaits[p]
+    st = w.reset(g, LIB.fixed_points[p])
+    walked = w.stride_from(g, st)
+    least = min(float(np.min(r.qd @ THETA_GRAD)) for _, r in walked.records)
+    imp = impact(w.plant, st.q, st.qd)
+    step = w.law.begin_step(g, g, imp.q, imp.qd, 1.0)
+    assert w.margin(step, imp.q, imp.qd) == pytest.approx(least, abs=1e-6)
+    assert 0.2 < least < 0.6
+    slow = imp.qd * 0.5  # half the speed: it cannot climb over the stance toe
+    assert w.margin(w.law.begin_step(g, g, imp.q, slow, 1.0), imp.q, slow) is None

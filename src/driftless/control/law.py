@@ -35,6 +35,7 @@ from .dop853 import Stepper
 from .event_feedback import EventFeedback
 from .gait import GaitParams
 from .hzd import IOLinearizingController, StepOutputs, theta_of
+from .placement import shifted_landings
 from .reaction import Reaction
 from .surface import Surface, build_surface
 from .symbolic import param_vector
@@ -114,18 +115,18 @@ class StepLaw:
         """Where h_c ends (rad)."""
         return self.outputs.theta_c
 
-    def react(self, q: np.ndarray, qd_before: np.ndarray, qd_after: np.ndarray, stands=None) -> "StepLaw | None":
+    def react(self, q: np.ndarray, qd_before: np.ndarray, qd_after: np.ndarray, margin=None) -> "StepLaw | None":
         """The law of the rest of the step if the measured jump (q, qd_before) -> (q, qd_after)
         is a push the law reacts to (``reaction.Reaction.react``), else None. Of the re-targeted
-        paths (h_c ending at ``[recovery] corr_frac``, then at each of ``alternatives``), the
-        first that ``stands`` says the walk survives; the first when none does, or without
-        ``stands``.
+        paths (h_c ending at ``[recovery] corr_frac``, then at each of ``alternatives``; then the
+        same landing at each shift of ``landing_dx_m`` x ``landing_dy_m``, ``_landed``), the one
+        ``_pick`` takes by the walker's prediction; the first without ``margin``.
 
         Args:
             q: the configuration; qd_before, qd_after: the measured velocities around the jump.
-            stands: (StepLaw, q, qd) -> bool, the walker's prediction on the controller's model
-                that this step and the next stand (``walk.model_walker.ModelWalker.stands``), or
-                None.
+            margin: (StepLaw, q, qd) -> float | None, the walker's prediction on the controller's
+                model of the least theta' of this step and the next, None where they fall
+                (``walk.model_walker.ModelWalker.margin``), or None.
         Returns:
             StepLaw (same surface, re-targeted outputs), or None.
         """
@@ -136,17 +137,21 @@ class StepLaw:
         if outs is None:
             return None
         laws = [dataclasses.replace(self, outputs=o) for o in outs]
-        return laws[0] if stands is None or len(laws) == 1 else _first_standing(laws, q, qd_after, stands)
+        if margin is None:
+            return laws[0]
+        return _pick(itertools.chain(laws, self._landed(q, qd_after)), q, qd_after, margin,
+                     self.law.reaction.config.min_thetadot_rad_s)
 
-    def steadied(self, q: np.ndarray, qd: np.ndarray, stands) -> "StepLaw":
-        """This step's law, or, where ``stands`` says that it falls from the post-impact state
-        (q, qd) in this step or the next, the step re-targeted from there with the first of
-        ``[recovery] alternatives`` that stands (the reaction's pick at the impacts after a push;
-        ``impact_steps``). This law when none stands or there is no reaction.
+    def steadied(self, q: np.ndarray, qd: np.ndarray, margin) -> "StepLaw":
+        """This step's law, or, where ``margin`` predicts that it falls from the post-impact state
+        (q, qd) in this step or the next or comes within ``[recovery] min_thetadot_rad_s`` of a
+        stall, the step re-targeted from there with each of ``alternatives``, and then landing at
+        each shift (``_landed``), as ``_pick`` takes them (the reaction's pick at the impacts after
+        a push, ``impact_steps``). This law itself when there is no reaction.
 
         Args:
             q, qd: the post-impact state (model coordinates).
-            stands: as for ``react``.
+            margin: as for ``react``.
         Returns:
             StepLaw.
         """
@@ -154,7 +159,23 @@ class StepLaw:
         if r is None:
             return self
         others = (dataclasses.replace(self, outputs=self.outputs.retargeted(q, qd, c)) for c in r.config.alternatives)
-        return _first_standing(itertools.chain([self], others), q, qd, stands)
+        return _pick(itertools.chain([self], others, self._landed(q, qd)), q, qd, margin, r.config.min_thetadot_rad_s)
+
+    def _landed(self, q: np.ndarray, qd: np.ndarray):
+        """The rest of the step from (q, qd) re-targeted to land at each of the reaction's
+        shifts (``reaction.Reaction.shifts``, nearest first; ``placement.shifted_landings``), with
+        each of its h_c lengths: a generator, so the walker's pick builds only the laws it tries.
+
+        Args:
+            q, qd: the measured state (model coordinates; theta inside the step, theta' > 0).
+        Yields:
+            StepLaw.
+        """
+        r, o, surf = self.law.reaction, self.outputs, self.surface
+        earliest = max(theta_of(q), surf.theta_plus + r.min_progress * (surf.theta_minus - surf.theta_plus))
+        for land in shifted_landings(self.law.model, o.gait.alpha[:, -1], o.theta_minus, r.shifts, earliest):
+            for c in r.lengths:
+                yield dataclasses.replace(self, outputs=o.retargeted(q, qd, c, land))
 
     @property
     def places_feet(self) -> bool:
@@ -249,9 +270,17 @@ class StepLaw:
         return IOLinearizingController(self.outputs, self.law.kp, self.law.kd)
 
 
-def _first_standing(laws, q, qd, stands) -> StepLaw:
-    """The first of ``laws`` (an iterable, built lazily) that ``stands`` says the walk survives
-    from (q, qd), else the first of them."""
+def _pick(laws, q, qd, margin, least: float) -> StepLaw:
+    """Of ``laws`` (an iterable, built lazily and tried in order), the first whose predicted
+    ``margin`` from (q, qd) is at least ``least`` (rad/s); where none is, the one that stands with
+    the largest margin; where none stands, the first."""
     laws = iter(laws)
     first = next(laws)
-    return next((law for law in itertools.chain([first], laws) if stands(law, q, qd)), first)
+    best, most = first, -np.inf
+    for law in itertools.chain([first], laws):
+        m = margin(law, q, qd)
+        if m is not None and m >= least:
+            return law
+        if m is not None and m > most:
+            best, most = law, m
+    return best

@@ -1,6 +1,7 @@
 """Foot placement (issue 28, item 3; docs/push_recovery.md): where the swing foot lands is chosen
 from the measured state by the H-LIP step-to-step law, and the swing leg's outputs are re-targeted
-to land there.
+to land there; or, after a push, at the nearest of a grid of shifted landing points that the
+controller's model predicts to stand (``shifted_landings``, ``law.StepLaw.react``).
 
 The law (Xiong & Ames, "3-D underactuated bipedal walking via H-LIP based gait synthesis and
 stepping stabilization", IEEE T-RO 2022; the same gain as the one-step-ahead angular-momentum law
@@ -107,6 +108,31 @@ def landing_posture(model, qa_end: np.ndarray, theta_end: float, target: np.ndar
         x = x - np.linalg.solve(J, err)
     raise GaitFailure("placement", f"no landing posture puts the swing toe at ({goal[0]:.3f}, {goal[1]:.3f}) m: "
                       f"out of the leg's reach")
+
+
+def shifted_landings(model, qa_end: np.ndarray, theta_end: float, shifts, earliest: float):
+    """The landings of a step moved by each of ``shifts`` (a generator, lazily: the walker takes
+    the first the controller's model predicts to stand, ``law.StepLaw.react``). A shift that no
+    posture reaches (``landing_posture``), or that lands at or before ``earliest``, is left out.
+
+    Args:
+        model: the controller's robot; qa_end, theta_end: where the step's path ends now ((7,)
+            q_a; rad), the landing the shifts move.
+        shifts: (dx, dy) pairs, forward and lateral in the stance foot's frame (m), in the order
+            they are tried.
+        earliest: the least theta a landing may come at (rad; the touchdown rule's, or the
+            present theta).
+    Yields:
+        Landing.
+    """
+    base = model.swing_toe(configuration(theta_end, qa_end))
+    for du in shifts:
+        try:
+            land = landing_posture(model, qa_end, theta_end, base[:2] + np.asarray(du, float))
+        except GaitFailure:
+            continue
+        if land.theta > earliest:
+            yield land
 
 
 def pre_impact_com(model, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:

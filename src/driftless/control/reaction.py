@@ -7,8 +7,9 @@ every instant where its plant's state can jump (an impulse on our model; a push'
 MuJoCo) and asks ``Reaction.react``; a jump of ||y'||_inf above ``detect_rad_s`` re-targets the
 step (``hzd.StepOutputs.retargeted``): the rest of h_d + h_s unchanged, and a new h_c from the
 measured state that vanishes at ``corr_frac`` of the rest of the step (or at one of
-``alternatives``, the first the controller's model predicts this step and the next to stand
-with, when ``corr_frac`` is predicted to fall). A push with less than
+``alternatives``, or with the step's landing moved by one of the shifts ``landing_dx_m`` x
+``landing_dy_m``: the first with which the controller's model predicts this step and the next to
+stand and keep theta' above ``min_thetadot_rad_s``). A push with less than
 ``min_rest`` of the step left is not re-targeted: an h_c squeezed into the last few percent of a
 step asks for accelerations (and ground forces) the foot cannot give, so the PD terms take it to the
 touchdown and the next step's h_c absorbs the rest. Without it the PD terms
@@ -34,15 +35,21 @@ from .placement import Placement
 class RecoveryConfig(Section):
     """``[recovery]``: ``enabled`` turns the reaction within the step on (the default: it keeps
     every paper figure, which are of unpushed walks); a jump of ||y'||_inf above
-    ``detect_rad_s`` (rad/s) is a push; the re-targeted h_c vanishes at ``corr_frac`` of the rest
-    of the step, or, when the controller's model predicts that this step or the next falls so, at
-    the first of ``alternatives`` it predicts to stand (``corr_frac`` itself when none does), and
-    so at the ``impact_steps`` impacts after a push, where the gait's own h_c is predicted to fall; a
-    push with less than ``min_rest`` of the step's theta range left is left to the PD terms. ``placement`` (off by default: measured, it does not help this robot;
-    docs/push_recovery.md) also moves the landing point of the pushed step and of the
-    ``placement_steps`` steps after it by the H-LIP law (``control.placement``, ``walk.course``),
-    by at most ``max_shift_m`` per axis (m) and no nearer than ``min_width_m`` (m) to the stance
-    toe sideways; the controller's predictions it compares are integrated to ``predict_rtol``."""
+    ``detect_rad_s`` (rad/s) is a push. The walker re-targets the rest of the pushed step with
+    a path picked by the controller's model: each of h_c vanishing at ``corr_frac`` of the rest of
+    the step and at each of ``alternatives``, then, with each of those h_c lengths, the step's
+    landing moved by each (dx, dy) of ``landing_dx_m`` x ``landing_dy_m`` but (0, 0) (m, forward and
+    lateral in the stance foot's frame, nearest first; ``control.placement.shifted_landings``;
+    empty lists: no shift); the first that the model predicts to stand for this step and the next
+    with theta' kept at or above ``min_thetadot_rad_s`` (rad/s, a stall margin) is taken, else the
+    one that stands with the most theta', else ``corr_frac``'s. So too at the ``impact_steps``
+    impacts after a push, the gait's own step first. A push with less than ``min_rest`` of the
+    step's theta range left is left to the PD terms. ``placement`` (off by default: measured, it
+    does not help this robot; docs/push_recovery.md) moves the landing point of the pushed step
+    and of the ``placement_steps`` steps after it by the H-LIP law as well (``control.placement``,
+    ``walk.course``), by at most ``max_shift_m`` per axis (m) and no nearer than ``min_width_m``
+    (m) to the stance toe sideways; the controller's predictions are integrated to
+    ``predict_rtol``."""
 
     enabled: bool = True
     detect_rad_s: float = bounded(0.05, 0.0, 100.0, lo_open=True)
@@ -55,22 +62,39 @@ class RecoveryConfig(Section):
     min_width_m: float = bounded(0.1, 0.0, 0.5)
     placement_steps: int = bounded(1, 0, 10)
     predict_rtol: float = bounded(1e-8, 1e-12, 1e-4)
+    landing_dx_m: tuple[float, ...] = bounded((-0.1, -0.05, 0.0, 0.05, 0.1), -0.3, 0.3)
+    landing_dy_m: tuple[float, ...] = bounded((-0.05, 0.0, 0.05), -0.2, 0.2)
+    min_thetadot_rad_s: float = bounded(0.2, 0.0, 10.0)
 
 
 @dataclass(frozen=True)
 class Reaction:
     """The reaction of ``RecoveryConfig`` (module docstring); ``placement`` the foot-placement
-    law, or None."""
+    law, or None; ``min_progress`` the touchdown rule's least progress in theta, which a shifted
+    landing must pass."""
 
     config: RecoveryConfig
     placement: Placement | None = None
+    min_progress: float = 0.5
 
     @classmethod
     def of(cls, config: RecoveryConfig, min_progress: float) -> "Reaction":
-        """The reaction of ``config``, its placement bounded by the touchdown rule's least
-        progress ``min_progress`` (``[execute] min_touchdown_progress``)."""
+        """The reaction of ``config``, its placement and landing shifts bounded by the touchdown
+        rule's least progress ``min_progress`` (``[execute] min_touchdown_progress``)."""
         c = config
-        return cls(c, Placement(c.max_shift_m, c.min_width_m, min_progress) if c.placement else None)
+        return cls(c, Placement(c.max_shift_m, c.min_width_m, min_progress) if c.placement else None, min_progress)
+
+    @property
+    def shifts(self) -> list[tuple[float, float]]:
+        """The landing shifts (dx, dy) (m) tried where no h_c length stands, nearest first (ties
+        in the order of the lists); (0, 0) left out."""
+        grid = [(dx, dy) for dx in self.config.landing_dx_m for dy in self.config.landing_dy_m if (dx, dy) != (0.0, 0.0)]
+        return sorted(dict.fromkeys(grid), key=lambda d: float(np.hypot(*d)))
+
+    @property
+    def lengths(self) -> tuple[float, ...]:
+        """The h_c lengths tried, in order: ``corr_frac``, then ``alternatives``."""
+        return (self.config.corr_frac, *self.config.alternatives)
 
     def react(self, outputs: StepOutputs, q: np.ndarray, qd_before: np.ndarray, qd_after: np.ndarray,
               step_range: tuple[float, float]) -> list[StepOutputs] | None:
@@ -96,4 +120,4 @@ class Reaction:
         inside = outputs.theta_plus <= theta < outputs.theta_minus
         if not inside or s >= 1.0 - self.config.min_rest or float(THETA_GRAD @ qd_after) <= 0:
             return None
-        return [outputs.retargeted(q, qd_after, c) for c in (self.config.corr_frac, *self.config.alternatives)]
+        return [outputs.retargeted(q, qd_after, c) for c in self.lengths]

@@ -32,6 +32,7 @@ from ..control.hzd import theta_of
 from ..control.law import HZDLaw, StepLaw
 from ..control.surface import Surface
 from ..errors import GaitFailure
+from ..model.chain import THETA_GRAD
 from ..model.impact import impact
 from ..model.mirror import S_MIRROR
 from ..model.mjcf import PLATE_HALF_M
@@ -180,7 +181,7 @@ class ModelWalker(OwnState):
                 heading_start = frame.yaw(m.heading(q))
             step = self.law.begin_step(gait, run, q, qd, sign)
             if steady > 0:
-                step, steady = step.steadied(q, qd, self._stands), steady - 1
+                step, steady = step.steadied(q, qd, self._margin), steady - 1
             step, course = at_touchdown(course, step, gait, run, q, qd, sign, self.predict)
             r, y, rec, pushed_course = self._step(step, q, qd, frame, t, records, k,
                                                   push if push is not None and push.step == k else None)
@@ -240,7 +241,7 @@ class ModelWalker(OwnState):
             if pushed:
                 before = qd
                 qd, rec = self._push(push, q, qd, frame)
-                reacted = step.react(q, before, qd, self._stands)
+                reacted = step.react(q, before, qd, self._margin)
                 if reacted is not None:
                     step, course = after_push(step, reacted, q, before, qd, self.predict)
                     phases = self._phases(step)
@@ -255,34 +256,37 @@ class ModelWalker(OwnState):
         Args:
             step: the step's law; q, qd: the state (model coordinates).
         Returns:
-            (q-, qd-, time to the touchdown s, its impact), or None: the model says the step falls.
+            (q-, qd-, time to the touchdown s, its impact, the least theta' rad/s), or None: the
+            model says the step falls.
         """
         return self._prediction().finish_step(step, q, qd)
 
-    def _stands(self, step: StepLaw, q, qd) -> bool:
-        return self._prediction().stands(step, q, qd)
+    def _margin(self, step: StepLaw, q, qd) -> float | None:
+        return self._prediction().margin(step, q, qd)
 
     def _prediction(self) -> "ModelWalker":
         if self._predictor is None:
             self._predictor = predictor(self.law, self.friction, self.min_touchdown_progress, self.max_cop)
         return self._predictor
 
-    def stands(self, step: StepLaw, q, qd) -> bool:
-        """Whether, on this walker's plant, the rest of the step from (q, qd) and the whole next
-        step stand: no fall, and an impulse in the friction cone at the touchdown between them
-        (the reaction's choice of its h_c, ``control.law.StepLaw.react``).
+    def margin(self, step: StepLaw, q, qd) -> float | None:
+        """How well, on this walker's plant, the rest of the step from (q, qd) and the whole next
+        step stand: the least theta' of the two (rad/s; how far the walk stays from stalling), or
+        None where either falls or the touchdown between them has its impulse outside the
+        friction cone (the reaction's pick of its path, ``control.law.StepLaw.react``).
 
         Args:
             step: the step's law; q, qd: the state (model coordinates).
         Returns:
-            bool.
+            float (rad/s), or None.
         """
         end = self.finish_step(step, q, qd)
         if end is None:
-            return False
+            return None
         imp = end[3]
         nxt = self.law.begin_step(step.gait, step.gait, imp.q, imp.qd, -step.outputs.sign)
-        return self.finish_step(nxt, imp.q, imp.qd) is not None
+        after = self.finish_step(nxt, imp.q, imp.qd)
+        return None if after is None else min(end[4], after[4])
 
     def finish_step(self, step: StepLaw, q, qd):
         """The rest of a step from (q, qd) on this walker's plant, unpushed.
@@ -290,14 +294,16 @@ class ModelWalker(OwnState):
         Args:
             step: the step's law; q, qd: the state (model coordinates).
         Returns:
-            (q-, qd-, time to the touchdown s, the touchdown's ``ImpactResult``), or None: the
-            step falls.
+            (q-, qd-, time to the touchdown s, the touchdown's ``ImpactResult``, the least theta'
+            on the way rad/s), or None: the step falls.
         """
+        records: list = []
         try:
-            r = self._step(step, q, qd, Frame(np.zeros(3), False), 0.0, [], 0, None)[0]
+            r = self._step(step, q, qd, Frame(np.zeros(3), False), 0.0, records, 0, None)[0]
         except GaitFailure:
             return None
-        return r.q_end, r.qd_end, r.t_end, r.impact
+        least = min(float(np.min(rec.qd @ THETA_GRAD)) for _, rec in records)
+        return r.q_end, r.qd_end, r.t_end, r.impact, least
 
     def _push(self, push: Push, q, qd, frame: Frame):
         """qd after an impulse on the pelvis (``pelvis_velocity_jump``), and its record: the pin's

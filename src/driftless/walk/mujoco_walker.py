@@ -164,7 +164,7 @@ class MujocoWalker(OwnState):
         for k, sign in enumerate((1.0, -1.0)):
             step = self.law.begin_step(gait, run, self.q, self.qd, sign)
             if self._steady > 0:  # an impact after a push (``StepLaw.steadied``)
-                step, self._steady = step.steadied(self.q, self.qd, self._predictor.stands), self._steady - 1
+                step, self._steady = step.steadied(self.q, self.qd, self._predictor.margin), self._steady - 1
             step, self._course = at_touchdown(self._course, step, gait, run, self.q, self.qd, sign,
                                               self._predictor.finish_step if self._predictor else None)
             pre_frame = self.frame
@@ -226,7 +226,7 @@ class MujocoWalker(OwnState):
         (``walk.course.after_push``, predicted on the controller's model), loaded into the C loop;
         the step's law as it was when the law does not react."""
         q, qd = self.plant.model_state(self.stance, self.config.fd_step)
-        reacted = step.react(q, before[1], qd, self._predictor.stands if self._predictor else None)
+        reacted = step.react(q, before[1], qd, self._predictor.margin if self._predictor else None)
         if reacted is None:
             return step
         reacted, course = after_push(step, reacted, q, before[1], qd, self._predictor.finish_step)
