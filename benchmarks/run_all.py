@@ -81,7 +81,7 @@ def bench_strides():
     step = placing.law.begin_step(g, g, imp.q, imp.qd, 1.0)
     out["placement_predict_step_ms"] = 1e3 * timeit(lambda: placing.predict(step, imp.q, imp.qd), 5, 20)
     # the reaction's pick where no path stands (R1, 3 N s backward at the step's start): every h_c
-    # length, then each with every landing shift, each predicted for two steps
+    # length, then each with every landing shift, then the step's own law, each predicted for two steps
     from driftless.walk.model_walker import pelvis_velocity_jump, predictor
     from driftless.walk.outcome import Frame
     reacting = WalkerSpec(pipe.cfg.robot, ExecConfig(), samples=0).build()
@@ -90,10 +90,10 @@ def bench_strides():
     law = reacting.law.begin_step(g, g, imp.q, imp.qd, 1.0)
     asked = []
 
-    def margin(*a):
+    def forecast(*a):
         asked.append(1)
-        return pred.margin(*a)
-    out["reaction_pick_all_paths_ms"] = 1e3 * timeit(lambda: law.react(imp.q, imp.qd, pushed, margin), 3, 1)
+        return pred.forecast(*a)
+    out["reaction_pick_all_paths_ms"] = 1e3 * timeit(lambda: law.react(imp.q, imp.qd, pushed, forecast), 3, 1)
     out["reaction_pick_all_paths_predictions"] = len(asked) // 4  # timeit: one warm-up and 3 runs
     return out
 

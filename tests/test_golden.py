@@ -43,7 +43,13 @@ cases did not move. Then the pick came to move the pushed step's landing too whe
 stands (``[recovery] landing_dx_m``, ``landing_dy_m``) and to prefer a path that keeps theta' above
 ``min_thetadot_rad_s`` (0.2 rad/s): ``push`` falls none of 64 (the 180 deg push at the step's start
 is walked off by a step 0.1 m shorter); recovered_strides 2.70 -> 2.72. Re-captured; the
-robustness case (1 N s) and the unpushed cases did not move.
+robustness case (1 N s) and the unpushed cases did not move. Then the pick came to keep the step's own law as its
+last candidate, to forecast the next step as the impact steadying would take it (the gait's own
+h_c or a longer one), to fall back on the first path that lands where none stands, and
+``impact_steps`` went from 2 to 4: ``push`` still falls none of 64 and recovers in the same
+2.72 strides, but its worst |z - z*| after the pushed stride is 0.305 rad/s instead of 0.0996 (a
+path that stands with less correction within the step). The robustness JSON gained ``falls_at``
+(empty here). Both re-captured; the unpushed cases did not move.
 
 Where the integrator itself changed, a key is compared to a stated tolerance instead (``TOLERANT``):
 the plants of the robustness study run on the compiled DOP853 of the foreign closed loop since

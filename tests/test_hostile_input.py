@@ -169,6 +169,7 @@ CONFIG_CASES = [
     ("report_polar_phases_0", "[report]\npolar_phases = 0\n", "polar_phases", "drift"),
     ("report_polar_max_nan", "[report]\npolar_max_ns = nan\n", "polar_max_ns", "drift"),
     ("report_polar_tol_0", "[report]\npolar_tol_ns = 0.0\n", "polar_tol_ns", "drift"),
+    ("report_polar_search_unknown", "[report]\npolar_search = \"golden\"\n", "polar_search", "drift"),
     ("execute_feedback_not_bool", "[feedback]\nevent_feedback = 1\n", "event_feedback", "drift"),
     ("execute_feedback_r_0", "[feedback]\nfeedback_r = 0.0\n", "feedback_r", "drift"),
     ("execute_feedback_max_negative", "[feedback]\nfeedback_max_rad = -0.1\n", "feedback_max_rad", "drift"),

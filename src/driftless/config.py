@@ -30,7 +30,7 @@ from .control.event_feedback import FeedbackConfig
 from .control.reaction import RecoveryConfig
 from .control.zero_dynamics import METHODS
 from .errors import ConfigError
-from .experiments.push import PushConfig
+from .experiments.push import SEARCHES, PushConfig
 from .experiments.robustness import RobustnessConfig
 from .gaits.optimize import GaitOptConfig
 from .model.params import RobotParams
@@ -38,7 +38,7 @@ from .model.urdf import load_robot
 from .planning.horizon import HorizonConfig
 from .planning.settings import PlannerConfig
 from .policy.settings import SupervisorConfig
-from .schema import SEED_MAX, Section, bounded, read_toml
+from .schema import SEED_MAX, Section, bounded, check_choice, read_toml
 from .stability.config import CertificateConfig
 from .walk.settings import ExecConfig, MujocoConfig
 
@@ -61,9 +61,7 @@ class ReducedConfig(Section):
         Args:
             prefix: prepended to field names in messages.
         """
-        if self.method not in METHODS:
-            raise ConfigError(f"{prefix}method: expected one of {tuple(METHODS)}, got {self.method!r}",
-                              prefix + "method", self.method)
+        check_choice(prefix + "method", self.method, METHODS)
 
 
 @dataclass(frozen=True)
@@ -92,8 +90,9 @@ class ReportConfig(Section):
 
     ``polar_directions``: the polar plot of the largest push each primitive survives in each of
     that many directions (0 leaves it out), at ``polar_phases`` phases of a step, walking
-    ``polar_strides`` strides after the push, searched by bisection on [0, ``polar_max_ns``] to
-    ``polar_tol_ns`` (N s; ``experiments.push.survivable_push``).
+    ``polar_strides`` strides after the push, searched on [0, ``polar_max_ns``] to ``polar_tol_ns``
+    (N s) by ``polar_search``: "bisect", or "scan" (the envelope: every push up to it survived;
+    ``experiments.push.survivable_push``).
 
     ``moving_trials``: trials a point of the moving-obstacles study (0 leaves it out) in
     ``reproduce --moving-env`` (environments/crossing.toml), every mover at each of
@@ -117,6 +116,7 @@ class ReportConfig(Section):
     polar_strides: int = bounded(3, 1, 1000)
     polar_max_ns: float = bounded(10.0, 0.0, 1000.0, lo_open=True)
     polar_tol_ns: float = bounded(0.5, 0.0, 1000.0, lo_open=True)
+    polar_search: str = "bisect"
     moving_trials: int = bounded(6, 0, 10_000)
     moving_speeds: tuple[float, ...] = bounded((0.2, 0.4, 0.6, 0.8), 0.0, 10.0, lo_open=True)
     moving_counts: tuple[int, ...] = bounded((1, 2, 3), 0, 1000)
@@ -130,6 +130,7 @@ class ReportConfig(Section):
         for name in ("push_ns", "mass_errors"):
             if not getattr(self, name):
                 raise ConfigError(f"{prefix}{name}: expected at least one value, got []", prefix + name, [])
+        check_choice(prefix + "polar_search", self.polar_search, SEARCHES)
 
 
 def _sections() -> dict[str, type]:

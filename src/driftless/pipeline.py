@@ -505,7 +505,7 @@ class Pipeline:
             log(f"[7/10] largest survivable push of each primitive in {rc.polar_directions} directions "
                 "([report] polar_directions = 0 skips it)")
             search = SurvivableConfig(rc.polar_directions, rc.polar_phases, rc.polar_strides, rc.polar_max_ns,
-                                      rc.polar_tol_ns)
+                                      rc.polar_tol_ns, rc.polar_search)
             polar = self._study("survivable_push", lambda: [
                 survivable_push(self.walker_spec(samples=0), g, z, g.name, search, self.engine, self.progress)
                 for g, z in zip(lib.gaits, self.fixed_points)])

@@ -39,6 +39,19 @@ def bounded(default, lo=None, hi=None, *, lo_open: bool = False, hi_open: bool =
     return field(metadata={"range": (lo, hi, lo_open, hi_open)}, **kw)
 
 
+def check_choice(name: str, value, choices):
+    """Refuse a value that is not one of a setting's choices.
+
+    Args:
+        name: the setting, as messages name it (with its section's prefix).
+        value: the value given; choices: the values it may take.
+    Raises:
+        ConfigError: naming the setting, the choices and the value.
+    """
+    if value not in choices:
+        raise ConfigError(f"{name}: expected one of {tuple(choices)}, got {value!r}", name, value)
+
+
 def required(lo=None, hi=None, *, lo_open: bool = False, hi_open: bool = False):
     """A dataclass field with no default (a table must give it) and a declared range.
 

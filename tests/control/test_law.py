@@ -1,44 +1,64 @@
 """The law's pick among re-targeted paths (``control.law._pick``, the reaction's and the impact
 steadying's choice): the first with the stall margin, else the standing one with the most theta',
-else the first; lazily, so paths after the one taken are never built or predicted."""
+else the first that lands (it falls only after the next impact, where the walker steadies the
+step again), else the one whose fall comes last; lazily, so paths after the one taken are never
+built or predicted."""
 
 import itertools
 
 import pytest
 
-from driftless.control.law import _pick
+from driftless.control.law import Forecast, _pick
 
 
-def _margins(values):
-    """Paths named by index, a margin function reading ``values`` and the list of those asked."""
+class Falls(float):
+    """A path predicted to fall within this step after this many seconds."""
+
+
+class Lands(float):
+    """A path predicted to land and fall in the next step, this many seconds from now."""
+
+
+def _forecasts(values):
+    """Paths named by index, a forecast function reading ``values`` (the least theta' of a path
+    that stands, or a ``Falls`` or ``Lands``) and the list of those asked."""
     asked = []
 
-    def margin(law, q, qd):
+    def forecast(law, q, qd):
         asked.append(law)
-        return values[law]
-    return margin, asked
+        v = values[law]
+        if isinstance(v, (Falls, Lands)):
+            return Forecast(None, isinstance(v, Lands), float(v))
+        return Forecast(v, True, float("inf"))
+    return forecast, asked
 
 
 def test_the_first_path_with_the_margin_is_taken_and_nothing_after_it_is_predicted():
-    margin, asked = _margins([None, 0.1, 0.3, 0.5])
+    forecast, asked = _forecasts([Falls(0.3), 0.1, 0.3, 0.5])
     built = []
 
     def laws():
         for i in itertools.count():
             built.append(i)
             yield i
-    assert _pick(laws(), None, None, margin, 0.2) == 2
+    assert _pick(laws(), None, None, forecast, 0.2) == 2
     assert asked == [0, 1, 2] and built == [0, 1, 2]
 
 
 @pytest.mark.parametrize("values, least, taken", [
-    ([None, 0.1, 0.15, None], 0.2, 2),  # none has the margin: the standing one with the most theta'
-    ([None, 0.15, 0.1], 0.2, 1),
+    ([Falls(0.3), 0.1, 0.15, Falls(0.3)], 0.2, 2),  # none has the margin: the standing one with the most theta'
+    ([Falls(0.3), 0.15, 0.1], 0.2, 1),
     ([0.05, 0.3], 0.2, 1),  # the first is not preferred when another has the margin
-    ([None, None, None], 0.2, 0),  # none stands: the first
-    ([0.0, None], 0.0, 0),  # a margin equal to the least one counts
-    ([-0.1, None], 0.0, 0),  # a walk that rolls back but lands on its feet still stands
+    ([Lands(1.5), 0.05], 0.2, 1),  # a path that stands beats one that only lands
+    ([Falls(0.3), Lands(1.2), Lands(1.9)], 0.2, 1),  # none stands: the first that lands
+    ([Falls(0.9), Lands(0.7)], 0.2, 1),  # ... even against a fall within the step that comes later
+    ([Falls(0.1), Falls(0.5), Falls(0.2)], 0.2, 1),  # none lands: the fall that comes last
+    ([Falls(0.3), Falls(0.3)], 0.2, 0),  # the first of equals
+    ([0.0, Falls(0.3)], 0.0, 0),  # a margin equal to the least one counts
+    ([-0.1, Falls(0.3)], 0.0, 0),  # a walk that rolls back but lands on its feet still stands
 ])
-def test_without_the_margin_the_most_theta_dot_and_without_a_standing_path_the_first(values, least, taken):
-    margin, _ = _margins(values)
-    assert _pick(range(len(values)), None, None, margin, least) == taken
+def test_without_the_margin_the_most_theta_dot_then_the_first_that_lands_then_the_latest_fall(values, least, taken):
+    forecast, asked = _forecasts(values)
+    assert _pick(range(len(values)), None, None, forecast, least) == taken
+    margin = not isinstance(values[taken], (Falls, Lands)) and values[taken] >= least
+    assert asked == list(range(taken + 1 if margin else len(values)))  # all asked unless one had the margin

@@ -206,3 +206,48 @@ def test_where_no_h_c_length_stands_the_model_moves_the_landing(returns_of):
     assert np.max(np.abs(toe - asked)) < 1e-6  # the toe lands where it was asked (tracking to y = 0)
     none = dataclasses.replace(SPEC, recovery=RecoveryConfig(landing_dx_m=(), landing_dy_m=()))
     assert _walks(none, BACK_START_2) == "clearance"
+
+
+BACK_MID_5 = Push(0, 0.5, (-5.1, 0.0))  # 5.1 N s backward at R1's mid-stance (its bound there: 6.5)
+
+
+def test_where_every_retargeted_path_falls_the_pick_keeps_the_steps_own_law(monkeypatch):
+    """5.1 N s backward at R1's mid-stance: every re-targeted path (each h_c length, each landing)
+    is predicted to fall within the step, and the step's own law, its PD terms chasing the jump, to
+    stand; the pick takes it and the walk goes on. Forced to take the first re-targeted path, the
+    same push falls."""
+    import driftless.control.law as law_module
+    taken = []
+    real = StepLaw.react
+
+    def react(self, *args):
+        out = real(self, *args)
+        taken.append(out is self)
+        return out
+    monkeypatch.setattr(StepLaw, "react", react)
+    assert _walks(SPEC, BACK_MID_5) == "" and taken == [True]
+    monkeypatch.setattr(law_module, "_pick", lambda laws, *a: next(iter(laws)))
+    assert _walks(SPEC, BACK_MID_5) != ""
+
+
+def test_the_forecast_takes_the_next_step_as_the_impact_steadying_would(monkeypatch):
+    """R1 pushed back by 3 N s at 7/8 of the step: on the path the reaction takes, the next step
+    with the gait's own h_c rolls back, and one of its longer h_c lengths stands; the forecast
+    counts the walk as standing (what the walker's steadying at that impact does), and without
+    those lengths as landing and then falling."""
+    seen = []
+    real = StepLaw.react
+
+    def react(self, q, qd_before, qd_after, forecast=None):
+        out = real(self, q, qd_before, qd_after, forecast)
+        seen.append((out, q.copy(), qd_after.copy()))
+        return out
+    monkeypatch.setattr(StepLaw, "react", react)
+    assert _walks(SPEC, BACK_LATE_3) == ""
+    law, q, qd = seen[0]
+    w = SPEC.build()
+    f = w._prediction().forecast(law, q, qd)
+    assert f.least is not None and f.lands
+    monkeypatch.setattr(StepLaw, "lengthened", lambda self, q, qd: iter(()))
+    f = w._prediction().forecast(law, q, qd)
+    assert f.least is None and f.lands and np.isfinite(f.lasted_s)

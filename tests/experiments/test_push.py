@@ -1,6 +1,7 @@
 """Pushes on the full-order model and the push test (push-recovery issue, part)."""
 
 import json
+import math
 import subprocess
 import sys
 
@@ -151,8 +152,28 @@ def test_the_survivable_push_is_survived_and_a_little_more_is_not(spec, lib):
     assert res.survivable_ns[1] < res.max_ns  # a backward push at the step's start topples R1 within 8 N s
 
 
+def test_the_scanned_envelope_is_survived_at_each_phase_and_one_step_more_is_not(spec, lib):
+    """The scan's answer per direction and phase: every push of the grid up to it stands, the next
+    one falls (or it is the top); per direction it is the least over the phases, and the bound per
+    phase is the push study's."""
+    g, z = lib.gaits[0], lib.reports[0].z_star
+    c = SurvivableConfig(directions=2, phases=2, strides=1, max_ns=3.0, tol=1.0, search="scan")
+    res = survivable_push(spec, g, z, "R1", c, progress=False)
+    assert res.search == "scan" and np.shape(res.by_phase) == np.shape(res.bound_by_phase) == (2, 2)
+    for d, row in zip(res.directions_deg, res.by_phase):
+        for k, s in enumerate(row):
+            for j in np.arange(c.tol, s + 1e-9, c.tol):
+                assert not pushed_trial(spec, g, z, d, k / c.phases, float(j), 1, 1e-3).fell
+            if s < c.max_ns:
+                assert pushed_trial(spec, g, z, d, k / c.phases, s + c.tol, 1, 1e-3).fell
+    assert res.survivable_ns == tuple(min(r) for r in res.by_phase)
+    assert res.by_phase[1][0] < c.max_ns  # backward at the step's start falls within 3 N s
+    assert math.isinf(res.bound_by_phase[0][0]) and math.isfinite(res.bound_by_phase[1][0])
+    assert res.bound_ns == tuple(min(r) for r in res.bound_by_phase)
+
+
 @pytest.mark.parametrize("kw", [dict(directions=0), dict(phases=0), dict(max_ns=float("nan")), dict(tol=0.0),
-                                dict(max_ns=-1.0), dict(strides=1.5)])
+                                dict(max_ns=-1.0), dict(strides=1.5), dict(search="golden")])
 def test_bad_survivable_push_settings_are_config_errors(spec, lib, kw):
     with pytest.raises(ConfigError):
         survivable_push(spec, lib.gaits[0], lib.reports[0].z_star, "R1", SurvivableConfig(**kw), progress=False)

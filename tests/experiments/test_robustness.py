@@ -109,6 +109,16 @@ def test_bad_settings_are_config_errors(setup, kw):
         _study(setup, **kw)
 
 
+def test_the_summary_lists_each_fall_with_its_trial_and_failure():
+    from driftless.experiments.robustness import RobustnessResult, RobustnessTrial
+    t = (RobustnessTrial(True, False, False, "", 0.01, 3),
+         RobustnessTrial(False, False, True, "friction: x", float("nan"), 2),
+         RobustnessTrial(False, True, False, "", 0.2, 1))
+    s = RobustnessResult(t, "replan", {}, 1.0).summary()
+    assert s["falls"] == 1 and s["falls_at"] == [{"trial": 1, "failure": "friction: x"}]
+    assert s["final_error_m"]["max"] == 0.2  # the fallen trial's NaN is left out
+
+
 def test_cli_robustness_json_keys():
     r = subprocess.run([sys.executable, "-m", "driftless.cli", "robustness", "--env", "environments/fig5.toml",
                         "--trials", "1", "--seed", "0", "--json", "--quiet"], capture_output=True, text=True,
@@ -116,7 +126,7 @@ def test_cli_robustness_json_keys():
     assert r.returncode == 0, r.stderr
     d = json.loads(r.stdout)
     assert {"trials", "reached", "collisions", "falls", "reach_rate", "final_error_m", "replans", "policy",
-            "wall_s"} <= set(d)
+            "wall_s", "falls_at"} <= set(d)
     assert set(d["final_error_m"]) == {"mean", "max"} and d["policy"] == "open-loop"
 
 

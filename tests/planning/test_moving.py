@@ -14,7 +14,7 @@ from driftless.planning.cost_to_go import cost_to_go
 from driftless.planning.environment import Environment
 from driftless.planning.horizon import HorizonConfig, horizon_plan
 from driftless.planning.motion import Motion
-from driftless.planning.spacetime import Prediction, predict, strides_clearance
+from driftless.planning.spacetime import predict, strides_clearance
 
 BOUNDS = (-2.0, 12.0, -5.0, 5.0)
 

@@ -16,7 +16,6 @@ from driftless.pipeline import Pipeline
 from driftless.planning import load_environment
 from driftless.planning.plan import Plan
 from driftless.policy import ReplanningSupervisor, run
-from driftless.policy.navigator import RecedingHorizon
 
 ROOT = Path(__file__).resolve().parents[2]
 

@@ -51,7 +51,7 @@ def test_the_course_carried_over_a_touchdown_is_the_walks_own():
 def test_an_unpushed_walk_is_the_same_bits_with_the_placement_on():
     g, z = LIB.gaits[1], LIB.fixed_points[1]
     a, b = SPEC.build(), OFF.build()
-    sa, sb = a.reset(g, z), b.reset(g, z)
+    a.reset(g, z), b.reset(g, z)
     for _ in range(2):
         oa, ob = a.stride(g), b.stride(g)
         assert np.array_equal(oa.z_next, ob.z_next) and np.array_equal(oa.com_end, ob.com_end)

@@ -92,10 +92,11 @@ def test_the_stance_foot_clips_the_ankle_roll_torque_to_its_plate():
 
 
 @pytest.mark.parametrize("p", [0, 2])
-def test_the_predicted_margin_on_the_orbit_is_the_gaits_least_theta_dot(p):
-    """``ModelWalker.margin`` from the orbit's post-impact state: the least theta' of a step and
+def test_the_forecast_on_the_orbit_is_the_gaits_least_theta_dot(p):
+    """``ModelWalker.forecast`` from the orbit's post-impact state: the least theta' of a step and
     the next, which on the orbit is the least theta' of the stride the walker walks (R1's is about
-    0.38 rad/s, at mid-stance); a state that rolls back falls (None)."""
+    0.38 rad/s, at mid-stance), and it never falls; a state that rolls back falls (None) before its
+    touchdown would come."""
     from driftless.model.chain import THETA_GRAD
     from driftless.model.impact import impact
     w = WalkerSpec(LIB.robot, ExecConfig(), samples=0).build()
@@ -105,7 +106,9 @@ def test_the_predicted_margin_on_the_orbit_is_the_gaits_least_theta_dot(p):
     least = min(float(np.min(r.qd @ THETA_GRAD)) for _, r in walked.records)
     imp = impact(w.plant, st.q, st.qd)
     step = w.law.begin_step(g, g, imp.q, imp.qd, 1.0)
-    assert w.margin(step, imp.q, imp.qd) == pytest.approx(least, abs=1e-6)
+    f = w.forecast(step, imp.q, imp.qd)
+    assert f.least == pytest.approx(least, abs=1e-6) and f.lands and f.lasted_s == np.inf
     assert 0.2 < least < 0.6
     slow = imp.qd * 0.5  # half the speed: it cannot climb over the stance toe
-    assert w.margin(w.law.begin_step(g, g, imp.q, slow, 1.0), imp.q, slow) is None
+    f = w.forecast(w.law.begin_step(g, g, imp.q, slow, 1.0), imp.q, slow)
+    assert f.least is None and not f.lands and 0 < f.lasted_s < walked.duration / 2

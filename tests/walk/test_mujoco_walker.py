@@ -153,6 +153,17 @@ def test_stance_roll_torque_keeps_the_centre_of_pressure_on_the_plate(walker):
     assert bit, "the saturation never acted: the case tests nothing"
 
 
+@pytest.mark.parametrize("cop_margin", [0.5, CFG.cop_margin])
+def test_the_prediction_clips_the_ankle_roll_where_this_loop_does(walker, cop_margin):
+    """The reaction's prediction on the controller's model runs the foot the MuJoCo loop enforces:
+    u3 within ``cop_margin`` of the plate's half-width times the load, not the model's whole plate."""
+    import dataclasses
+    from driftless.model.mjcf import PLATE_HALF_M
+    w, lib = walker
+    spec = WalkerSpec(lib.robot, engine="mujoco", mujoco=dataclasses.replace(CFG, cop_margin=cop_margin))
+    assert spec.build()._predictor.max_cop == pytest.approx(cop_margin * PLATE_HALF_M, abs=1e-15)
+
+
 def test_r1_walks_five_strides_in_mujoco(walker):
     """R1 from its fixed point: five strides on MuJoCo's plant without a fall, z near z*_1, the
     heading kept, about five strides' length covered."""

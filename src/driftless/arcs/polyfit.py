@@ -23,7 +23,7 @@ from functools import cached_property
 import numpy as np
 from numpy.polynomial import chebyshev, polynomial
 
-from ..schema import load_dataclass
+from ..schema import check_choice, load_dataclass
 from ..errors import ConfigError, DriftlessError
 from .box import TOL, Box
 
@@ -117,9 +117,7 @@ class PolyFit:
         Raises:
             ConfigError: naming the field.
         """
-        if self.basis not in BASES:
-            raise ConfigError(f"{prefix}basis: expected one of {BASES}, got {self.basis!r}",
-                              prefix + "basis", self.basis)
+        check_choice(prefix + "basis", self.basis, BASES)
         if isinstance(self.degree, bool) or not isinstance(self.degree, int) \
                 or not 0 <= self.degree <= MAX_DEGREE:
             raise ConfigError(f"{prefix}degree: expected an integer in [0, {MAX_DEGREE}], "
@@ -158,8 +156,7 @@ class PolyFit:
         ``check``: "raise" (DomainError if any state is outside the box), "flag" (return
         ``(values, inside)`` with NaN outside) or "off" (extrapolate, no check).
         """
-        if check not in CHECKS:
-            raise ConfigError(f"check: expected one of {CHECKS}, got {check!r}", "check", check)
+        check_choice("check", check, CHECKS)
         u1, u2, inside = self.box.scale(Z)
         if check == "raise" and not inside.all():
             raise self.box.domain_error(Z, inside)
@@ -195,8 +192,7 @@ def fit_poly(Z, y, *, basis: str, degree: int, box: Box, Z_check, y_check) -> Po
     the fit. Raises DomainError for points outside the box, DriftlessError for mismatched lengths,
     too few nodes, a rank-deficient design matrix or non-finite values.
     """
-    if basis not in BASES:
-        raise ConfigError(f"basis: expected one of {BASES}, got {basis!r}", "basis", basis)
+    check_choice("basis", basis, BASES)
     A, y = _design_checked(basis, degree, box, Z, y, "nodes")
     A_check, y_check = _design_checked(basis, degree, box, Z_check, y_check, "check points")
     if A.shape[0] < A.shape[1]:

@@ -115,20 +115,21 @@ class StepLaw:
         """Where h_c ends (rad)."""
         return self.outputs.theta_c
 
-    def react(self, q: np.ndarray, qd_before: np.ndarray, qd_after: np.ndarray, margin=None) -> "StepLaw | None":
+    def react(self, q: np.ndarray, qd_before: np.ndarray, qd_after: np.ndarray, forecast=None) -> "StepLaw | None":
         """The law of the rest of the step if the measured jump (q, qd_before) -> (q, qd_after)
         is a push the law reacts to (``reaction.Reaction.react``), else None. Of the re-targeted
         paths (h_c ending at ``[recovery] corr_frac``, then at each of ``alternatives``; then the
-        same landing at each shift of ``landing_dx_m`` x ``landing_dy_m``, ``_landed``), the one
-        ``_pick`` takes by the walker's prediction; the first without ``margin``.
+        same landing at each shift of ``landing_dx_m`` x ``landing_dy_m``, ``_landed``; last, this
+        law as it is, its PD terms chasing the jump), the one ``_pick`` takes by the walker's
+        prediction; the first without ``forecast``.
 
         Args:
             q: the configuration; qd_before, qd_after: the measured velocities around the jump.
-            margin: (StepLaw, q, qd) -> float | None, the walker's prediction on the controller's
-                model of the least theta' of this step and the next, None where they fall
-                (``walk.model_walker.ModelWalker.margin``), or None.
+            forecast: (StepLaw, q, qd) -> Forecast, the walker's prediction on the controller's
+                model of this step and the next (``walk.model_walker.ModelWalker.forecast``), or
+                None.
         Returns:
-            StepLaw (same surface, re-targeted outputs), or None.
+            StepLaw (same surface, re-targeted outputs, or this law), or None.
         """
         if self.law.reaction is None:
             return None
@@ -137,29 +138,43 @@ class StepLaw:
         if outs is None:
             return None
         laws = [dataclasses.replace(self, outputs=o) for o in outs]
-        if margin is None:
+        if forecast is None:
             return laws[0]
-        return _pick(itertools.chain(laws, self._landed(q, qd_after)), q, qd_after, margin,
+        return _pick(itertools.chain(laws, self._landed(q, qd_after), [self]), q, qd_after, forecast,
                      self.law.reaction.config.min_thetadot_rad_s)
 
-    def steadied(self, q: np.ndarray, qd: np.ndarray, margin) -> "StepLaw":
-        """This step's law, or, where ``margin`` predicts that it falls from the post-impact state
-        (q, qd) in this step or the next or comes within ``[recovery] min_thetadot_rad_s`` of a
-        stall, the step re-targeted from there with each of ``alternatives``, and then landing at
+    def steadied(self, q: np.ndarray, qd: np.ndarray, forecast) -> "StepLaw":
+        """This step's law, or, where ``forecast`` predicts that it falls from the post-impact
+        state (q, qd) in this step or the next or comes within ``[recovery] min_thetadot_rad_s`` of
+        a stall, the step re-targeted from there with each of ``alternatives``, and then landing at
         each shift (``_landed``), as ``_pick`` takes them (the reaction's pick at the impacts after
         a push, ``impact_steps``). This law itself when there is no reaction.
 
         Args:
             q, qd: the post-impact state (model coordinates).
-            margin: as for ``react``.
+            forecast: as for ``react``.
         Returns:
             StepLaw.
         """
         r = self.law.reaction
         if r is None:
             return self
-        others = (dataclasses.replace(self, outputs=self.outputs.retargeted(q, qd, c)) for c in r.config.alternatives)
-        return _pick(itertools.chain([self], others, self._landed(q, qd)), q, qd, margin, r.config.min_thetadot_rad_s)
+        return _pick(itertools.chain([self], self.lengthened(q, qd), self._landed(q, qd)), q, qd, forecast,
+                     r.config.min_thetadot_rad_s)
+
+    def lengthened(self, q: np.ndarray, qd: np.ndarray):
+        """The step re-targeted from the post-impact state (q, qd) with each of the reaction's
+        ``alternatives`` h_c lengths (the impact steadying's first candidates after the step's own
+        law; none without a reaction): a generator.
+
+        Args:
+            q, qd: the post-impact state (model coordinates).
+        Yields:
+            StepLaw.
+        """
+        r = self.law.reaction
+        for c in (() if r is None else r.config.alternatives):
+            yield dataclasses.replace(self, outputs=self.outputs.retargeted(q, qd, c))
 
     def _landed(self, q: np.ndarray, qd: np.ndarray):
         """The rest of the step from (q, qd) re-targeted to land at each of the reaction's
@@ -270,17 +285,39 @@ class StepLaw:
         return IOLinearizingController(self.outputs, self.law.kp, self.law.kd)
 
 
-def _pick(laws, q, qd, margin, least: float) -> StepLaw:
-    """Of ``laws`` (an iterable, built lazily and tried in order), the first whose predicted
-    ``margin`` from (q, qd) is at least ``least`` (rad/s); where none is, the one that stands with
-    the largest margin; where none stands, the first."""
+@dataclass(frozen=True)
+class Forecast:
+    """The walker's prediction of a path on the controller's model (the input of ``_pick``).
+
+    least: the least theta' over the rest of this step and the whole next one (rad/s; how far the
+        walk stays from stalling), or None where either falls or the touchdown between them has
+        its impulse outside the friction cone.
+    lands: whether the rest of this step reaches that touchdown with its impulse in the cone (a
+        path that falls only in the next step leaves the impact's steadying a chance).
+    lasted_s: how long the two last before the fall (s; inf where both stand).
+    """
+
+    least: float | None
+    lands: bool
+    lasted_s: float
+
+
+def _pick(laws, q, qd, forecast, least: float) -> StepLaw:
+    """Of ``laws`` (an iterable, built lazily and tried in order), the first whose ``forecast``
+    from (q, qd) stands with theta' at least ``least`` (rad/s); where none does, the one that
+    stands with the most theta'; where none stands, the first that lands; where none lands, the
+    one whose fall comes last (the first of equals)."""
     laws = iter(laws)
     first = next(laws)
-    best, most = first, -np.inf
+    best, most, lander, latest, longest = None, -np.inf, None, first, -np.inf
     for law in itertools.chain([first], laws):
-        m = margin(law, q, qd)
-        if m is not None and m >= least:
+        f = forecast(law, q, qd)
+        if f.least is not None and f.least >= least:
             return law
-        if m is not None and m > most:
-            best, most = law, m
-    return best
+        if f.least is not None and f.least > most:
+            best, most = law, f.least
+        if f.least is None and f.lands and lander is None:
+            lander = law
+        if not f.lands and f.lasted_s > longest:
+            latest, longest = law, f.lasted_s
+    return best if best is not None else lander if lander is not None else latest

@@ -40,10 +40,11 @@ class RecoveryConfig(Section):
     the step and at each of ``alternatives``, then, with each of those h_c lengths, the step's
     landing moved by each (dx, dy) of ``landing_dx_m`` x ``landing_dy_m`` but (0, 0) (m, forward and
     lateral in the stance foot's frame, nearest first; ``control.placement.shifted_landings``;
-    empty lists: no shift); the first that the model predicts to stand for this step and the next
-    with theta' kept at or above ``min_thetadot_rad_s`` (rad/s, a stall margin) is taken, else the
-    one that stands with the most theta', else ``corr_frac``'s. So too at the ``impact_steps``
-    impacts after a push, the gait's own step first. A push with less than ``min_rest`` of the
+    empty lists: no shift), and last the step's own law as it was; the first that the model
+    predicts to stand for this step and the next with theta' kept at or above
+    ``min_thetadot_rad_s`` (rad/s, a stall margin) is taken, else the one that stands with the
+    most theta', else the first that lands, else the latest fall (``control.law._pick``). So too at
+    the ``impact_steps`` impacts after a push, the gait's own step first. A push with less than ``min_rest`` of the
     step's theta range left is left to the PD terms. ``placement`` (off by default: measured, it
     does not help this robot; docs/push_recovery.md) moves the landing point of the pushed step
     and of the ``placement_steps`` steps after it by the H-LIP law as well (``control.placement``,
@@ -55,7 +56,7 @@ class RecoveryConfig(Section):
     detect_rad_s: float = bounded(0.05, 0.0, 100.0, lo_open=True)
     corr_frac: float = bounded(0.5, 0.05, 0.95)
     alternatives: tuple[float, ...] = bounded((0.7, 0.9, 0.4), 0.05, 0.95)
-    impact_steps: int = bounded(2, 0, 10)
+    impact_steps: int = bounded(4, 0, 10)
     min_rest: float = bounded(0.1, 0.0, 0.9)
     placement: bool = False
     max_shift_m: float = bounded(0.15, 0.0, 0.4)

@@ -15,8 +15,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..arc import ArcBatch
-from ..errors import ConfigError, GaitFailure
+from ..errors import GaitFailure
 from ..model.robot import BipedModel
+from ..schema import check_choice
 from .codegen import FastCall, compile_functions
 from .gait import GaitParams
 from .surface import Surface, build_surface, stride_displacement, to_heading_frame
@@ -74,8 +75,7 @@ class StrideMap:
 
     def __init__(self, model: BipedModel, gait: GaitParams, steps_per_step: int = 40,
                  limits: Limits | None = None, surface: Surface | None = None, method: str = "rk4"):
-        if method not in METHODS:
-            raise ConfigError(f"method: expected one of {tuple(METHODS)}, got {method!r}", "method", method)
+        check_choice("method", method, METHODS)
         self.model = model
         self.gait = gait
         self.limits = limits or Limits()

@@ -20,7 +20,7 @@ import numpy as np
 
 from ..control.gait import GaitParams
 from ..errors import GaitFailure
-from ..schema import Section, bounded
+from ..schema import Section, bounded, check_choice
 from ..sweep import Engine
 from ..model.chain import THETA_GRAD
 from ..walk.bound import StepBound, step_bound
@@ -28,6 +28,7 @@ from ..walk.push import Push
 from ..walk.spec import WalkerSpec
 
 BOUND_SAMPLES = 400  # samples of the unpushed step the bound is read from
+SEARCHES = ("bisect", "scan")  # SurvivableConfig.search
 
 @dataclass(frozen=True)
 class PushConfig(Section):
@@ -47,13 +48,24 @@ class PushConfig(Section):
 class SurvivableConfig(Section):
     """The search for the largest survivable push (the report's polar plot, ``[report] polar_*``):
     D directions, K phases, the strides walked after the push, the top of the search and its
-    resolution (N s)."""
+    resolution (N s), and how it searches: "bisect" (on [0, max_ns], which assumes that a walk
+    surviving an impulse survives every smaller one) or "scan" (tol, 2 tol, ... up to the first
+    fall of each phase: the envelope, every push up to it survived; and the answer per phase)."""
 
     directions: int = bounded(8, 1, 360)
     phases: int = bounded(4, 1, 360)
     strides: int = bounded(3, 1, 1000)
     max_ns: float = bounded(10.0, 0.0, 1000.0, lo_open=True)
     tol: float = bounded(0.25, 0.0, 1000.0, lo_open=True)
+    search: str = "bisect"
+
+    def check(self, prefix: str = ""):
+        """The search is known.
+
+        Args:
+            prefix: prepended to field names in messages.
+        """
+        check_choice(prefix + "search", self.search, SEARCHES)
 
 
 @dataclass(frozen=True)
@@ -187,9 +199,12 @@ def push_study(spec: WalkerSpec, gait: GaitParams, z_star, config: PushConfig, e
 @dataclass(frozen=True)
 class SurvivablePush:
     """The largest push a primitive survives, by direction: in each direction, the largest impulse
-    (to ``tol``) at which none of the ``phases`` pushed walks falls, by bisection on [0, max_ns]
-    (the search assumes that a walk which survives an impulse survives every smaller one in that
-    direction; ``max_ns`` itself survived reads as "at least max_ns")."""
+    (to ``tol``) at which none of the ``phases`` pushed walks falls. By bisection on [0, max_ns]
+    (``search`` "bisect": it assumes that a walk which survives an impulse survives every smaller
+    one in that direction, which pushes near a slip need not), or the envelope on the grid tol,
+    2 tol, ... ("scan": every push up to it survived, and ``by_phase[d][k]`` the same at phase
+    k / phases alone, with the bound there in ``bound_by_phase``); ``max_ns`` itself survived reads
+    as "at least max_ns"."""
 
     primitive: str
     directions_deg: tuple[float, ...]
@@ -199,13 +214,16 @@ class SurvivablePush:
     max_ns: float
     tol: float
     bound_ns: tuple[float, ...] = ()  # the least bound over the phases, per direction (inf: none)
+    search: str = "bisect"
+    by_phase: tuple[tuple[float, ...], ...] = ()  # "scan": per direction, per phase (N s)
+    bound_by_phase: tuple[tuple[float, ...], ...] = ()  # "scan": the bound there (inf: none)
 
 
 def survivable_push(spec: WalkerSpec, gait: GaitParams, z_star, primitive: str, config: SurvivableConfig,
                     engine: Engine | None = None, progress: bool = True) -> SurvivablePush:
     """The largest survivable push of one primitive in each of ``config.directions`` directions
-    (the report's polar plot): bisection on the impulse, all directions' trials of a round as one
-    sweep.
+    (the report's polar plot): bisection on the impulse or a scan up its grid (``config.search``),
+    all trials of a round as one sweep.
 
     Args:
         spec, gait, z_star: as for ``push_study``; primitive: its name.
@@ -214,29 +232,63 @@ def survivable_push(spec: WalkerSpec, gait: GaitParams, z_star, primitive: str, 
     Returns:
         SurvivablePush.
     Raises:
-        ConfigError: a bad count or bound.
+        ConfigError: a bad count, bound or search.
     """
     config.validate("")
     c, engine = config, engine or Engine()
     dirs = [360.0 * d / c.directions for d in range(c.directions)]
-    lo, hi = [0.0] * c.directions, [float(c.max_ns)] * c.directions
-    probe = list(hi)  # first round: does the top survive?
     shared = (spec, gait, tuple(map(float, z_star)))
+
+    def falls(cells, impulse, r):
+        """Whether each (direction, phase) cell's walk at its impulse falls (one sweep)."""
+        tasks = [(dirs[d], k / c.phases, float(impulse[d, k]), c.strides, PushConfig().recovered_tol) for d, k in cells]
+        trials = engine.map(pushed_trial, tasks, shared=shared, desc=f"survivable push {primitive} (round {r})",
+                            progress=progress, unit="trial")  # (only whether a walk falls counts here)
+        return [t.fell for t in trials]
+    bound = gait_bound(spec, gait, z_star)
+    bounds = np.array([[bound.at(k / c.phases, d) for k in range(c.phases)] for d in dirs])
+    least = tuple(map(float, bounds.min(axis=1)))
+    if c.search == "scan":
+        cell = _scanned(falls, c)
+        return SurvivablePush(primitive, tuple(dirs), tuple(map(float, cell.min(axis=1))), c.phases, c.strides,
+                              float(c.max_ns), float(c.tol), least, c.search, tuple(map(tuple, cell.tolist())),
+                              tuple(map(tuple, bounds.tolist())))
+    lo, hi = np.zeros(c.directions), np.full(c.directions, float(c.max_ns))
+    probe = hi.copy()  # first round: does the top survive?
     active, r = list(range(c.directions)), 0
     while active:
         r += 1
-        tasks = [(dirs[d], k / c.phases, probe[d], c.strides, PushConfig().recovered_tol) for d in active
-                 for k in range(c.phases)]  # (only whether a walk falls counts here)
-        trials = engine.map(pushed_trial, tasks, shared=shared, desc=f"survivable push {primitive} (round {r})",
-                            progress=progress, unit="trial")
+        fell = falls([(d, k) for d in active for k in range(c.phases)], np.repeat(probe[:, None], c.phases, 1), r)
         for i, d in enumerate(active):
-            if any(t.fell for t in trials[i * c.phases:(i + 1) * c.phases]):
+            if any(fell[i * c.phases:(i + 1) * c.phases]):
                 hi[d] = probe[d]
             else:
                 lo[d] = probe[d]
         active = [d for d in active if hi[d] - lo[d] > c.tol]
-        probe = [(a + b) / 2 for a, b in zip(lo, hi)]
-    bound = gait_bound(spec, gait, z_star)
-    least = tuple(min(bound.at(k / c.phases, d) for k in range(c.phases)) for d in dirs)
-    return SurvivablePush(primitive, tuple(dirs), tuple(lo), c.phases, c.strides, float(c.max_ns), float(c.tol),
-                          least)
+        probe = (lo + hi) / 2
+    return SurvivablePush(primitive, tuple(dirs), tuple(map(float, lo)), c.phases, c.strides, float(c.max_ns),
+                          float(c.tol), least, c.search)
+
+
+def _scanned(falls, c: SurvivableConfig) -> np.ndarray:
+    """The envelope of each (direction, phase) cell: pushes of tol, 2 tol, ... up to max_ns, each
+    cell until its first fall; the largest impulse before it (max_ns where none fell).
+
+    Args:
+        falls: (cells, impulses (directions, phases), round) -> whether each cell's walk fell.
+        c: the search's settings.
+    Returns:
+        (directions, phases) array (N s).
+    """
+    levels = [min(round(i * c.tol, 9), c.max_ns) for i in range(1, math.ceil(c.max_ns / c.tol - 1e-9) + 1)]
+    cell = np.full((c.directions, c.phases), float(c.max_ns))
+    alive = [(d, k) for d in range(c.directions) for k in range(c.phases)]
+    for r, (before, level) in enumerate(zip([0.0] + levels, levels), 1):
+        if not alive:
+            break
+        fell = falls(alive, np.full(cell.shape, level), r)
+        for (d, k), f in zip(alive, fell):
+            if f:
+                cell[d, k] = before
+        alive = [a for a, f in zip(alive, fell) if not f]
+    return cell

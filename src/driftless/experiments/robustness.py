@@ -28,7 +28,7 @@ from ..planning.environment import Environment
 from ..planning.plan import Plan
 from ..policy.navigator import Navigation
 from ..policy import POLICIES, OpenLoop, ReplanningSupervisor, SupervisorConfig, SupervisorInputs, run
-from ..schema import SEED_MAX, Section, bounded
+from ..schema import SEED_MAX, Section, bounded, check_choice
 from ..sweep import Engine
 from ..walk.push import Push
 from ..walk.spec import WalkerSpec
@@ -56,9 +56,7 @@ class RobustnessConfig(Section):
         Args:
             prefix: prepended to field names in messages.
         """
-        if self.policy not in POLICIES:
-            raise ConfigError(f"{prefix}policy: expected one of {POLICIES}, got {self.policy!r}", prefix + "policy",
-                              self.policy)
+        check_choice(prefix + "policy", self.policy, POLICIES)
         if self.actions not in ("nwa", "waf", "awaf"):
             raise ConfigError(f"{prefix}actions: expected nwa, waf or awaf, got {self.actions!r}", prefix + "actions",
                               self.actions)
@@ -95,7 +93,8 @@ class RobustnessResult:
     def summary(self) -> dict:
         """The keys of ``driftless robustness --json`` (a contract): trials, reached, collisions,
         falls, reach_rate, final_error_m {mean, max} over the trials that did not fall (None when
-        all fell), replans (mean per trial), policy and wall_s, plus the settings."""
+        all fell), replans (mean per trial), policy and wall_s, plus the settings; falls_at lists
+        each fall, {trial, failure}."""
         t = self.trials
         err = [x.final_error_m for x in t if not x.fell]
         return {"trials": len(t), "reached": sum(x.reached for x in t), "collisions": sum(x.collision for x in t),
@@ -103,7 +102,8 @@ class RobustnessResult:
                 "final_error_m": {"mean": float(np.mean(err)) if err else None,
                                   "max": float(np.max(err)) if err else None},
                 "replans": float(np.mean([x.replans for x in t])) if t else 0.0, "policy": self.policy,
-                "wall_s": self.wall_s} | self.settings
+                "wall_s": self.wall_s,
+                "falls_at": [{"trial": i, "failure": x.failure} for i, x in enumerate(t) if x.fell]} | self.settings
 
 
 @dataclass(frozen=True)

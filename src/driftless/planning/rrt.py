@@ -15,10 +15,8 @@ repeat its children. A tree whose every node is expanded stops early (found=Fals
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import time
-from dataclasses import dataclass
 
 import numpy as np
 

@@ -29,7 +29,7 @@ import numpy as np
 
 from ..control.gait import GaitParams
 from ..control.hzd import theta_of
-from ..control.law import HZDLaw, StepLaw
+from ..control.law import Forecast, HZDLaw, StepLaw
 from ..control.surface import Surface
 from ..errors import GaitFailure
 from ..model.chain import THETA_GRAD
@@ -181,7 +181,7 @@ class ModelWalker(OwnState):
                 heading_start = frame.yaw(m.heading(q))
             step = self.law.begin_step(gait, run, q, qd, sign)
             if steady > 0:
-                step, steady = step.steadied(q, qd, self._margin), steady - 1
+                step, steady = step.steadied(q, qd, self._forecast), steady - 1
             step, course = at_touchdown(course, step, gait, run, q, qd, sign, self.predict)
             r, y, rec, pushed_course = self._step(step, q, qd, frame, t, records, k,
                                                   push if push is not None and push.step == k else None)
@@ -241,7 +241,7 @@ class ModelWalker(OwnState):
             if pushed:
                 before = qd
                 qd, rec = self._push(push, q, qd, frame)
-                reacted = step.react(q, before, qd, self._margin)
+                reacted = step.react(q, before, qd, self._forecast)
                 if reacted is not None:
                     step, course = after_push(step, reacted, q, before, qd, self.predict)
                     phases = self._phases(step)
@@ -261,32 +261,43 @@ class ModelWalker(OwnState):
         """
         return self._prediction().finish_step(step, q, qd)
 
-    def _margin(self, step: StepLaw, q, qd) -> float | None:
-        return self._prediction().margin(step, q, qd)
+    def _forecast(self, step: StepLaw, q, qd) -> Forecast:
+        return self._prediction().forecast(step, q, qd)
 
     def _prediction(self) -> "ModelWalker":
         if self._predictor is None:
             self._predictor = predictor(self.law, self.friction, self.min_touchdown_progress, self.max_cop)
         return self._predictor
 
-    def margin(self, step: StepLaw, q, qd) -> float | None:
+    def forecast(self, step: StepLaw, q, qd) -> Forecast:
         """How well, on this walker's plant, the rest of the step from (q, qd) and the whole next
-        step stand: the least theta' of the two (rad/s; how far the walk stays from stalling), or
-        None where either falls or the touchdown between them has its impulse outside the
-        friction cone (the reaction's pick of its path, ``control.law.StepLaw.react``).
+        step stand (the reaction's pick of its path, ``control.law.StepLaw.react``): the least
+        theta' of the two (rad/s; how far the walk stays from stalling), None where either falls
+        or the touchdown between them has its impulse outside the friction cone; whether the rest
+        of this step reaches that touchdown; how long the two last before a fall. The next step is
+        the one the walker's impact steadying would take: the gait's own, or where that falls the
+        first of its re-targeted h_c lengths that stands (``StepLaw.lengthened``).
 
         Args:
             step: the step's law; q, qd: the state (model coordinates).
         Returns:
-            float (rad/s), or None.
+            Forecast.
         """
-        end = self.finish_step(step, q, qd)
-        if end is None:
-            return None
+        try:
+            end = self._rest(step, q, qd)
+        except GaitFailure as e:
+            return Forecast(None, False, float(e.at or 0.0))
         imp = end[3]
         nxt = self.law.begin_step(step.gait, step.gait, imp.q, imp.qd, -step.outputs.sign)
-        after = self.finish_step(nxt, imp.q, imp.qd)
-        return None if after is None else min(end[4], after[4])
+        try:
+            after = self._rest(nxt, imp.q, imp.qd)
+        except GaitFailure as e:
+            lasted = end[2] + float(e.at or 0.0)
+            after = next(filter(None, (self.finish_step(s, imp.q, imp.qd) for s in nxt.lengthened(imp.q, imp.qd))),
+                         None)
+            if after is None:
+                return Forecast(None, True, lasted)
+        return Forecast(min(end[4], after[4]), True, np.inf)
 
     def finish_step(self, step: StepLaw, q, qd):
         """The rest of a step from (q, qd) on this walker's plant, unpushed.
@@ -297,11 +308,15 @@ class ModelWalker(OwnState):
             (q-, qd-, time to the touchdown s, the touchdown's ``ImpactResult``, the least theta'
             on the way rad/s), or None: the step falls.
         """
-        records: list = []
         try:
-            r = self._step(step, q, qd, Frame(np.zeros(3), False), 0.0, records, 0, None)[0]
+            return self._rest(step, q, qd)
         except GaitFailure:
             return None
+
+    def _rest(self, step: StepLaw, q, qd):
+        """``finish_step``'s prediction, the fall raised (``GaitFailure``, its time from (q, qd))."""
+        records: list = []
+        r = self._step(step, q, qd, Frame(np.zeros(3), False), 0.0, records, 0, None)[0]
         least = min(float(np.min(rec.qd @ THETA_GRAD)) for _, rec in records)
         return r.q_end, r.qd_end, r.t_end, r.impact, least
 

@@ -35,6 +35,7 @@ from ..control.gait import GaitParams
 from ..control.law import HZDLaw, StepLaw
 from ..errors import GaitFailure
 from ..model.impact import impact
+from ..model.mjcf import PLATE_HALF_M
 from ..model.mirror import S_MIRROR
 from ..model.params import RobotParams
 from ..model.robot import BipedModel
@@ -108,7 +109,8 @@ class MujocoWalker(OwnState):
     def __init__(self, plant_params: RobotParams, law: HZDLaw, loop: ExecConfig, config: MujocoConfig):
         self.law, self.config = law, config
         self.min_progress = loop.min_touchdown_progress
-        self._predictor = (predictor(law, loop.friction, loop.min_touchdown_progress, loop.max_cop_m)
+        # the prediction's foot is the one this loop clips u3 to (cop_margin of the plate)
+        self._predictor = (predictor(law, loop.friction, loop.min_touchdown_progress, self.foot_cop_m(config))
                            if law.reaction is not None else None)
         self._course, self._steady = None, 0
         self.kin = law.model if plant_params == law.model.params else BipedModel(plant_params)
@@ -120,6 +122,18 @@ class MujocoWalker(OwnState):
         L.fall_height, L.slip_m, L.lift_s, L.step_timeout_s = c.fall_height_fraction, c.slip_m, c.lift_s, c.step_timeout_s
         L.sample_every = c.sample_every
         self._samples = Samples(L, int(c.step_timeout_s / self.plant.m.opt.timestep) // c.sample_every + 1)
+
+    @staticmethod
+    def foot_cop_m(config: MujocoConfig) -> float:
+        """The largest lateral centre of pressure the loop lets u3 ask of the stance plate (m):
+        ``cop_margin`` of its half-width (the loop's clip, ``mujoco_loop``).
+
+        Args:
+            config: the ``MujocoConfig``.
+        Returns:
+            float.
+        """
+        return config.cop_margin * PLATE_HALF_M
 
     @property
     def stance(self) -> str:
@@ -164,7 +178,7 @@ class MujocoWalker(OwnState):
         for k, sign in enumerate((1.0, -1.0)):
             step = self.law.begin_step(gait, run, self.q, self.qd, sign)
             if self._steady > 0:  # an impact after a push (``StepLaw.steadied``)
-                step, self._steady = step.steadied(self.q, self.qd, self._predictor.margin), self._steady - 1
+                step, self._steady = step.steadied(self.q, self.qd, self._predictor.forecast), self._steady - 1
             step, self._course = at_touchdown(self._course, step, gait, run, self.q, self.qd, sign,
                                               self._predictor.finish_step if self._predictor else None)
             pre_frame = self.frame
@@ -226,7 +240,7 @@ class MujocoWalker(OwnState):
         (``walk.course.after_push``, predicted on the controller's model), loaded into the C loop;
         the step's law as it was when the law does not react."""
         q, qd = self.plant.model_state(self.stance, self.config.fd_step)
-        reacted = step.react(q, before[1], qd, self._predictor.margin if self._predictor else None)
+        reacted = step.react(q, before[1], qd, self._predictor.forecast if self._predictor else None)
         if reacted is None:
             return step
         reacted, course = after_push(step, reacted, q, before[1], qd, self._predictor.finish_step)
