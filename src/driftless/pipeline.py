@@ -36,9 +36,11 @@ from .experiments.robustness import Supervision, robustness_curves
 from .gaits import GaitLibrary, GaitOptConfig, load_library, optimize_library, refine_library
 from .model.params import RobotParams
 from .model.robot import BipedModel
+from .planning.plan import ACTIONS
 from .planning.rrt import plan as rrt_plan
 from .policy import OpenLoop, SupervisorInputs, run
 from .policy.navigator import Navigation, RecedingHorizon, horizon_as_plan, root_plan
+from .schema import check_choice
 from .stability import Certificate, certify
 from .sweep import Engine
 from .viz.replay import write_replay
@@ -283,8 +285,7 @@ class Pipeline:
 
     def actions(self, name: str):
         """The action model called ``name`` ("nwa", "waf" or "awaf")."""
-        if name not in ("nwa", "waf", "awaf"):
-            raise ConfigError(f"actions: expected nwa, waf or awaf, got {name!r}", "actions", name)
+        check_choice("actions", name, ACTIONS)
         return getattr(self, name)
 
     @property

@@ -253,6 +253,20 @@ def survivable_push(spec: WalkerSpec, gait: GaitParams, z_star, primitive: str, 
         return SurvivablePush(primitive, tuple(dirs), tuple(map(float, cell.min(axis=1))), c.phases, c.strides,
                               float(c.max_ns), float(c.tol), least, c.search, tuple(map(tuple, cell.tolist())),
                               tuple(map(tuple, bounds.tolist())))
+    return SurvivablePush(primitive, tuple(dirs), tuple(map(float, _bisected(falls, c))), c.phases, c.strides,
+                          float(c.max_ns), float(c.tol), least, c.search)
+
+
+def _bisected(falls, c: SurvivableConfig) -> np.ndarray:
+    """Per direction, the largest impulse (to tol) at which none of its phases' walks falls, by
+    bisection on [0, max_ns], all directions' trials of a round as one sweep.
+
+    Args:
+        falls: (cells, impulses (directions, phases), round) -> whether each cell's walk fell.
+        c: the search's settings.
+    Returns:
+        (directions,) array (N s).
+    """
     lo, hi = np.zeros(c.directions), np.full(c.directions, float(c.max_ns))
     probe = hi.copy()  # first round: does the top survive?
     active, r = list(range(c.directions)), 0
@@ -266,8 +280,7 @@ def survivable_push(spec: WalkerSpec, gait: GaitParams, z_star, primitive: str, 
                 lo[d] = probe[d]
         active = [d for d in active if hi[d] - lo[d] > c.tol]
         probe = (lo + hi) / 2
-    return SurvivablePush(primitive, tuple(dirs), tuple(map(float, lo)), c.phases, c.strides, float(c.max_ns),
-                          float(c.tol), least, c.search)
+    return lo
 
 
 def _scanned(falls, c: SurvivableConfig) -> np.ndarray:

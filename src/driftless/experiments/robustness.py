@@ -25,7 +25,7 @@ import numpy as np
 from ..errors import ConfigError
 from ..model.params import perturbed
 from ..planning.environment import Environment
-from ..planning.plan import Plan
+from ..planning.plan import ACTIONS, Plan
 from ..policy.navigator import Navigation
 from ..policy import POLICIES, OpenLoop, ReplanningSupervisor, SupervisorConfig, SupervisorInputs, run
 from ..schema import SEED_MAX, Section, bounded, check_choice
@@ -57,9 +57,7 @@ class RobustnessConfig(Section):
             prefix: prepended to field names in messages.
         """
         check_choice(prefix + "policy", self.policy, POLICIES)
-        if self.actions not in ("nwa", "waf", "awaf"):
-            raise ConfigError(f"{prefix}actions: expected nwa, waf or awaf, got {self.actions!r}", prefix + "actions",
-                              self.actions)
+        check_choice(prefix + "actions", self.actions, ACTIONS)
 
 
 @dataclass(frozen=True)

@@ -20,9 +20,9 @@ from ..artifacts import content_hash
 from ..control.event_feedback import EventFeedback
 from ..control.law import HZDLaw
 from ..control.reaction import Reaction, RecoveryConfig
-from ..errors import ConfigError
 from ..model.params import RobotParams
 from ..model.robot import BipedModel
+from ..schema import check_choice
 from ..sweep import memo
 from .model_walker import BACKENDS, ModelWalker
 from .settings import ExecConfig, MujocoConfig
@@ -66,12 +66,8 @@ class WalkerSpec:
     recovery: RecoveryConfig = field(default_factory=RecoveryConfig)
 
     def __post_init__(self):
-        if self.engine not in ENGINES:
-            raise ConfigError(f"engine: expected one of {', '.join(ENGINES)}, got {self.engine!r}", "engine",
-                              self.engine)
-        if self.backend not in BACKENDS:
-            raise ConfigError(f"backend: expected one of {', '.join(BACKENDS)}, got {self.backend!r}", "backend",
-                              self.backend)
+        check_choice("engine", self.engine, ENGINES)
+        check_choice("backend", self.backend, BACKENDS)
 
     def with_plant(self, plant: RobotParams | None) -> "WalkerSpec":
         """The same walker on another plant (None: the controller's robot)."""
