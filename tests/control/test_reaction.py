@@ -251,3 +251,17 @@ def test_the_forecast_takes_the_next_step_as_the_impact_steadying_would(monkeypa
     monkeypatch.setattr(StepLaw, "lengthened", lambda self, q, qd: iter(()))
     f = w._prediction().forecast(law, q, qd)
     assert f.least is None and f.lands and np.isfinite(f.lasted_s)
+
+
+FORWARD_MID_6 = Push(0, 0.5, (6.0, 0.0))  # 6 N s forward at R1's mid-stance
+
+
+def test_a_forecast_three_steps_long_avoids_the_steadied_path_that_leads_nowhere():
+    """6 N s forward at R1's mid-stance: at the first impact the gait's own step is predicted to
+    fall and a longer h_c length to stand for two steps, but from its end no path stands, and the
+    walk slips two impacts later. Forecasting three steps ([recovery] forecast_steps, the default)
+    the pick passes that path over for one that leads on, and the walk goes on."""
+    assert RecoveryConfig().forecast_steps == 3
+    assert _walks(SPEC, FORWARD_MID_6) == ""
+    two = dataclasses.replace(SPEC, recovery=RecoveryConfig(forecast_steps=2))
+    assert _walks(two, FORWARD_MID_6) != ""

@@ -126,7 +126,8 @@ class StepLaw:
         Args:
             q: the configuration; qd_before, qd_after: the measured velocities around the jump.
             forecast: (StepLaw, q, qd) -> Forecast, the walker's prediction on the controller's
-                model of this step and the next (``walk.model_walker.ModelWalker.forecast``), or
+                model of this step and the ``[recovery] forecast_steps`` - 1 after it
+                (``walk.model_walker.ModelWalker.forecast``), or
                 None.
         Returns:
             StepLaw (same surface, re-targeted outputs, or this law), or None.
@@ -145,7 +146,7 @@ class StepLaw:
 
     def steadied(self, q: np.ndarray, qd: np.ndarray, forecast) -> "StepLaw":
         """This step's law, or, where ``forecast`` predicts that it falls from the post-impact
-        state (q, qd) in this step or the next or comes within ``[recovery] min_thetadot_rad_s`` of
+        state (q, qd) in this step or the ``forecast_steps`` - 1 after it or comes within ``[recovery] min_thetadot_rad_s`` of
         a stall, the step re-targeted from there with each of ``alternatives``, and then landing at
         each shift (``_landed``), as ``_pick`` takes them (the reaction's pick at the impacts after
         a push, ``impact_steps``). This law itself when there is no reaction.
@@ -289,12 +290,12 @@ class StepLaw:
 class Forecast:
     """The walker's prediction of a path on the controller's model (the input of ``_pick``).
 
-    least: the least theta' over the rest of this step and the whole next one (rad/s; how far the
-        walk stays from stalling), or None where either falls or the touchdown between them has
-        its impulse outside the friction cone.
-    lands: whether the rest of this step reaches that touchdown with its impulse in the cone (a
-        path that falls only in the next step leaves the impact's steadying a chance).
-    lasted_s: how long the two last before the fall (s; inf where both stand).
+    least: the least theta' over the rest of this step and the ``[recovery] forecast_steps`` - 1
+        whole steps after it (rad/s; how far the walk stays from stalling), or None where any
+        falls or a touchdown between them has its impulse outside the friction cone.
+    lands: whether the rest of this step reaches its touchdown with the impulse in the cone (a
+        path that falls only in a later step leaves the impact's steadying a chance).
+    lasted_s: how long they last before the fall (s; inf where all stand).
     """
 
     least: float | None

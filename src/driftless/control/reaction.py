@@ -8,8 +8,8 @@ MuJoCo) and asks ``Reaction.react``; a jump of ||y'||_inf above ``detect_rad_s``
 step (``hzd.StepOutputs.retargeted``): the rest of h_d + h_s unchanged, and a new h_c from the
 measured state that vanishes at ``corr_frac`` of the rest of the step (or at one of
 ``alternatives``, or with the step's landing moved by one of the shifts ``landing_dx_m`` x
-``landing_dy_m``: the first with which the controller's model predicts this step and the next to
-stand and keep theta' above ``min_thetadot_rad_s``). A push with less than
+``landing_dy_m``: the first with which the controller's model predicts this step and the
+``forecast_steps`` - 1 after it to stand and keep theta' above ``min_thetadot_rad_s``). A push with less than
 ``min_rest`` of the step left is not re-targeted: an h_c squeezed into the last few percent of a
 step asks for accelerations (and ground forces) the foot cannot give, so the PD terms take it to the
 touchdown and the next step's h_c absorbs the rest. Without it the PD terms
@@ -41,7 +41,8 @@ class RecoveryConfig(Section):
     landing moved by each (dx, dy) of ``landing_dx_m`` x ``landing_dy_m`` but (0, 0) (m, forward and
     lateral in the stance foot's frame, nearest first; ``control.placement.shifted_landings``;
     empty lists: no shift), and last the step's own law as it was; the first that the model
-    predicts to stand for this step and the next with theta' kept at or above
+    predicts to stand for the rest of this step and the ``forecast_steps`` - 1 steps after it (each
+    the one the impact steadying would take) with theta' kept at or above
     ``min_thetadot_rad_s`` (rad/s, a stall margin) is taken, else the one that stands with the
     most theta', else the first that lands, else the latest fall (``control.law._pick``). So too at
     the ``impact_steps`` impacts after a push, the gait's own step first. A push with less than ``min_rest`` of the
@@ -66,6 +67,7 @@ class RecoveryConfig(Section):
     landing_dx_m: tuple[float, ...] = bounded((-0.1, -0.05, 0.0, 0.05, 0.1), -0.3, 0.3)
     landing_dy_m: tuple[float, ...] = bounded((-0.05, 0.0, 0.05), -0.2, 0.2)
     min_thetadot_rad_s: float = bounded(0.2, 0.0, 10.0)
+    forecast_steps: int = bounded(3, 1, 6)
 
 
 @dataclass(frozen=True)

@@ -270,13 +270,14 @@ class ModelWalker(OwnState):
         return self._predictor
 
     def forecast(self, step: StepLaw, q, qd) -> Forecast:
-        """How well, on this walker's plant, the rest of the step from (q, qd) and the whole next
-        step stand (the reaction's pick of its path, ``control.law.StepLaw.react``): the least
-        theta' of the two (rad/s; how far the walk stays from stalling), None where either falls
-        or the touchdown between them has its impulse outside the friction cone; whether the rest
-        of this step reaches that touchdown; how long the two last before a fall. The next step is
-        the one the walker's impact steadying would take: the gait's own, or where that falls the
-        first of its re-targeted h_c lengths that stands (``StepLaw.lengthened``).
+        """How well, on this walker's plant, the rest of the step from (q, qd) and the
+        ``[recovery] forecast_steps`` - 1 whole steps after it stand (the reaction's pick of its
+        path, ``control.law.StepLaw.react``): the least theta' over them (rad/s; how far the walk
+        stays from stalling), None where any falls or a touchdown between them has its impulse
+        outside the friction cone; whether the rest of this step reaches its touchdown; how long
+        they last before a fall. Each step after this one is the one the walker's impact steadying
+        would take: the gait's own, or where that falls the first of its re-targeted h_c lengths
+        that stands (``StepLaw.lengthened``).
 
         Args:
             step: the step's law; q, qd: the state (model coordinates).
@@ -287,17 +288,20 @@ class ModelWalker(OwnState):
             end = self._rest(step, q, qd)
         except GaitFailure as e:
             return Forecast(None, False, float(e.at or 0.0))
-        imp = end[3]
-        nxt = self.law.begin_step(step.gait, step.gait, imp.q, imp.qd, -step.outputs.sign)
-        try:
-            after = self._rest(nxt, imp.q, imp.qd)
-        except GaitFailure as e:
-            lasted = end[2] + float(e.at or 0.0)
-            after = next(filter(None, (self.finish_step(s, imp.q, imp.qd) for s in nxt.lengthened(imp.q, imp.qd))),
-                         None)
-            if after is None:
-                return Forecast(None, True, lasted)
-        return Forecast(min(end[4], after[4]), True, np.inf)
+        least, lasted, imp, sign = end[4], end[2], end[3], step.outputs.sign
+        for _ in range(self.law.reaction.config.forecast_steps - 1):
+            sign = -sign
+            nxt = self.law.begin_step(step.gait, step.gait, imp.q, imp.qd, sign)
+            try:
+                after = self._rest(nxt, imp.q, imp.qd)
+            except GaitFailure as e:
+                fell_at = lasted + float(e.at or 0.0)
+                after = next(filter(None, (self.finish_step(s, imp.q, imp.qd) for s in nxt.lengthened(imp.q, imp.qd))),
+                             None)
+                if after is None:
+                    return Forecast(None, True, fell_at)
+            least, lasted, imp = min(least, after[4]), lasted + after[2], after[3]
+        return Forecast(least, True, np.inf)
 
     def finish_step(self, step: StepLaw, q, qd):
         """The rest of a step from (q, qd) on this walker's plant, unpushed.
