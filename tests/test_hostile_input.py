@@ -189,6 +189,7 @@ CONFIG_CASES = [
     ("mujoco_touchdown_negative", "[mujoco]\ntouchdown_n = -5.0\n", "touchdown_n", "drift"),
     ("mujoco_cop_margin_2", "[mujoco]\ncop_margin = 2.0\n", "cop_margin", "drift"),
     ("mujoco_push_steps_0", "[mujoco]\npush_steps = 0\n", "push_steps", "drift"),
+    ("mujoco_react_after_negative", "[mujoco]\nreact_after_s = -0.01\n", "react_after_s", "drift"),
     ("mujoco_sample_every_float", "[mujoco]\nsample_every = 2.5\n", "sample_every", "drift"),
     ("robustness_trials_0", "[robustness]\ntrials = 0\n", "trials", "drift"),
     ("robustness_policy_bogus", "[robustness]\npolicy = \"closed\"\n", "policy", "drift"),

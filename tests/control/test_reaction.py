@@ -265,3 +265,19 @@ def test_a_forecast_three_steps_long_avoids_the_steadied_path_that_leads_nowhere
     assert _walks(SPEC, FORWARD_MID_6) == ""
     two = dataclasses.replace(SPEC, recovery=RecoveryConfig(forecast_steps=2))
     assert _walks(two, FORWARD_MID_6) != ""
+
+
+BACK_START_1 = Push(0, 0.0, (-1.0, 0.0))  # 1 N s backward at the step's start
+
+
+def test_in_mujoco_a_push_in_the_touchdowns_bounce_is_reacted_to_after_it():
+    """MuJoCo's stance plate bounces after a touchdown (tests/walk/test_mujoco_walker.py), and a
+    state measured in the bounce is not one the controller's model, pinned at its toe, predicts
+    from: R1 pushed back by 1 N s at the step's start, reacting at once takes a path predicted to
+    stand that slows to a crawl and slips a step later; reacting at ``[mujoco] react_after_s``
+    (0.08 s) it walks on."""
+    mj = dataclasses.replace(SPEC, engine="mujoco")
+    assert mj.mujoco.react_after_s == 0.08
+    assert _walks(mj, BACK_START_1) == ""
+    at_once = dataclasses.replace(mj, mujoco=dataclasses.replace(mj.mujoco, react_after_s=0.0))
+    assert _walks(at_once, BACK_START_1) == "slip"

@@ -206,3 +206,22 @@ def test_the_c_loop_walks_the_python_loops_strides():
         o = w.stride(pipe.library.gaits[int(plan.primitives[k - 1])])
         assert np.max(np.abs(o.z_next - ref["z"][k])) < tol, (k, o.z_next, ref["z"][k])
         assert np.max(np.abs(o.com_end[:2] - ref["executed_xy"][k])) < tol
+
+def test_the_stance_plate_bounces_after_a_touchdown():
+    """The premise of ``[mujoco] react_after_s``: after a touchdown on R1's orbit the new stance
+    plate's load falls below a tenth of the weight within some 25 ms, and carries the weight again
+    by 40-80 ms."""
+    import dataclasses
+    from driftless.gaits import load_library
+    lib = load_library()
+    spec = WalkerSpec(lib.robot, engine="mujoco", samples=1, mujoco=dataclasses.replace(CFG, sample_every=1))
+    w = spec.build()
+    g = lib.gaits[0]
+    w.reset(g, np.array(lib.reports[0].z_star), (0.0, 0.0, 0.0))
+    w.stride(g)
+    out = w.stride(g)
+    r = out.records[-1][1]  # the stride's last step, from its touchdown on
+    t, fz = r.t - r.t[0], r.grf[:, 2]
+    weight = w.plant.m.body_subtreemass[0] * 9.81
+    assert np.min(fz[(t > 0.005) & (t < 0.025)]) < 0.1 * weight
+    assert np.all(np.abs(fz[(t > 0.04) & (t < 0.08)] - weight) < 0.2 * weight)

@@ -16,7 +16,11 @@ simulation step the walker:
 A push is a force on the pelvis over ``[mujoco] push_steps`` simulation steps, applied when the
 measured theta first reaches the push's phase; MuJoCo's own dynamics (contact included) take it.
 The walker measures the state before the force and after it, and the law's reaction (``[recovery]``,
-``control.reaction``) re-targets the rest of the step from the measured state.
+``control.reaction``) re-targets the rest of the step from the measured state; a push within
+``[mujoco] react_after_s`` of the touchdown is reacted to only then, from the state measured there:
+the stance plate bounces after a touchdown (its load falls below a tenth of the weight from about
+10 to 23 ms after it and lands again at about 25 ms), which the controller's model, pinned at its
+toe, does not describe.
 
 Falls: hips below ``fall_height_fraction`` of the leg, a stance plate that slides more than
 ``slip_m`` from where it rests once the impact has settled (``impact_settle_s``), a stance plate
@@ -211,7 +215,7 @@ class MujocoWalker(OwnState):
         cfg, pl, L = self.config, self.plant, self._loop
         dt = pl.m.opt.timestep
         walk = self._begin(step, push)
-        rec, window, budget = _StepRun(), None, BUDGET_ALL
+        rec, window, budget, pending = _StepRun(), None, BUDGET_ALL, False
         ptrs = (pl.m._address, pl.d._address)
         while True:
             event = walk(*ptrs, ctypes.byref(L), budget)
@@ -230,7 +234,14 @@ class MujocoWalker(OwnState):
                     rec.push = window.after_step(pl)
                     window, budget = (None, BUDGET_ALL) if rec.push is not None else (window, 1)
                     if rec.push is not None:
-                        step = self._react(step, before)
+                        wait = int(round(cfg.react_after_s / dt)) - L.n  # still in the touchdown's bounce
+                        if wait > 0:
+                            pending, budget = True, wait
+                        else:
+                            step = self._react(step, before)
+                elif pending:
+                    pending, budget = False, BUDGET_ALL
+                    step = self._react(step, before)
                 continue
             raise self._failure(event)
 

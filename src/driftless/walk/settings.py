@@ -44,6 +44,10 @@ class MujocoConfig(Section):
     slip_m once the impact has settled; a stance plate without load for lift_s; no touchdown
     within step_timeout_s of a step. sample_every: simulation steps between recorded samples.
     push_steps: simulation steps a push's force acts over (its impulse is spread evenly).
+    react_after_s: a push within this long of the step's touchdown is reacted to only then (s):
+    after a touchdown the stance plate bounces (its load falls below a tenth of the weight from
+    about 10 to 23 ms after it and lands again at about 25 ms), and a state measured within it is
+    not one the controller's model, pinned at its toe, can predict from.
     fd_step: the step of the central differences of the coordinate map that give qd (the map is
     smooth; error ~1e-12).
     """
@@ -59,4 +63,5 @@ class MujocoConfig(Section):
     step_timeout_s: float = bounded(2.0, 0.0, 100.0, lo_open=True)
     sample_every: int = bounded(20, 1, 100_000)
     push_steps: int = bounded(1, 1, 10_000)
+    react_after_s: float = bounded(0.08, 0.0, 1.0)
     fd_step: float = bounded(1e-7, 1e-12, 1e-3)
