@@ -290,9 +290,9 @@ class StepLaw:
 class Forecast:
     """The walker's prediction of a path on the controller's model (the input of ``_pick``).
 
-    least: the least theta' over the rest of this step and the ``[recovery] forecast_steps`` - 1
-        whole steps after it (rad/s; how far the walk stays from stalling), or None where any
-        falls or a touchdown between them has its impulse outside the friction cone.
+    least: the least theta' over the rest of this step and the whole next one (rad/s; how far the
+        walk stays from stalling), or None where any of the ``[recovery] forecast_steps`` steps
+        forecast falls or a touchdown between them has its impulse outside the friction cone.
     lands: whether the rest of this step reaches its touchdown with the impulse in the cone (a
         path that falls only in a later step leaves the impact's steadying a chance).
     lasted_s: how long they last before the fall (s; inf where all stand).

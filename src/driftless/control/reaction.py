@@ -43,7 +43,7 @@ class RecoveryConfig(Section):
     empty lists: no shift), and last the step's own law as it was; the first that the model
     predicts to stand for the rest of this step and the ``forecast_steps`` - 1 steps after it (each
     the one the impact steadying would take) with theta' kept at or above
-    ``min_thetadot_rad_s`` (rad/s, a stall margin) is taken, else the one that stands with the
+    ``min_thetadot_rad_s`` (rad/s, a stall margin, judged on this step and the next) is taken, else the one that stands with the
     most theta', else the first that lands, else the latest fall (``control.law._pick``). So too at
     the ``impact_steps`` impacts after a push, the gait's own step first. A push with less than ``min_rest`` of the
     step's theta range left is left to the PD terms. ``placement`` (off by default: measured, it

@@ -272,10 +272,10 @@ class ModelWalker(OwnState):
     def forecast(self, step: StepLaw, q, qd) -> Forecast:
         """How well, on this walker's plant, the rest of the step from (q, qd) and the
         ``[recovery] forecast_steps`` - 1 whole steps after it stand (the reaction's pick of its
-        path, ``control.law.StepLaw.react``): the least theta' over them (rad/s; how far the walk
-        stays from stalling), None where any falls or a touchdown between them has its impulse
-        outside the friction cone; whether the rest of this step reaches its touchdown; how long
-        they last before a fall. Each step after this one is the one the walker's impact steadying
+        path, ``control.law.StepLaw.react``): the least theta' over the rest of this step and the
+        next (rad/s; how far the walk stays from stalling), None where any of them falls or a
+        touchdown between them has its impulse outside the friction cone; whether the rest of this
+        step reaches its touchdown; how long they last before a fall. Each step after this one is the one the walker's impact steadying
         would take: the gait's own, or where that falls the first of its re-targeted h_c lengths
         that stands (``StepLaw.lengthened``).
 
@@ -289,7 +289,7 @@ class ModelWalker(OwnState):
         except GaitFailure as e:
             return Forecast(None, False, float(e.at or 0.0))
         least, lasted, imp, sign = end[4], end[2], end[3], step.outputs.sign
-        for _ in range(self.law.reaction.config.forecast_steps - 1):
+        for k in range(self.law.reaction.config.forecast_steps - 1):
             sign = -sign
             nxt = self.law.begin_step(step.gait, step.gait, imp.q, imp.qd, sign)
             try:
@@ -300,7 +300,9 @@ class ModelWalker(OwnState):
                              None)
                 if after is None:
                     return Forecast(None, True, fell_at)
-            least, lasted, imp = min(least, after[4]), lasted + after[2], after[3]
+            if k == 0:  # the stall margin is judged on this step and the next; later ones need only stand
+                least = min(least, after[4])
+            lasted, imp = lasted + after[2], after[3]
         return Forecast(least, True, np.inf)
 
     def finish_step(self, step: StepLaw, q, qd):
