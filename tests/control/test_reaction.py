@@ -88,10 +88,10 @@ def test_the_unpushed_walk_is_the_same_bits_with_the_reaction_on():
         sa, sb = oa.state, ob.state
 
 
-def _walks(spec, push: Push, strides: int = 4) -> str:
+def _walks(spec, push: Push, strides: int = 4, primitive: int = 0) -> str:
     w = spec.build()
-    g = LIB.gaits[0]
-    w.reset(g, LIB.fixed_points[0])
+    g = LIB.gaits[primitive]
+    w.reset(g, LIB.fixed_points[primitive])
     try:
         for k in range(strides):
             w.stride(g, push if k == 0 else None)
@@ -214,20 +214,24 @@ BACK_MID_5 = Push(0, 0.5, (-5.1, 0.0))  # 5.1 N s backward at R1's mid-stance (i
 def test_where_every_retargeted_path_falls_the_pick_keeps_the_steps_own_law(monkeypatch):
     """5.1 N s backward at R1's mid-stance: every re-targeted path (each h_c length, each landing)
     is predicted to fall within the step, and the step's own law, its PD terms chasing the jump, to
-    stand; the pick takes it and the walk goes on. Forced to take the first re-targeted path, the
-    same push falls."""
+    stand for three steps; with a forecast three steps long the pick takes it and the walk goes on.
+    Forced to take the first re-targeted path, the same push falls. (Four steps long, the
+    default, the own law is predicted to fall in the fourth, nothing stands, and the pick takes the
+    first path that lands, whose touchdown the impact steadying carries on: the walk goes on too.)"""
     import driftless.control.law as law_module
     taken = []
     real = StepLaw.react
+    three = dataclasses.replace(SPEC, recovery=RecoveryConfig(forecast_steps=3))
 
     def react(self, *args):
         out = real(self, *args)
         taken.append(out is self)
         return out
     monkeypatch.setattr(StepLaw, "react", react)
-    assert _walks(SPEC, BACK_MID_5) == "" and taken == [True]
+    assert _walks(three, BACK_MID_5) == "" and taken == [True]
+    assert _walks(SPEC, BACK_MID_5) == "" and taken == [True, False]
     monkeypatch.setattr(law_module, "_pick", lambda laws, *a: next(iter(laws)))
-    assert _walks(SPEC, BACK_MID_5) != ""
+    assert _walks(three, BACK_MID_5) != "" and _walks(SPEC, BACK_MID_5) != ""
 
 
 def test_the_forecast_takes_the_next_step_as_the_impact_steadying_would(monkeypatch):
@@ -259,12 +263,27 @@ FORWARD_MID_6 = Push(0, 0.5, (6.0, 0.0))  # 6 N s forward at R1's mid-stance
 def test_a_forecast_three_steps_long_avoids_the_steadied_path_that_leads_nowhere():
     """6 N s forward at R1's mid-stance: at the first impact the gait's own step is predicted to
     fall and a longer h_c length to stand for two steps, but from its end no path stands, and the
-    walk slips two impacts later. Forecasting three steps ([recovery] forecast_steps, the default)
-    the pick passes that path over for one that leads on, and the walk goes on."""
-    assert RecoveryConfig().forecast_steps == 3
-    assert _walks(SPEC, FORWARD_MID_6) == ""
+    walk slips two impacts later. Forecasting three steps ([recovery] forecast_steps) the pick
+    passes that path over for one that leads on, and the walk goes on (and so with four, the
+    default)."""
+    three = dataclasses.replace(SPEC, recovery=RecoveryConfig(forecast_steps=3))
+    assert _walks(three, FORWARD_MID_6) == "" and _walks(SPEC, FORWARD_MID_6) == ""
     two = dataclasses.replace(SPEC, recovery=RecoveryConfig(forecast_steps=2))
     assert _walks(two, FORWARD_MID_6) != ""
+
+
+FORWARD_LATE_R2 = Push(0, 0.875, (4.2, 0.0))  # 4.2 N s forward at 7/8 of R2's step
+
+
+def test_a_forecast_four_steps_long_passes_over_a_path_that_falls_in_the_fourth():
+    """4.2 N s forward at 7/8 of R2's step: of the paths the pick tries at the push, the first
+    predicted to stand for three steps falls in the fourth, and the impact steadying after it does
+    not save the walk, which slips. Forecasting four steps (the default) the pick passes it over
+    for the next, and the walk goes on."""
+    assert RecoveryConfig().forecast_steps == 4
+    assert _walks(SPEC, FORWARD_LATE_R2, primitive=1) == ""
+    three = dataclasses.replace(SPEC, recovery=RecoveryConfig(forecast_steps=3))
+    assert _walks(three, FORWARD_LATE_R2, primitive=1) == "friction"
 
 
 BACK_START_1 = Push(0, 0.0, (-1.0, 0.0))  # 1 N s backward at the step's start

@@ -67,7 +67,7 @@ class RecoveryConfig(Section):
     landing_dx_m: tuple[float, ...] = bounded((-0.1, -0.05, 0.0, 0.05, 0.1), -0.3, 0.3)
     landing_dy_m: tuple[float, ...] = bounded((-0.05, 0.0, 0.05), -0.2, 0.2)
     min_thetadot_rad_s: float = bounded(0.2, 0.0, 10.0)
-    forecast_steps: int = bounded(3, 1, 6)
+    forecast_steps: int = bounded(4, 1, 6)
 
 
 @dataclass(frozen=True)
