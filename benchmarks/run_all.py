@@ -81,7 +81,8 @@ def bench_strides():
     step = placing.law.begin_step(g, g, imp.q, imp.qd, 1.0)
     out["placement_predict_step_ms"] = 1e3 * timeit(lambda: placing.predict(step, imp.q, imp.qd), 5, 20)
     # the reaction's pick where no path stands (R1, 3 N s backward at the step's start): every h_c
-    # length, then each with every landing shift, then the step's own law, each predicted for two steps
+    # length, then each with every landing shift, then the step's own law, each predicted for [recovery]
+    # forecast_steps steps (all fall within this one here)
     from driftless.walk.model_walker import pelvis_velocity_jump, predictor
     from driftless.walk.outcome import Frame
     reacting = WalkerSpec(pipe.cfg.robot, ExecConfig(), samples=0).build()

@@ -49,7 +49,11 @@ h_c or a longer one), to fall back on the first path that lands where none stand
 ``impact_steps`` went from 2 to 4: ``push`` still falls none of 64 and recovers in the same
 2.72 strides, but its worst |z - z*| after the pushed stride is 0.305 rad/s instead of 0.0996 (a
 path that stands with less correction within the step). The robustness JSON gained ``falls_at``
-(empty here). Both re-captured; the unpushed cases did not move.
+(empty here). Both re-captured; the unpushed cases did not move. Then the pick came to prefer a
+path that keeps 0.3 rad/s of theta' (``[recovery] prefer_thetadot_rad_s``, the library's own
+margin) before one that keeps 0.2: ``push`` still falls none of 64, its worst |z - z*| after the
+pushed stride is 0.085 rad/s instead of 0.305, and it recovers in 2.73 strides instead of 2.72.
+Re-captured; the robustness case (1 N s) and the unpushed cases did not move.
 
 Where the integrator itself changed, a key is compared to a stated tolerance instead (``TOLERANT``):
 the plants of the robustness study run on the compiled DOP853 of the foreign closed loop since

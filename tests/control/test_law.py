@@ -1,5 +1,6 @@
 """The law's pick among re-targeted paths (``control.law._pick``, the reaction's and the impact
-steadying's choice): the first with the stall margin, else the standing one with the most theta',
+steadying's choice): the first with the preferred stall margin, else the first with the least
+one, else the standing one with the most theta',
 else the first that lands (it falls only after the next impact, where the walker steadies the
 step again), else the one whose fall comes last; lazily, so paths after the one taken are never
 built or predicted."""
@@ -62,3 +63,26 @@ def test_without_the_margin_the_most_theta_dot_then_the_first_that_lands_then_th
     assert _pick(range(len(values)), None, None, forecast, least) == taken
     margin = not isinstance(values[taken], (Falls, Lands)) and values[taken] >= least
     assert asked == list(range(taken + 1 if margin else len(values)))  # all asked unless one had the margin
+
+
+@pytest.mark.parametrize("values, taken, asked", [
+    ([Falls(0.3), 0.25, 0.32, 0.5], 2, 3),  # the first with the preferred margin, nothing after it asked
+    ([0.25, 0.22, 0.1], 0, 3),  # none has it: the first with the least margin, after asking them all
+    ([0.1, 0.22, 0.28], 1, 3),  # ... not the one with the most theta'
+    ([0.1, 0.15, Lands(1.0)], 1, 3),  # none has even the least margin: the most theta', as before
+    ([0.3, 0.25], 0, 1),  # a margin equal to the preferred one counts
+])
+def test_a_preferred_margin_is_sought_past_the_least_one(values, taken, asked):
+    """With ``prefer`` (0.3) above ``least`` (0.2) the pick goes on past the first path with the
+    least margin until one has the preferred margin, and falls back on that first path, not on
+    the one with the most theta'."""
+    forecast, seen = _forecasts(values)
+    assert _pick(range(len(values)), None, None, forecast, 0.2, 0.3) == taken
+    assert seen == list(range(asked))
+
+
+@pytest.mark.parametrize("prefer", [None, 0.2, 0.1])
+def test_a_preferred_margin_at_or_below_the_least_one_is_the_least_one(prefer):
+    """``prefer`` None, equal to ``least`` or below it: the pick is the one with ``least`` alone."""
+    forecast, seen = _forecasts([0.1, 0.25, 0.5])
+    assert _pick(range(3), None, None, forecast, 0.2, prefer) == 1 and seen == [0, 1]

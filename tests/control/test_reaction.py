@@ -276,27 +276,35 @@ FORWARD_LATE_R2 = Push(0, 0.875, (4.2, 0.0))  # 4.2 N s forward at 7/8 of R2's s
 
 
 def test_a_forecast_four_steps_long_passes_over_a_path_that_falls_in_the_fourth():
-    """4.2 N s forward at 7/8 of R2's step: of the paths the pick tries at the push, the first
-    predicted to stand for three steps falls in the fourth, and the impact steadying after it does
-    not save the walk, which slips. Forecasting four steps (the default) the pick passes it over
-    for the next, and the walk goes on."""
+    """4.2 N s forward at 7/8 of R2's step, with the least stall margin alone
+    (``prefer_thetadot_rad_s`` = ``min_thetadot_rad_s``): of the paths the pick tries at the push,
+    the first predicted to stand for three steps falls in the fourth, and the impact steadying after
+    it does not save the walk, which slips. Forecasting four steps (the default) the pick passes it
+    over for the next, and the walk goes on; so it does with the defaults."""
     assert RecoveryConfig().forecast_steps == 4
     assert _walks(SPEC, FORWARD_LATE_R2, primitive=1) == ""
-    three = dataclasses.replace(SPEC, recovery=RecoveryConfig(forecast_steps=3))
+    least = RecoveryConfig().min_thetadot_rad_s
+    four, three = (dataclasses.replace(SPEC, recovery=RecoveryConfig(forecast_steps=n, prefer_thetadot_rad_s=least))
+                   for n in (4, 3))
+    assert _walks(four, FORWARD_LATE_R2, primitive=1) == ""
     assert _walks(three, FORWARD_LATE_R2, primitive=1) == "friction"
 
 
 BACK_START_1 = Push(0, 0.0, (-1.0, 0.0))  # 1 N s backward at the step's start
+BACK_START_18 = Push(0, 0.0, (-1.8, 0.0))  # 1.8 N s backward at the step's start
 
 
 def test_in_mujoco_a_push_in_the_touchdowns_bounce_is_reacted_to_after_it():
     """MuJoCo's stance plate bounces after a touchdown (tests/walk/test_mujoco_walker.py), and a
     state measured in the bounce is not one the controller's model, pinned at its toe, predicts
-    from: R1 pushed back by 1 N s at the step's start, reacting at once takes a path predicted to
-    stand that slows to a crawl and slips a step later; reacting at ``[mujoco] react_after_s``
-    (0.08 s) it walks on."""
+    from. R1 pushed back by 1.8 N s at the step's start: reacting at once, the walk lifts off its
+    stance plate; reacting at ``[mujoco] react_after_s`` (0.08 s) it walks on. With the least stall
+    margin alone (``prefer_thetadot_rad_s`` 0.2) even 1 N s falls reacting at once: the pick takes
+    a path predicted to stand that slows to a crawl and slips a step later."""
     mj = dataclasses.replace(SPEC, engine="mujoco")
     assert mj.mujoco.react_after_s == 0.08
-    assert _walks(mj, BACK_START_1) == ""
     at_once = dataclasses.replace(mj, mujoco=dataclasses.replace(mj.mujoco, react_after_s=0.0))
-    assert _walks(at_once, BACK_START_1) == "slip"
+    assert _walks(mj, BACK_START_18) == "" and _walks(at_once, BACK_START_18) == "liftoff"
+    least = dataclasses.replace(mj.recovery, prefer_thetadot_rad_s=mj.recovery.min_thetadot_rad_s)
+    assert _walks(dataclasses.replace(mj, recovery=least), BACK_START_1) == ""
+    assert _walks(dataclasses.replace(at_once, recovery=least), BACK_START_1) == "slip"

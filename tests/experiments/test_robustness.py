@@ -363,3 +363,22 @@ def test_replanning_respects_the_dwell_time(setup):
     cuts = np.flatnonzero(np.diff(p)) + 1
     runs = np.diff(np.concatenate([[0], cuts, [len(p)]]))
     assert len(runs) > 1 and runs[:-1].min() >= 3
+
+
+def test_the_preferred_stall_margin_carries_a_perturbed_plant_over_a_backward_push(setup):
+    """Trial 4 of the study at 2 N s (``--seed 0``, 5 % mass and 2 % length error, replanning):
+    after a push backward and to the right at 0.87 of a step, the first path predicted to keep
+    0.2 rad/s keeps 0.208 on the controller's model, and on the trial's plant the next step rolls
+    back. Preferring a path that keeps 0.3 rad/s ([recovery] prefer_thetadot_rad_s, the margin the
+    library's gaits are optimised with) the walk reaches the goal."""
+    from driftless.control.reaction import RecoveryConfig
+    pipe, env, plan, sup = setup
+    study = RobustnessConfig(trials=20, seed=0, mass_error=0.05, length_error=0.02, push_ns=2.0, push_every=8,
+                             policy="replan")
+    spec = pipe.walker_spec()
+    assert spec.recovery.prefer_thetadot_rad_s == 0.3
+    walk = trial_walk(spec, pipe.library.gaits, plan, env, study, sup, 4)
+    assert walk.reached_goal and not walk.fell
+    least_only = dataclasses.replace(spec, recovery=dataclasses.replace(spec.recovery, prefer_thetadot_rad_s=0.2))
+    walk = trial_walk(least_only, pipe.library.gaits, plan, env, study, sup, 4)
+    assert walk.fell and walk.failure.startswith("clearance")

@@ -141,13 +141,14 @@ class StepLaw:
         laws = [dataclasses.replace(self, outputs=o) for o in outs]
         if forecast is None:
             return laws[0]
+        c = self.law.reaction.config
         return _pick(itertools.chain(laws, self._landed(q, qd_after), [self]), q, qd_after, forecast,
-                     self.law.reaction.config.min_thetadot_rad_s)
+                     c.min_thetadot_rad_s, c.prefer_thetadot_rad_s)
 
     def steadied(self, q: np.ndarray, qd: np.ndarray, forecast) -> "StepLaw":
         """This step's law, or, where ``forecast`` predicts that it falls from the post-impact
-        state (q, qd) in this step or the ``forecast_steps`` - 1 after it or comes within ``[recovery] min_thetadot_rad_s`` of
-        a stall, the step re-targeted from there with each of ``alternatives``, and then landing at
+        state (q, qd) in this step or the ``forecast_steps`` - 1 after it or keeps less than
+        ``[recovery] prefer_thetadot_rad_s`` of theta' (a stall margin), the step re-targeted from there with each of ``alternatives``, and then landing at
         each shift (``_landed``), as ``_pick`` takes them (the reaction's pick at the impacts after
         a push, ``impact_steps``). This law itself when there is no reaction.
 
@@ -161,7 +162,7 @@ class StepLaw:
         if r is None:
             return self
         return _pick(itertools.chain([self], self.lengthened(q, qd), self._landed(q, qd)), q, qd, forecast,
-                     r.config.min_thetadot_rad_s)
+                     r.config.min_thetadot_rad_s, r.config.prefer_thetadot_rad_s)
 
     def lengthened(self, q: np.ndarray, qd: np.ndarray):
         """The step re-targeted from the post-impact state (q, qd) with each of the reaction's
@@ -303,22 +304,28 @@ class Forecast:
     lasted_s: float
 
 
-def _pick(laws, q, qd, forecast, least: float) -> StepLaw:
+def _pick(laws, q, qd, forecast, least: float, prefer: float | None = None) -> StepLaw:
     """Of ``laws`` (an iterable, built lazily and tried in order), the first whose ``forecast``
-    from (q, qd) stands with theta' at least ``least`` (rad/s); where none does, the one that
-    stands with the most theta'; where none stands, the first that lands; where none lands, the
-    one whose fall comes last (the first of equals)."""
+    from (q, qd) stands with theta' at least ``prefer`` (rad/s; None: ``least``); where none does,
+    the first that stands with theta' at least ``least``; where none does, the one that stands
+    with the most theta'; where none stands, the first that lands; where none lands, the one whose
+    fall comes last (the first of equals). Paths after the one taken are never built: with
+    ``prefer`` above ``least``, the search goes on past the first with ``least`` only until one
+    has ``prefer``."""
+    prefer = least if prefer is None else max(prefer, least)
     laws = iter(laws)
     first = next(laws)
-    best, most, lander, latest, longest = None, -np.inf, None, first, -np.inf
+    kept, best, most, lander, latest, longest = None, None, -np.inf, None, first, -np.inf
     for law in itertools.chain([first], laws):
         f = forecast(law, q, qd)
-        if f.least is not None and f.least >= least:
+        if f.least is not None and f.least >= prefer:
             return law
+        if f.least is not None and f.least >= least and kept is None:
+            kept = law
         if f.least is not None and f.least > most:
             best, most = law, f.least
         if f.least is None and f.lands and lander is None:
             lander = law
         if not f.lands and f.lasted_s > longest:
             latest, longest = law, f.lasted_s
-    return best if best is not None else lander if lander is not None else latest
+    return kept if kept is not None else best if best is not None else lander if lander is not None else latest

@@ -25,6 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import ConfigError
 from ..model.chain import THETA_GRAD
 from ..schema import Section, bounded
 from .hzd import StepOutputs, theta_of
@@ -43,7 +44,9 @@ class RecoveryConfig(Section):
     empty lists: no shift), and last the step's own law as it was; the first that the model
     predicts to stand for the rest of this step and the ``forecast_steps`` - 1 steps after it (each
     the one the impact steadying would take) with theta' kept at or above
-    ``min_thetadot_rad_s`` (rad/s, a stall margin, judged on this step and the next) is taken, else the one that stands with the
+    ``prefer_thetadot_rad_s`` (rad/s, a stall margin, judged on this step and the next: the
+    library's gaits are optimised to keep 0.3, ``[gaits] min_thetadot``) is taken, else the first
+    that keeps ``min_thetadot_rad_s`` (rad/s, the least margin), else the one that stands with the
     most theta', else the first that lands, else the latest fall (``control.law._pick``). So too at
     the ``impact_steps`` impacts after a push, the gait's own step first. A push with less than ``min_rest`` of the
     step's theta range left is left to the PD terms. ``placement`` (off by default: measured, it
@@ -68,6 +71,20 @@ class RecoveryConfig(Section):
     landing_dy_m: tuple[float, ...] = bounded((-0.05, 0.0, 0.05), -0.2, 0.2)
     min_thetadot_rad_s: float = bounded(0.2, 0.0, 10.0)
     forecast_steps: int = bounded(4, 1, 6)
+    prefer_thetadot_rad_s: float = bounded(0.3, 0.0, 10.0)
+
+    def check(self, prefix: str = ""):
+        """The preferred stall margin is at least the least one.
+
+        Args:
+            prefix: prepended to field names in messages.
+        Raises:
+            ConfigError: ``prefer_thetadot_rad_s`` below ``min_thetadot_rad_s``.
+        """
+        if self.prefer_thetadot_rad_s < self.min_thetadot_rad_s:
+            raise ConfigError(f"{prefix}prefer_thetadot_rad_s = {self.prefer_thetadot_rad_s} is below "
+                              f"{prefix}min_thetadot_rad_s = {self.min_thetadot_rad_s}: the preferred stall margin "
+                              "cannot be the smaller", prefix + "prefer_thetadot_rad_s", self.prefer_thetadot_rad_s)
 
 
 @dataclass(frozen=True)
