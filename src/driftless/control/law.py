@@ -148,9 +148,10 @@ class StepLaw:
     def steadied(self, q: np.ndarray, qd: np.ndarray, forecast) -> "StepLaw":
         """This step's law, or, where ``forecast`` predicts that it falls from the post-impact
         state (q, qd) in this step or the ``forecast_steps`` - 1 after it or keeps less than
-        ``[recovery] prefer_thetadot_rad_s`` of theta' (a stall margin), the step re-targeted from there with each of ``alternatives``, and then landing at
-        each shift (``_landed``), as ``_pick`` takes them (the reaction's pick at the impacts after
-        a push, ``impact_steps``). This law itself when there is no reaction.
+        ``[recovery] prefer_thetadot_rad_s`` of theta' (a stall margin), the step re-targeted from
+        there with each of ``alternatives``, and then landing at each shift (``_landed``), as
+        ``_pick`` takes them (the reaction's pick at the impacts after a push, ``impact_steps``).
+        This law itself when there is no reaction.
 
         Args:
             q, qd: the post-impact state (model coordinates).

@@ -275,9 +275,9 @@ class ModelWalker(OwnState):
         path, ``control.law.StepLaw.react``): the least theta' over the rest of this step and the
         next (rad/s; how far the walk stays from stalling), None where any of them falls or a
         touchdown between them has its impulse outside the friction cone; whether the rest of this
-        step reaches its touchdown; how long they last before a fall. Each step after this one is the one the walker's impact steadying
-        would take: the gait's own, or where that falls the first of its re-targeted h_c lengths
-        that stands (``StepLaw.lengthened``).
+        step reaches its touchdown; how long they last before a fall. Each step after this one is
+        the one the walker's impact steadying would take: the gait's own, or where that falls the
+        first of its re-targeted h_c lengths that stands (``StepLaw.lengthened``).
 
         Args:
             step: the step's law; q, qd: the state (model coordinates).

@@ -234,26 +234,27 @@ class MujocoWalker(OwnState):
                     rec.push = window.after_step(pl)
                     window, budget = (None, BUDGET_ALL) if rec.push is not None else (window, 1)
                     if rec.push is not None:
-                        jump = pl.model_state(self.stance, cfg.fd_step)[1] - before[1]
+                        now = pl.model_state(self.stance, cfg.fd_step)
+                        jump = now[1] - before[1]
                         wait = int(round(cfg.react_after_s / dt)) - L.n  # still in the touchdown's bounce
                         if wait > 0:
                             pending, budget = True, wait
                         else:
-                            step = self._react(step, jump)
+                            step = self._react(step, now, jump)
                 elif pending:
                     pending, budget = False, BUDGET_ALL
-                    step = self._react(step, jump)
+                    step = self._react(step, pl.model_state(self.stance, cfg.fd_step), jump)
                 continue
             raise self._failure(event)
 
-    def _react(self, step: StepLaw, jump: np.ndarray) -> StepLaw:
+    def _react(self, step: StepLaw, state, jump: np.ndarray) -> StepLaw:
         """After a push's force: the law's reaction (``StepLaw.react``) to ``jump``, the change of
-        the measured qd across the force, from the state measured now and that state less the jump
-        (the same as the state before the force where the law reacts at once; ``react_after_s``
-        later, the walk now as it would be unpushed, to first order), landing where the foot
-        placement puts it (``walk.course.after_push``, predicted on the controller's model), loaded
-        into the C loop; the step's law as it was when the law does not react."""
-        q, qd = self.plant.model_state(self.stance, self.config.fd_step)
+        the measured qd across the force, from ``state`` = (q, qd), measured now, and that state
+        less the jump (the same as the state before the force where the law reacts at once;
+        ``react_after_s`` later, the walk now as it would be unpushed, to first order), landing
+        where the foot placement puts it (``walk.course.after_push``, predicted on the controller's
+        model), loaded into the C loop; the step's law as it was when the law does not react."""
+        q, qd = state
         before = qd - jump
         reacted = step.react(q, before, qd, self._predictor.forecast if self._predictor else None)
         if reacted is None:
