@@ -207,6 +207,7 @@ def test_the_c_loop_walks_the_python_loops_strides():
         assert np.max(np.abs(o.z_next - ref["z"][k])) < tol, (k, o.z_next, ref["z"][k])
         assert np.max(np.abs(o.com_end[:2] - ref["executed_xy"][k])) < tol
 
+
 def test_the_stance_plate_bounces_after_a_touchdown():
     """The premise of ``[mujoco] react_after_s``: after a touchdown on R1's orbit the new stance
     plate's load falls below a tenth of the weight within some 25 ms, and carries the weight again
