@@ -53,7 +53,11 @@ path that stands with less correction within the step). The robustness JSON gain
 path that keeps 0.3 rad/s of theta' (``[recovery] prefer_thetadot_rad_s``, the library's own
 margin) before one that keeps 0.2: ``push`` still falls none of 64, its worst |z - z*| after the
 pushed stride is 0.085 rad/s instead of 0.305, and it recovers in 2.73 strides instead of 2.72.
-Re-captured; the robustness case (1 N s) and the unpushed cases did not move.
+Re-captured; the robustness case (1 N s) and the unpushed cases did not move. Then the pick came
+to put a path whose outputs the model predicts to stay within 0.12 rad of it before one they leave
+(``[recovery] max_tracking_error_rad``): ``push`` still falls none of 64, its worst |z - z*| after
+the pushed stride is 0.118 rad/s instead of 0.085, and it recovers in 2.72 strides instead of
+2.73. Re-captured; the robustness case (1 N s) and the unpushed cases did not move.
 
 Where the integrator itself changed, a key is compared to a stated tolerance instead (``TOLERANT``):
 the plants of the robustness study run on the compiled DOP853 of the foreign closed loop since

@@ -1,7 +1,7 @@
 """The law's pick among re-targeted paths (``control.law._pick``, the reaction's and the impact
-steadying's choice): the first with the preferred stall margin, else the first with the least
-one, else the standing one with the most theta',
-else the first that lands (it falls only after the next impact, where the walker steadies the
+steadying's choice): the first tracked path with the preferred stall margin, else the first
+tracked with the least one, else the first untracked with either, else the standing one with the
+most theta', else the first that lands (it falls only after the next impact, where the walker steadies the
 step again), else the one whose fall comes last; lazily, so paths after the one taken are never
 built or predicted."""
 
@@ -22,7 +22,8 @@ class Lands(float):
 
 def _forecasts(values):
     """Paths named by index, a forecast function reading ``values`` (the least theta' of a path
-    that stands, or a ``Falls`` or ``Lands``) and the list of those asked."""
+    that stands, or (least theta', largest |y|) of one, or a ``Falls`` or ``Lands``) and the list
+    of those asked."""
     asked = []
 
     def forecast(law, q, qd):
@@ -30,7 +31,8 @@ def _forecasts(values):
         v = values[law]
         if isinstance(v, (Falls, Lands)):
             return Forecast(None, isinstance(v, Lands), float(v))
-        return Forecast(v, True, float("inf"))
+        least, error = v if isinstance(v, tuple) else (v, 0.0)
+        return Forecast(least, True, float("inf"), error)
     return forecast, asked
 
 
@@ -86,3 +88,25 @@ def test_a_preferred_margin_at_or_below_the_least_one_is_the_least_one(prefer):
     """``prefer`` None, equal to ``least`` or below it: the pick is the one with ``least`` alone."""
     forecast, seen = _forecasts([0.1, 0.25, 0.5])
     assert _pick(range(3), None, None, forecast, 0.2, prefer) == 1 and seen == [0, 1]
+
+
+@pytest.mark.parametrize("values, taken, asked", [
+    ([(0.4, 0.12), (0.25, 0.03), (0.35, 0.05), 0.5], 2, 3),  # the first tracked with the preferred margin
+    ([(0.4, 0.12), (0.25, 0.03), (0.22, 0.01)], 1, 3),  # tracked with the least margin beats untracked with more
+    ([(0.4, 0.12), (0.25, 0.10), 0.1], 0, 3),  # none tracked: the preferred margin first, as without tracking
+    ([(0.25, 0.10), (0.4, 0.12), 0.1], 1, 3),
+    ([(0.1, 0.01), (0.15, 0.2)], 1, 2),  # none keeps the least margin: the most theta', tracked or not
+    ([(0.35, 0.08), 0.5], 0, 1),  # an error equal to the bound is tracked
+])
+def test_a_tracked_path_comes_before_one_whose_outputs_leave_it(values, taken, asked):
+    """With ``max_error`` (0.08 rad) a path whose predicted |y| exceeds it (the model does not
+    hold it: the plant's walk is not the one predicted) comes after every tracked path with the
+    least margin (0.2), and the search stops only at a tracked one with the preferred (0.3)."""
+    forecast, seen = _forecasts(values)
+    assert _pick(range(len(values)), None, None, forecast, 0.2, 0.3, 0.08) == taken
+    assert seen == list(range(asked))
+
+
+def test_without_a_tracking_bound_the_error_is_not_looked_at():
+    forecast, seen = _forecasts([(0.1, 0.0), (0.4, 5.0), 0.5])
+    assert _pick(range(3), None, None, forecast, 0.2, 0.3) == 1 and seen == [0, 1]

@@ -265,11 +265,13 @@ def test_a_forecast_three_steps_long_avoids_the_steadied_path_that_leads_nowhere
     fall and a longer h_c length to stand for two steps, but from its end no path stands, and the
     walk slips two impacts later. Forecasting three steps ([recovery] forecast_steps) the pick
     passes that path over for one that leads on, and the walk goes on (and so with four, the
-    default)."""
+    default). Measured without the tracking bound (``max_tracking_error_rad``): with it, two steps
+    pass that path over too, its outputs leaving their path on the model."""
     three = dataclasses.replace(SPEC, recovery=RecoveryConfig(forecast_steps=3))
     assert _walks(three, FORWARD_MID_6) == "" and _walks(SPEC, FORWARD_MID_6) == ""
-    two = dataclasses.replace(SPEC, recovery=RecoveryConfig(forecast_steps=2))
+    two = dataclasses.replace(SPEC, recovery=RecoveryConfig(forecast_steps=2, max_tracking_error_rad=10.0))
     assert _walks(two, FORWARD_MID_6) != ""
+    assert _walks(dataclasses.replace(SPEC, recovery=RecoveryConfig(forecast_steps=2)), FORWARD_MID_6) == ""
 
 
 FORWARD_LATE_R2 = Push(0, 0.875, (4.2, 0.0))  # 4.2 N s forward at 7/8 of R2's step
@@ -280,14 +282,18 @@ def test_a_forecast_four_steps_long_passes_over_a_path_that_falls_in_the_fourth(
     (``prefer_thetadot_rad_s`` = ``min_thetadot_rad_s``): of the paths the pick tries at the push,
     the first predicted to stand for three steps falls in the fourth, and the impact steadying after
     it does not save the walk, which slips. Forecasting four steps (the default) the pick passes it
-    over for the next, and the walk goes on; so it does with the defaults."""
+    over for the next, and the walk goes on; so it does with the defaults. Measured without the
+    tracking bound (``max_tracking_error_rad``): with it, three steps walk on too."""
     assert RecoveryConfig().forecast_steps == 4
     assert _walks(SPEC, FORWARD_LATE_R2, primitive=1) == ""
     least = RecoveryConfig().min_thetadot_rad_s
-    four, three = (dataclasses.replace(SPEC, recovery=RecoveryConfig(forecast_steps=n, prefer_thetadot_rad_s=least))
+    four, three = (dataclasses.replace(SPEC, recovery=RecoveryConfig(forecast_steps=n, prefer_thetadot_rad_s=least,
+                                                                     max_tracking_error_rad=10.0))
                    for n in (4, 3))
     assert _walks(four, FORWARD_LATE_R2, primitive=1) == ""
     assert _walks(three, FORWARD_LATE_R2, primitive=1) == "friction"
+    tracked = RecoveryConfig(forecast_steps=3, prefer_thetadot_rad_s=least)
+    assert _walks(dataclasses.replace(SPEC, recovery=tracked), FORWARD_LATE_R2, primitive=1) == ""
 
 
 BACK_START_1 = Push(0, 0.0, (-1.0, 0.0))  # 1 N s backward at the step's start
@@ -308,3 +314,20 @@ def test_in_mujoco_a_push_in_the_touchdowns_bounce_is_reacted_to_after_it():
     least = dataclasses.replace(mj.recovery, prefer_thetadot_rad_s=mj.recovery.min_thetadot_rad_s)
     assert _walks(dataclasses.replace(mj, recovery=least), BACK_START_1) == ""
     assert _walks(dataclasses.replace(at_once, recovery=least), BACK_START_1) == "slip"
+
+
+FORWARD_LATE_R3 = Push(0, 0.75, (2.0, 0.0))  # 2 N s forward at 3/4 of R3's step
+
+
+def test_in_mujoco_the_pick_takes_a_path_the_model_holds_over_one_it_does_not():
+    """R3 pushed forward by 2 N s at 3/4 of its step, in MuJoCo. Every re-targeted path that the
+    controller's model predicts to keep the stall margin leaves its outputs 0.19 rad or more from
+    the path there (the ankle-roll torque on the foot's limit), and the first of them, taken
+    without the tracking bound, slips a step later. The step's own law, its PD terms chasing the
+    jump, keeps 0.41 rad/s with its outputs within 0.05 rad: with ``[recovery]
+    max_tracking_error_rad`` (0.12 rad) the pick takes it, and the walk goes on."""
+    mj = dataclasses.replace(SPEC, engine="mujoco")
+    assert mj.recovery.max_tracking_error_rad == 0.12
+    assert _walks(mj, FORWARD_LATE_R3, 5, primitive=2) == ""
+    untracked = dataclasses.replace(mj, recovery=dataclasses.replace(mj.recovery, max_tracking_error_rad=10.0))
+    assert _walks(untracked, FORWARD_LATE_R3, 5, primitive=2) == "slip"

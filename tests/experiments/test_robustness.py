@@ -382,3 +382,22 @@ def test_the_preferred_stall_margin_carries_a_perturbed_plant_over_a_backward_pu
     least_only = dataclasses.replace(spec, recovery=dataclasses.replace(spec.recovery, prefer_thetadot_rad_s=0.2))
     walk = trial_walk(least_only, pipe.library.gaits, plan, env, study, sup, 4)
     assert walk.fell and walk.failure.startswith("clearance")
+
+
+def test_with_the_tracking_bound_the_perturbed_plant_reaches_the_goal_where_it_slipped(setup):
+    """Trial 2 of the study at 2 N s (``--seed 0``, the seed of the issue's target). Without the
+    tracking bound it slips at its last push, forward and to the side at the start of a step. The
+    walks part at the push at 0.87 of a step 31 strides in: there the first path predicted to keep
+    0.3 rad/s leaves its outputs 0.34 rad from the path on the controller's model, and the pick
+    with [recovery] max_tracking_error_rad (0.12 rad) goes on to one that keeps them within 0.09.
+    The tracked walk reaches the goal (the study's 20 of 20, docs/push_recovery.md)."""
+    pipe, env, plan, sup = setup
+    study = RobustnessConfig(trials=20, seed=0, mass_error=0.05, length_error=0.02, push_ns=2.0, push_every=8,
+                             policy="replan")
+    spec = pipe.walker_spec()
+    assert spec.recovery.max_tracking_error_rad == 0.12
+    walk = trial_walk(spec, pipe.library.gaits, plan, env, study, sup, 2)
+    assert walk.reached_goal and not walk.fell
+    untracked = dataclasses.replace(spec, recovery=dataclasses.replace(spec.recovery, max_tracking_error_rad=10.0))
+    walk = trial_walk(untracked, pipe.library.gaits, plan, env, study, sup, 2)
+    assert walk.fell and walk.failure.startswith("friction")

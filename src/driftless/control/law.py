@@ -143,12 +143,13 @@ class StepLaw:
             return laws[0]
         c = self.law.reaction.config
         return _pick(itertools.chain(laws, self._landed(q, qd_after), [self]), q, qd_after, forecast,
-                     c.min_thetadot_rad_s, c.prefer_thetadot_rad_s)
+                     c.min_thetadot_rad_s, c.prefer_thetadot_rad_s, c.max_tracking_error_rad)
 
     def steadied(self, q: np.ndarray, qd: np.ndarray, forecast) -> "StepLaw":
         """This step's law, or, where ``forecast`` predicts that it falls from the post-impact
         state (q, qd) in this step or the ``forecast_steps`` - 1 after it or keeps less than
-        ``[recovery] prefer_thetadot_rad_s`` of theta' (a stall margin), the step re-targeted from
+        ``[recovery] prefer_thetadot_rad_s`` of theta' (a stall margin) or leaves its outputs more
+        than ``max_tracking_error_rad`` from the path, the step re-targeted from
         there with each of ``alternatives``, and then landing at each shift (``_landed``), as
         ``_pick`` takes them (the reaction's pick at the impacts after a push, ``impact_steps``).
         This law itself when there is no reaction.
@@ -163,7 +164,7 @@ class StepLaw:
         if r is None:
             return self
         return _pick(itertools.chain([self], self.lengthened(q, qd), self._landed(q, qd)), q, qd, forecast,
-                     r.config.min_thetadot_rad_s, r.config.prefer_thetadot_rad_s)
+                     r.config.min_thetadot_rad_s, r.config.prefer_thetadot_rad_s, r.config.max_tracking_error_rad)
 
     def lengthened(self, q: np.ndarray, qd: np.ndarray):
         """The step re-targeted from the post-impact state (q, qd) with each of the reaction's
@@ -298,35 +299,43 @@ class Forecast:
     lands: whether the rest of this step reaches its touchdown with the impulse in the cone (a
         path that falls only in a later step leaves the impact's steadying a chance).
     lasted_s: how long they last before the fall (s; inf where all stand).
+    error: the largest |y| over the rest of this step and the whole next one (rad; how far the
+        model's own outputs leave their path, where the foot's clip of u3 or the PD terms' chase
+        keep u* from holding them; inf where any step falls).
     """
 
     least: float | None
     lands: bool
     lasted_s: float
+    error: float = np.inf
 
 
-def _pick(laws, q, qd, forecast, least: float, prefer: float | None = None) -> StepLaw:
-    """Of ``laws`` (an iterable, built lazily and tried in order), the first whose ``forecast``
-    from (q, qd) stands with theta' at least ``prefer`` (rad/s; None: ``least``); where none does,
-    the first that stands with theta' at least ``least``; where none does, the one that stands
-    with the most theta'; where none stands, the first that lands; where none lands, the one whose
-    fall comes last (the first of equals). Paths after the one taken are never built: with
-    ``prefer`` above ``least``, the search goes on past the first with ``least`` only until one
-    has ``prefer``."""
+def _pick(laws, q, qd, forecast, least: float, prefer: float | None = None, max_error: float = np.inf) -> StepLaw:
+    """Of ``laws`` (an iterable, built lazily and tried in order), the best by the walker's
+    ``forecast`` from (q, qd) (the first of equals). Of the paths that stand, those that keep
+    theta' at least ``least`` (rad/s) come first; among them, those tracked (their outputs within
+    ``max_error`` of their path, rad: the model's prediction of a path it does not hold is the
+    one a plant that is not the model leaves) before the rest; among each, those that keep
+    ``prefer`` (rad/s; None: ``least``) before those that keep only ``least``. Where none keeps
+    ``least``, the one that stands with the most theta'; where none stands, the first that lands;
+    where none lands, the one whose fall comes last. The search stops at the first path that is
+    tracked and keeps ``prefer``: the paths after it are never built."""
     prefer = least if prefer is None else max(prefer, least)
     laws = iter(laws)
     first = next(laws)
-    kept, best, most, lander, latest, longest = None, None, -np.inf, None, first, -np.inf
+    top, best, most, lander, latest, longest = None, None, -np.inf, None, first, -np.inf
     for law in itertools.chain([first], laws):
         f = forecast(law, q, qd)
-        if f.least is not None and f.least >= prefer:
-            return law
-        if f.least is not None and f.least >= least and kept is None:
-            kept = law
-        if f.least is not None and f.least > most:
-            best, most = law, f.least
-        if f.least is None and f.lands and lander is None:
+        if f.least is not None:
+            key = (f.least >= least, f.error <= max_error, f.least >= prefer)
+            if key == (True, True, True):
+                return law
+            if key[0] and (top is None or key > top[0]):
+                top = (key, law)
+            if f.least > most:
+                best, most = law, f.least
+        elif f.lands and lander is None:
             lander = law
         if not f.lands and f.lasted_s > longest:
             latest, longest = law, f.lasted_s
-    return kept if kept is not None else best if best is not None else lander if lander is not None else latest
+    return top[1] if top is not None else best if best is not None else lander if lander is not None else latest

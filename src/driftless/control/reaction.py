@@ -9,7 +9,8 @@ step (``hzd.StepOutputs.retargeted``): the rest of h_d + h_s unchanged, and a ne
 measured state that vanishes at ``corr_frac`` of the rest of the step (or at one of
 ``alternatives``, or with the step's landing moved by one of the shifts ``landing_dx_m`` x
 ``landing_dy_m``: the first with which the controller's model predicts this step and the
-``forecast_steps`` - 1 after it to stand and keep theta' above ``min_thetadot_rad_s``). A push with less than
+``forecast_steps`` - 1 after it to stand, keep theta' above the stall margins and hold the outputs
+within ``max_tracking_error_rad`` of their path, ``RecoveryConfig``). A push with less than
 ``min_rest`` of the step left is not re-targeted: an h_c squeezed into the last few percent of a
 step asks for accelerations (and ground forces) the foot cannot give, so the PD terms take it to the
 touchdown and the next step's h_c absorbs the rest. Without it the PD terms
@@ -45,9 +46,11 @@ class RecoveryConfig(Section):
     predicts to stand for the rest of this step and the ``forecast_steps`` - 1 steps after it (each
     the one the impact steadying would take) with theta' kept at or above
     ``prefer_thetadot_rad_s`` (rad/s, a stall margin, judged on this step and the next: the
-    library's gaits are optimised to keep 0.3, ``[gaits] min_thetadot``) is taken, else the first
-    that keeps ``min_thetadot_rad_s`` (rad/s, the least margin), else the one that stands with the
-    most theta', else the first that lands, else the latest fall (``control.law._pick``). So too at
+    library's gaits are optimised to keep 0.3, ``[gaits] min_thetadot``) and its outputs within
+    ``max_tracking_error_rad`` (rad, over this step and the next: a path the model holds) is taken,
+    else the first tracked one that keeps ``min_thetadot_rad_s`` (rad/s, the least margin), else
+    the first untracked one with either margin, else the one that stands with the most theta',
+    else the first that lands, else the latest fall (``control.law._pick``). So too at
     the ``impact_steps`` impacts after a push, the gait's own step first. A push with less than ``min_rest`` of the
     step's theta range left is left to the PD terms. ``placement`` (off by default: measured, it
     does not help this robot; docs/push_recovery.md) moves the landing point of the pushed step
@@ -72,6 +75,7 @@ class RecoveryConfig(Section):
     min_thetadot_rad_s: float = bounded(0.2, 0.0, 10.0)
     forecast_steps: int = bounded(4, 1, 6)
     prefer_thetadot_rad_s: float = bounded(0.3, 0.0, 10.0)
+    max_tracking_error_rad: float = bounded(0.12, 0.0, 10.0, lo_open=True)
 
     def check(self, prefix: str = ""):
         """The preferred stall margin is at least the least one.

@@ -275,7 +275,8 @@ class ModelWalker(OwnState):
         path, ``control.law.StepLaw.react``): the least theta' over the rest of this step and the
         next (rad/s; how far the walk stays from stalling), None where any of them falls or a
         touchdown between them has its impulse outside the friction cone; whether the rest of this
-        step reaches its touchdown; how long they last before a fall. Each step after this one is
+        step reaches its touchdown; how long they last before a fall; the largest |y| over the
+        rest of this step and the next (rad; how well the model holds the path). Each step after this one is
         the one the walker's impact steadying would take: the gait's own, or where that falls the
         first of its re-targeted h_c lengths that stands (``StepLaw.lengthened``).
 
@@ -288,7 +289,7 @@ class ModelWalker(OwnState):
             end = self._rest(step, q, qd)
         except GaitFailure as e:
             return Forecast(None, False, float(e.at or 0.0))
-        least, lasted, imp, sign = end[4], end[2], end[3], step.outputs.sign
+        least, error, lasted, imp, sign = end[4], end[5], end[2], end[3], step.outputs.sign
         for k in range(self.law.reaction.config.forecast_steps - 1):
             sign = -sign
             nxt = self.law.begin_step(step.gait, step.gait, imp.q, imp.qd, sign)
@@ -296,14 +297,14 @@ class ModelWalker(OwnState):
                 after = self._rest(nxt, imp.q, imp.qd)
             except GaitFailure as e:
                 fell_at = lasted + float(e.at or 0.0)
-                after = next(filter(None, (self.finish_step(s, imp.q, imp.qd) for s in nxt.lengthened(imp.q, imp.qd))),
+                after = next(filter(None, (self._try_rest(s, imp.q, imp.qd) for s in nxt.lengthened(imp.q, imp.qd))),
                              None)
                 if after is None:
                     return Forecast(None, True, fell_at)
-            if k == 0:  # the stall margin is judged on this step and the next; later ones need only stand
-                least = min(least, after[4])
+            if k == 0:  # the margins are judged on this step and the next; later ones need only stand
+                least, error = min(least, after[4]), max(error, after[5])
             lasted, imp = lasted + after[2], after[3]
-        return Forecast(least, True, np.inf)
+        return Forecast(least, True, np.inf, error)
 
     def finish_step(self, step: StepLaw, q, qd):
         """The rest of a step from (q, qd) on this walker's plant, unpushed.
@@ -314,17 +315,23 @@ class ModelWalker(OwnState):
             (q-, qd-, time to the touchdown s, the touchdown's ``ImpactResult``, the least theta'
             on the way rad/s), or None: the step falls.
         """
+        r = self._try_rest(step, q, qd)
+        return None if r is None else r[:5]
+
+    def _try_rest(self, step: StepLaw, q, qd):
+        """``_rest``, or None where it falls."""
         try:
             return self._rest(step, q, qd)
         except GaitFailure:
             return None
 
     def _rest(self, step: StepLaw, q, qd):
-        """``finish_step``'s prediction, the fall raised (``GaitFailure``, its time from (q, qd))."""
+        """``finish_step``'s prediction and the largest |y| on the way (rad), the fall raised
+        (``GaitFailure``, its time from (q, qd))."""
         records: list = []
-        r = self._step(step, q, qd, Frame(np.zeros(3), False), 0.0, records, 0, None)[0]
+        r, ymax = self._step(step, q, qd, Frame(np.zeros(3), False), 0.0, records, 0, None)[:2]
         least = min(float(np.min(rec.qd @ THETA_GRAD)) for _, rec in records)
-        return r.q_end, r.qd_end, r.t_end, r.impact, least
+        return r.q_end, r.qd_end, r.t_end, r.impact, least, ymax
 
     def _push(self, push: Push, q, qd, frame: Frame):
         """qd after an impulse on the pelvis (``pelvis_velocity_jump``), and its record: the pin's
