@@ -40,7 +40,7 @@ TABLE = [
     ("foot placement's prediction of a whole step on the controller's model (`[recovery] predict_rtol` 1e-8; a "
      "placement decision takes two or three)", "{strides.placement_predict_step_ms:.1f} ms", ""),
     ("the reaction's pick where no path stands (R1, 3 N s backward at the step's start: every h_c length and "
-     "landing shift, and the step's own law, two steps predicted each)", "{strides.reaction_pick_all_paths_ms:.0f} ms for "
+     "landing shift, and the step's own law, each predicted for `[recovery] forecast_steps` steps; all fall in this one)", "{strides.reaction_pick_all_paths_ms:.0f} ms for "
      "{strides.reaction_pick_all_paths_predictions} paths", ""),
     ("a stride of a perturbed plant (+-5 % mass, +-2 % length): its compiled closed loop, against "
      "Pinocchio + SciPy under the compiled controller",
