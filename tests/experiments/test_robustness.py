@@ -365,22 +365,27 @@ def test_replanning_respects_the_dwell_time(setup):
     assert len(runs) > 1 and runs[:-1].min() >= 3
 
 
+def _trial_at_2_ns(setup, trial: int, **recovery):
+    """Trial ``trial`` of the study at 2 N s (``--seed 0``, 5 % mass and 2 % length error,
+    replanning), walked with the defaults' ``[recovery]`` settings changed by ``recovery``."""
+    pipe, env, plan, sup = setup
+    study = RobustnessConfig(trials=20, seed=0, mass_error=0.05, length_error=0.02, push_ns=2.0, push_every=8,
+                             policy="replan")
+    spec = pipe.walker_spec()
+    spec = dataclasses.replace(spec, recovery=dataclasses.replace(spec.recovery, **recovery))
+    return trial_walk(spec, pipe.library.gaits, plan, env, study, sup, trial)
+
+
 def test_the_preferred_stall_margin_carries_a_perturbed_plant_over_a_backward_push(setup):
     """Trial 4 of the study at 2 N s (``--seed 0``, 5 % mass and 2 % length error, replanning):
     after a push backward and to the right at 0.87 of a step, the first path predicted to keep
     0.2 rad/s keeps 0.208 on the controller's model, and on the trial's plant the next step rolls
     back. Preferring a path that keeps 0.3 rad/s ([recovery] prefer_thetadot_rad_s, the margin the
     library's gaits are optimised with) the walk reaches the goal."""
-    from driftless.control.reaction import RecoveryConfig
-    pipe, env, plan, sup = setup
-    study = RobustnessConfig(trials=20, seed=0, mass_error=0.05, length_error=0.02, push_ns=2.0, push_every=8,
-                             policy="replan")
-    spec = pipe.walker_spec()
-    assert spec.recovery.prefer_thetadot_rad_s == 0.3
-    walk = trial_walk(spec, pipe.library.gaits, plan, env, study, sup, 4)
+    assert setup[0].walker_spec().recovery.prefer_thetadot_rad_s == 0.3
+    walk = _trial_at_2_ns(setup, 4)
     assert walk.reached_goal and not walk.fell
-    least_only = dataclasses.replace(spec, recovery=dataclasses.replace(spec.recovery, prefer_thetadot_rad_s=0.2))
-    walk = trial_walk(least_only, pipe.library.gaits, plan, env, study, sup, 4)
+    walk = _trial_at_2_ns(setup, 4, prefer_thetadot_rad_s=0.2)
     assert walk.fell and walk.failure.startswith("clearance")
 
 
@@ -391,13 +396,8 @@ def test_with_the_tracking_bound_the_perturbed_plant_reaches_the_goal_where_it_s
     0.3 rad/s leaves its outputs 0.34 rad from the path on the controller's model, and the pick
     with [recovery] max_tracking_error_rad (0.12 rad) goes on to one that keeps them within 0.09.
     The tracked walk reaches the goal (the study's 20 of 20, docs/push_recovery.md)."""
-    pipe, env, plan, sup = setup
-    study = RobustnessConfig(trials=20, seed=0, mass_error=0.05, length_error=0.02, push_ns=2.0, push_every=8,
-                             policy="replan")
-    spec = pipe.walker_spec()
-    assert spec.recovery.max_tracking_error_rad == 0.12
-    walk = trial_walk(spec, pipe.library.gaits, plan, env, study, sup, 2)
+    assert setup[0].walker_spec().recovery.max_tracking_error_rad == 0.12
+    walk = _trial_at_2_ns(setup, 2)
     assert walk.reached_goal and not walk.fell
-    untracked = dataclasses.replace(spec, recovery=dataclasses.replace(spec.recovery, max_tracking_error_rad=10.0))
-    walk = trial_walk(untracked, pipe.library.gaits, plan, env, study, sup, 2)
+    walk = _trial_at_2_ns(setup, 2, max_tracking_error_rad=10.0)
     assert walk.fell and walk.failure.startswith("friction")

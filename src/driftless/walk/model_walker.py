@@ -256,8 +256,8 @@ class ModelWalker(OwnState):
         Args:
             step: the step's law; q, qd: the state (model coordinates).
         Returns:
-            (q-, qd-, time to the touchdown s, its impact, the least theta' rad/s), or None: the
-            model says the step falls.
+            (q-, qd-, time to the touchdown s, its impact, the least theta' rad/s, the largest |y|
+            rad), or None: the model says the step falls.
         """
         return self._prediction().finish_step(step, q, qd)
 
@@ -297,7 +297,7 @@ class ModelWalker(OwnState):
                 after = self._rest(nxt, imp.q, imp.qd)
             except GaitFailure as e:
                 fell_at = lasted + float(e.at or 0.0)
-                after = next(filter(None, (self._try_rest(s, imp.q, imp.qd) for s in nxt.lengthened(imp.q, imp.qd))),
+                after = next(filter(None, (self.finish_step(s, imp.q, imp.qd) for s in nxt.lengthened(imp.q, imp.qd))),
                              None)
                 if after is None:
                     return Forecast(None, True, fell_at)
@@ -313,21 +313,15 @@ class ModelWalker(OwnState):
             step: the step's law; q, qd: the state (model coordinates).
         Returns:
             (q-, qd-, time to the touchdown s, the touchdown's ``ImpactResult``, the least theta'
-            on the way rad/s), or None: the step falls.
+            on the way rad/s, the largest |y| on the way rad), or None: the step falls.
         """
-        r = self._try_rest(step, q, qd)
-        return None if r is None else r[:5]
-
-    def _try_rest(self, step: StepLaw, q, qd):
-        """``_rest``, or None where it falls."""
         try:
             return self._rest(step, q, qd)
         except GaitFailure:
             return None
 
     def _rest(self, step: StepLaw, q, qd):
-        """``finish_step``'s prediction and the largest |y| on the way (rad), the fall raised
-        (``GaitFailure``, its time from (q, qd))."""
+        """``finish_step``'s prediction, the fall raised (``GaitFailure``, its time from (q, qd))."""
         records: list = []
         r, ymax = self._step(step, q, qd, Frame(np.zeros(3), False), 0.0, records, 0, None)[:2]
         least = min(float(np.min(rec.qd @ THETA_GRAD)) for _, rec in records)
