@@ -1,7 +1,7 @@
 """The law's pick among re-targeted paths (``control.law._pick``, the reaction's and the impact
 steadying's choice): the first tracked path with the preferred stall margin, else the first
-tracked with the least one, else the first untracked with either, else the standing one with the
-most theta', else the first that lands (it falls only after the next impact, where the walker steadies the
+tracked with the least one, else the first untracked with the preferred one, then with the least,
+else the standing one with the most theta', else the first that lands (it falls only after the next impact, where the walker steadies the
 step again), else the one whose fall comes last; lazily, so paths after the one taken are never
 built or predicted."""
 

@@ -49,7 +49,8 @@ class RecoveryConfig(Section):
     library's gaits are optimised to keep 0.3, ``[gaits] min_thetadot``) and its outputs within
     ``max_tracking_error_rad`` (rad, over this step and the next: a path the model holds) is taken,
     else the first tracked one that keeps ``min_thetadot_rad_s`` (rad/s, the least margin), else
-    the first untracked one with either margin, else the one that stands with the most theta',
+    the first untracked one that keeps the preferred margin, else the first untracked one that
+    keeps the least, else the one that stands with the most theta',
     else the first that lands, else the latest fall (``control.law._pick``). So too at
     the ``impact_steps`` impacts after a push, the gait's own step first. A push with less than ``min_rest`` of the
     step's theta range left is left to the PD terms. ``placement`` (off by default: measured, it

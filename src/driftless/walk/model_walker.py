@@ -24,6 +24,7 @@ an early touchdown is a shorter step, and the next step's h_c is matched to the 
 from __future__ import annotations
 
 import dataclasses
+from typing import NamedTuple
 
 import numpy as np
 
@@ -33,7 +34,7 @@ from ..control.law import Forecast, HZDLaw, StepLaw
 from ..control.surface import Surface
 from ..errors import GaitFailure
 from ..model.chain import THETA_GRAD
-from ..model.impact import impact
+from ..model.impact import ImpactResult, impact
 from ..model.mirror import S_MIRROR
 from ..model.mjcf import PLATE_HALF_M
 from ..model.robot import BipedModel
@@ -44,6 +45,20 @@ from .push import Push
 from .walker import OwnState
 
 BACKENDS = ("compiled", "pinocchio")
+
+
+class StepPrediction(NamedTuple):
+    """The controller's prediction of the rest of a step (``ModelWalker.finish_step``): the
+    pre-impact state q-, qd- (model coordinates), the time to the touchdown (s), the touchdown's
+    ``ImpactResult``, the least theta' on the way (rad/s) and the largest |y| on the way (rad).
+    A tuple, so the course and the foot placement read it by position too."""
+
+    q: np.ndarray
+    qd: np.ndarray
+    time_s: float
+    impact: ImpactResult
+    least_thetadot: float
+    max_error: float
 
 
 def initial_state(surface: Surface, plant: BipedModel, z, pose=(0.0, 0.0, 0.0)) -> WalkState:
@@ -256,8 +271,7 @@ class ModelWalker(OwnState):
         Args:
             step: the step's law; q, qd: the state (model coordinates).
         Returns:
-            (q-, qd-, time to the touchdown s, its impact, the least theta' rad/s, the largest |y|
-            rad), or None: the model says the step falls.
+            StepPrediction, or None: the model says the step falls.
         """
         return self._prediction().finish_step(step, q, qd)
 
@@ -289,7 +303,7 @@ class ModelWalker(OwnState):
             end = self._rest(step, q, qd)
         except GaitFailure as e:
             return Forecast(None, False, float(e.at or 0.0))
-        least, error, lasted, imp, sign = end[4], end[5], end[2], end[3], step.outputs.sign
+        least, error, lasted, imp, sign = end.least_thetadot, end.max_error, end.time_s, end.impact, step.outputs.sign
         for k in range(self.law.reaction.config.forecast_steps - 1):
             sign = -sign
             nxt = self.law.begin_step(step.gait, step.gait, imp.q, imp.qd, sign)
@@ -302,8 +316,8 @@ class ModelWalker(OwnState):
                 if after is None:
                     return Forecast(None, True, fell_at)
             if k == 0:  # the margins are judged on this step and the next; later ones need only stand
-                least, error = min(least, after[4]), max(error, after[5])
-            lasted, imp = lasted + after[2], after[3]
+                least, error = min(least, after.least_thetadot), max(error, after.max_error)
+            lasted, imp = lasted + after.time_s, after.impact
         return Forecast(least, True, np.inf, error)
 
     def finish_step(self, step: StepLaw, q, qd):
@@ -312,8 +326,7 @@ class ModelWalker(OwnState):
         Args:
             step: the step's law; q, qd: the state (model coordinates).
         Returns:
-            (q-, qd-, time to the touchdown s, the touchdown's ``ImpactResult``, the least theta'
-            on the way rad/s, the largest |y| on the way rad), or None: the step falls.
+            StepPrediction, or None: the step falls.
         """
         try:
             return self._rest(step, q, qd)
@@ -325,7 +338,7 @@ class ModelWalker(OwnState):
         records: list = []
         r, ymax = self._step(step, q, qd, Frame(np.zeros(3), False), 0.0, records, 0, None)[:2]
         least = min(float(np.min(rec.qd @ THETA_GRAD)) for _, rec in records)
-        return r.q_end, r.qd_end, r.t_end, r.impact, least, ymax
+        return StepPrediction(r.q_end, r.qd_end, r.t_end, r.impact, least, ymax)
 
     def _push(self, push: Push, q, qd, frame: Frame):
         """qd after an impulse on the pelvis (``pelvis_velocity_jump``), and its record: the pin's
