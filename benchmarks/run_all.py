@@ -86,7 +86,8 @@ def bench_strides():
     from driftless.walk.model_walker import pelvis_velocity_jump, predictor
     from driftless.walk.outcome import Frame
     reacting = WalkerSpec(pipe.cfg.robot, ExecConfig(), samples=0).build()
-    pred = predictor(reacting.law, reacting.friction, reacting.min_touchdown_progress, reacting.max_cop)
+    pred = predictor(reacting.law, reacting.friction, reacting.min_touchdown_progress, reacting.max_cop,
+                     reacting.max_torque)
     pushed = imp.qd + pelvis_velocity_jump(reacting.plant, imp.q, np.array([-3.0, 0.0, 0.0]), Frame(np.zeros(3), False))
     law = reacting.law.begin_step(g, g, imp.q, imp.qd, 1.0)
     asked = []

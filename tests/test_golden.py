@@ -59,6 +59,16 @@ to put a path whose outputs the model predicts to stay within 0.12 rad of it bef
 the pushed stride is 0.118 rad/s instead of 0.085, and it recovers in 2.72 strides instead of
 2.73. Re-captured; the robustness case (1 N s) and the unpushed cases did not move.
 
+Changed on purpose, a fourth time (issue 28): every torque is held within the MJCF motors' 150 N m
+on our model, as MuJoCo holds it (``control.closed_loop.motor_limited``, ``[execute]
+max_torque_nm``). No walk of these cases reaches the limit; the clip re-orders the compiled
+expression, so the walks moved by rounding: ``execute`` and ``execute_replan`` by 3e-12 m in drift
+(of 1.3e-7 m), ``drift``'s AWAF figures by 2e-15 m, ``plan``'s poses and tree in their last bits,
+``push`` in ``bound_ns`` by 1e-12 N s and in ``worst_dz`` by 6e-11 rad/s (its falls the same); the
+MuJoCo open-loop walk, which amplifies a difference
+about 60 times a stride, ends elsewhere after 65 strides (3.44 m of drift against 3.02 m).
+Re-captured.
+
 Where the integrator itself changed, a key is compared to a stated tolerance instead (``TOLERANT``):
 the plants of the robustness study run on the compiled DOP853 of the foreign closed loop since
 issue 30 instead of SciPy's DOP853 on Pinocchio (the same method at the same tolerances; the two

@@ -214,10 +214,11 @@ BACK_MID_5 = Push(0, 0.5, (-5.1, 0.0))  # 5.1 N s backward at R1's mid-stance (i
 def test_where_every_retargeted_path_falls_the_pick_keeps_the_steps_own_law(monkeypatch):
     """5.1 N s backward at R1's mid-stance: every re-targeted path (each h_c length, each landing)
     is predicted to fall within the step, and the step's own law, its PD terms chasing the jump, to
-    stand for three steps; with a forecast three steps long the pick takes it and the walk goes on.
-    Forced to take the first re-targeted path, the same push falls. (Four steps long, the
-    default, the own law is predicted to fall in the fourth, nothing stands, and the pick takes the
-    first path that lands, whose touchdown the impact steadying carries on: the walk goes on too.)"""
+    stand; with a forecast three steps long, and four (the default), the pick takes it and the walk
+    goes on. Forced to take the first re-targeted path, the same push falls. (Before the motors'
+    limit, ``[execute] max_torque_nm``, the own law's PD chase was predicted to fall in the fourth
+    step on torques beyond the motors, and with four steps the pick took the first path that
+    lands.)"""
     import driftless.control.law as law_module
     taken = []
     real = StepLaw.react
@@ -229,7 +230,7 @@ def test_where_every_retargeted_path_falls_the_pick_keeps_the_steps_own_law(monk
         return out
     monkeypatch.setattr(StepLaw, "react", react)
     assert _walks(three, BACK_MID_5) == "" and taken == [True]
-    assert _walks(SPEC, BACK_MID_5) == "" and taken == [True, False]
+    assert _walks(SPEC, BACK_MID_5) == "" and taken == [True, True]
     monkeypatch.setattr(law_module, "_pick", lambda laws, *a: next(iter(laws)))
     assert _walks(three, BACK_MID_5) != "" and _walks(SPEC, BACK_MID_5) != ""
 
@@ -277,23 +278,19 @@ def test_a_forecast_three_steps_long_avoids_the_steadied_path_that_leads_nowhere
 FORWARD_LATE_R2 = Push(0, 0.875, (4.2, 0.0))  # 4.2 N s forward at 7/8 of R2's step
 
 
-def test_a_forecast_four_steps_long_passes_over_a_path_that_falls_in_the_fourth():
-    """4.2 N s forward at 7/8 of R2's step, with the least stall margin alone
-    (``prefer_thetadot_rad_s`` = ``min_thetadot_rad_s``): of the paths the pick tries at the push,
-    the first predicted to stand for three steps falls in the fourth, and the impact steadying after
-    it does not save the walk, which slips. Forecasting four steps (the default) the pick passes it
-    over for the next, and the walk goes on; so it does with the defaults. Measured without the
-    tracking bound (``max_tracking_error_rad``): with it, three steps walk on too."""
+def test_a_forecast_four_steps_long_walks_on_after_a_late_forward_push():
+    """4.2 N s forward at 7/8 of R2's step walks on with the defaults (four forecast steps) and with
+    four steps on the least stall margin alone and no tracking bound. (Before the motors' limit,
+    ``[execute] max_torque_nm``, the same push with three steps took a path that fell in the fourth
+    and slipped; with the motors held within 150 N m three steps walk on too, and no push forward at
+    7/8 of R1's or R2's step from 3.6 to 8.0 N s, nor of R3's from 5.0 to 7.5, parts three steps
+    from four: docs/push_recovery.md.)"""
     assert RecoveryConfig().forecast_steps == 4
     assert _walks(SPEC, FORWARD_LATE_R2, primitive=1) == ""
     least = RecoveryConfig().min_thetadot_rad_s
-    four, three = (dataclasses.replace(SPEC, recovery=RecoveryConfig(forecast_steps=n, prefer_thetadot_rad_s=least,
-                                                                     max_tracking_error_rad=10.0))
-                   for n in (4, 3))
+    four = dataclasses.replace(SPEC, recovery=RecoveryConfig(forecast_steps=4, prefer_thetadot_rad_s=least,
+                                                             max_tracking_error_rad=10.0))
     assert _walks(four, FORWARD_LATE_R2, primitive=1) == ""
-    assert _walks(three, FORWARD_LATE_R2, primitive=1) == "friction"
-    tracked = RecoveryConfig(forecast_steps=3, prefer_thetadot_rad_s=least)
-    assert _walks(dataclasses.replace(SPEC, recovery=tracked), FORWARD_LATE_R2, primitive=1) == ""
 
 
 BACK_START_1 = Push(0, 0.0, (-1.0, 0.0))  # 1 N s backward at the step's start

@@ -91,6 +91,50 @@ def test_the_stance_foot_clips_the_ankle_roll_torque_to_its_plate():
     assert np.max(np.abs(a.z_next - b.z_next)) < 1e-8
 
 
+def _peak_torque(walker, push, strides: int = 2) -> float:
+    """The largest |u_i| (N m) of a walk of R1 pushed in its first step."""
+    g = LIB.gaits[0]
+    walker.reset(g, LIB.fixed_points[0])
+    peak = 0.0
+    for k in range(strides):
+        out = walker.stride(g, push if k == 0 else None)
+        peak = max([peak] + [float(np.max(np.abs(r.u))) for _, r in out.records])
+    return peak
+
+
+def test_the_motors_hold_every_torque_within_their_limit():
+    """R1 pushed forward by 10 N s at 3/8 of its step walks on with the motors the MJCF writes
+    (150 N m), and the same walk with unlimited motors asks for more than they give (the clip is
+    not vacuous; about 170 N m, at the swing hip pitch). The unpushed orbit (its peak about 22 N m)
+    is the same with the limit and without it, bit for bit. Where the limit binds (20 N m, built
+    through ``[execute] max_torque_nm``) the compiled loop and the Pinocchio reference clip alike,
+    and no torque passes it."""
+    from driftless.model.mjcf import TORQUE_LIMIT_NM
+    from driftless.walk.push import Push
+    push = Push(0, 3 / 8, (10.0, 0.0))
+    limited = WalkerSpec(LIB.robot, ExecConfig(), samples=0).build()
+    assert limited.max_torque == TORQUE_LIMIT_NM == 150.0
+    assert _peak_torque(limited, push) <= TORQUE_LIMIT_NM * (1 + 1e-12)
+    free = WalkerSpec(LIB.robot, ExecConfig(), samples=0).build()
+    try:
+        free.max_torque = 1e9
+        free._predictor = None  # the predictions' motors are the walker's
+        assert _peak_torque(free, push) > 1.05 * TORQUE_LIMIT_NM
+        g = LIB.gaits[0]
+        st = free.reset(g, LIB.fixed_points[0])
+        unlimited = free.stride_from(g, st)
+    finally:
+        free.max_torque, free._predictor = TORQUE_LIMIT_NM, None
+    orbit = limited.stride_from(g, st)
+    assert np.array_equal(orbit.z_next, unlimited.z_next) and 15 < _peak_torque(limited, None, 1) < 40
+    tight = ExecConfig(rtol=1e-11, atol=1e-12, max_torque_nm=20.0)
+    a = WalkerSpec(LIB.robot, tight, samples=0).build().stride_from(g, st)
+    b = WalkerSpec(LIB.robot, tight, samples=0, backend="pinocchio").build().stride_from(g, st)
+    assert np.max(np.abs(a.z_next - b.z_next)) < 1e-8 and np.max(np.abs(a.z_next - orbit.z_next)) > 1e-6
+    peaks = [float(np.max(np.abs(r.u))) for _, r in a.records]
+    assert max(peaks) <= 20.0 * (1 + 1e-12) and max(peaks) > 20.0 * (1 - 1e-9)
+
+
 @pytest.mark.parametrize("p", [0, 2])
 def test_the_forecast_on_the_orbit_is_the_gaits_least_theta_dot(p):
     """``ModelWalker.forecast`` from the orbit's post-impact state: the least theta' of a step and

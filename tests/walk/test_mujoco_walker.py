@@ -54,7 +54,7 @@ def test_state_map_round_trip_and_plates(walker, mirrored):
         assert np.allclose(d.cvel[foot], 0, atol=1e-6)  # the stance plate keeps still
 
 
-def _steps(w, lib, mirrored, n, cop_margin=None):
+def _steps(w, lib, mirrored, n, cop_margin=None, max_torque=None):
     """The C loop set up on R1's first step from z*_1 (in right stance, mirrored, when asked), then
     ``n`` simulation steps; returns (the normal force on the stance plate before the last step,
     the loop)."""
@@ -72,6 +72,8 @@ def _steps(w, lib, mirrored, n, cop_margin=None):
     L = w._loop
     if cop_margin is not None:
         L.cop_margin = cop_margin
+    if max_torque is not None:
+        L.max_torque = max_torque
     for _ in range(n):
         before = w.plant.plate_force(w.stance)
         w.measured = w.plant.d.qpos.copy(), w.plant.d.qvel.copy()  # the state the loop measures (its mj_step1)
@@ -151,6 +153,30 @@ def test_stance_roll_torque_keeps_the_centre_of_pressure_on_the_plate(walker):
         assert applied == pytest.approx(np.clip(law, -limit, limit), abs=1e-12)
         bit = bit or abs(law) > limit
     assert bit, "the saturation never acted: the case tests nothing"
+
+
+def test_the_loop_holds_every_torque_within_the_motors_limit(walker):
+    """The loop applies each of the law's torques within ``[execute] max_torque_nm`` (150 N m, the
+    MJCF motors'), u3 within the smaller of it and the plate's limit; with the limit cut to 3 N m
+    it clips where the law asks for more, and with the default it applies the law as it is. The
+    predictions on the controller's model run the same motors."""
+    from driftless.model.mjcf import PLATE_HALF_M, TORQUE_LIMIT_NM
+    from driftless.walk import ExecConfig
+    from driftless.walk.mujoco_loop import as_array
+    w, lib = walker
+    assert w._loop.max_torque == TORQUE_LIMIT_NM and w._predictor.max_torque == TORQUE_LIMIT_NM
+    clipped = 0
+    for limit in (3.0, TORQUE_LIMIT_NM):
+        force, L = _steps(w, lib, False, 10, max_torque=limit)
+        law, applied = as_array(L.u_law), as_array(L.u)
+        plate = min(CFG.cop_margin * PLATE_HALF_M * force, limit)
+        assert applied[0] == pytest.approx(np.clip(law[0], -plate, plate), abs=1e-12)
+        assert np.allclose(applied[1:], np.clip(law[1:], -limit, limit), atol=1e-12, rtol=0)
+        clipped += int(np.sum(np.abs(law[1:]) > limit))
+    assert clipped > 0, "the limit never acted: the case tests nothing"
+    w._loop.max_torque = TORQUE_LIMIT_NM
+    low = WalkerSpec(lib.robot, ExecConfig(max_torque_nm=40.0), engine="mujoco").build()
+    assert low._loop.max_torque == 40.0 and low._predictor.max_torque == 40.0
 
 
 @pytest.mark.parametrize("cop_margin", [0.5, CFG.cop_margin])

@@ -5,10 +5,13 @@ The same CasADi RNEA as the zero dynamics gives M(q) (its Jacobian in qdd) and h
 IO-linearising law of ``hzd.py`` is then formed symbolically and the whole right-hand side compiled
 to C. ``hzd.IOLinearizingController`` with Pinocchio is the reference it is tested against.
 
-The stance foot is a plate (the MJCF's): the ankle-roll torque u3 is clipped so that the plant's
-ground force keeps the lateral centre of pressure |u3| / F_z within ``cop`` (m, the last input;
+The motors and the foot are the robot's (the MJCF's): every torque is first held within the
+motors' limit ``umax`` (N m, the last input; ``motor_limited``; the MJCF's motors have 150 N m,
+the library's orbits peak at about 30), and then the ankle-roll torque u3 is clipped so that the
+plant's ground force keeps the lateral centre of pressure |u3| / F_z within ``cop`` (m;
 ``foot_limited``), as MuJoCo's walker clips it with the measured force. The other torques are
-u*'s. The unpushed library needs at most 0.048 m, so the clip never acts on its orbits.
+u*'s within the limit. The unpushed library needs at most 0.048 m, so neither clip acts on its
+orbits.
 
 A plant that is not the controller's model (``foreign_closed_loop_function``): the law's u* comes
 from the controller's numbers, the motion from the plant's, whose parameters are an input
@@ -49,7 +52,18 @@ def _spd_solve(Mm, rhs):
     return ca.ldl_solve(rhs, D, LT, p)
 
 
-NO_LIMIT = 1e9  # m: a ``cop`` input that never clips (a plant that clips u3 itself)
+NO_LIMIT = 1e9  # a ``cop`` (m) or ``umax`` (N m) input that never clips (a plant that clips itself)
+
+
+def motor_limited(u, umax):
+    """u with every torque held within the motors' limit: |u_i| <= umax.
+
+    Args:
+        u: (7,) torques (N m); umax: the limit (N m).
+    Returns:
+        (7,) torques (CasADi).
+    """
+    return ca.fmin(ca.fmax(u, -umax), umax)
 
 
 def foot_limited(u, X, JF, F0, cop):
@@ -90,45 +104,49 @@ def _law(chain, M: int, q, qd, P, hc_on, kp, kd):
 
 
 def closed_loop_function(model: BipedModel, M: int, foot: bool = True) -> ca.Function:
-    """The closed loop with the controller's model as the plant: (x, P, hc_on, kp, kd, cop) ->
-    (xd, ground force, u, y, swing toe), u3 clipped to the foot (``foot_limited``).
+    """The closed loop with the controller's model as the plant: (x, P, hc_on, kp, kd, cop, umax)
+    -> (xd, ground force, u, y, swing toe), the torques held within umax (``motor_limited``) and
+    then u3 clipped to the foot (``foot_limited``).
 
     Args:
         model: the robot; M: the Bezier degree.
-        foot: clip u3 (an input ``cop``); False: no clip and no ``cop`` input (a plant that clips
-            u3 itself, MuJoCo's loop).
+        foot: clip the torques (inputs ``cop``, ``umax``); False: no clip and neither input (a
+            plant that clips them itself, MuJoCo's loop).
     Returns:
         CasADi Function.
     """
     x = ca.SX.sym("x", 18)
     P = ca.SX.sym("P", n_path_params(M))
     hc_on, kp, kd, cop = ca.SX.sym("hc_on"), ca.SX.sym("kp"), ca.SX.sym("kd"), ca.SX.sym("cop")
+    umax = ca.SX.sym("umax")
     q, qd = x[:9], x[9:]
     u, y, (X, JF, F0, toe) = _law(model.chain, M, q, qd, P, hc_on, kp, kd)
     if foot:
-        u = foot_limited(u, X, JF, F0, cop)
+        u = foot_limited(motor_limited(u, umax), X, JF, F0, cop)
     qdd = X[:, :7] @ u - X[:, 7]
     grf = JF @ qdd + F0
-    return ca.Function("closed_loop", [x, P, hc_on, kp, kd] + ([cop] if foot else []),
+    return ca.Function("closed_loop", [x, P, hc_on, kp, kd] + ([cop, umax] if foot else []),
                        [ca.vertcat(qd, qdd), grf, u, y, toe])
 
 
 def foreign_closed_loop_function(controller: BipedModel, M: int) -> ca.Function:
     """The controller's law on a plant of the same structure whose parameters are the last input:
-    (x, P, hc_on, kp, kd, theta, cop) -> (xd, ground force, u, y, swing toe), theta the plant's
-    ``symbolic.param_vector``; u3 clipped to the foot under the plant's ground force."""
+    (x, P, hc_on, kp, kd, theta, cop, umax) -> (xd, ground force, u, y, swing toe), theta the
+    plant's ``symbolic.param_vector``; the torques held within umax, then u3 clipped to the foot
+    under the plant's ground force."""
     x = ca.SX.sym("x", 18)
     P = ca.SX.sym("P", n_path_params(M))
     hc_on, kp, kd, theta = ca.SX.sym("hc_on"), ca.SX.sym("kp"), ca.SX.sym("kd"), ca.SX.sym("theta", N_PARAMS)
-    cop = ca.SX.sym("cop")
+    cop, umax = ca.SX.sym("cop"), ca.SX.sym("umax")
     q, qd = x[:9], x[9:]
     u, y, _ = _law(controller.chain, M, q, qd, P, hc_on, kp, kd)
     Mp, hp, JF, F0, toe = _dynamics(symbolic_chain(theta), q, qd)
     Xp = _spd_solve(Mp, ca.horzcat(ca.DM(B_MATRIX), hp))
-    u = foot_limited(u, Xp, JF, F0, cop)
+    u = foot_limited(motor_limited(u, umax), Xp, JF, F0, cop)
     qdd = Xp[:, :7] @ u - Xp[:, 7]
     grf = JF @ qdd + F0
-    return ca.Function("closed_loop", [x, P, hc_on, kp, kd, theta, cop], [ca.vertcat(qd, qdd), grf, u, y, toe])
+    return ca.Function("closed_loop", [x, P, hc_on, kp, kd, theta, cop, umax],
+                       [ca.vertcat(qd, qdd), grf, u, y, toe])
 
 
 def compiled_closed_loop(model: BipedModel, M: int) -> dict[str, ca.Function]:
@@ -138,7 +156,7 @@ def compiled_closed_loop(model: BipedModel, M: int) -> dict[str, ca.Function]:
         model: the robot.
         M: the Bezier degree.
     Returns:
-        dict with "closed_loop" (x, P, hc_on, kp, kd, cop) -> (xd, grf, u, y, swing toe) and
+        dict with "closed_loop" (x, P, hc_on, kp, kd, cop, umax) -> (xd, grf, u, y, swing toe) and
         "dop853_step".
     """
     key = (model.params_hash, M)
@@ -154,8 +172,8 @@ def compiled_foreign_closed_loop(controller: BipedModel, M: int) -> dict[str, ca
     Args:
         controller: the controller's model; M: the Bezier degree.
     Returns:
-        dict with "closed_loop" (x, P, hc_on, kp, kd, theta, cop) and "dop853_step" (its inputs,
-        theta and cop).
+        dict with "closed_loop" (x, P, hc_on, kp, kd, theta, cop, umax) and "dop853_step" (its
+        inputs, theta, cop and umax).
     """
     key = ("foreign", controller.params_hash, M)
     if key not in _COMPILED:

@@ -228,7 +228,7 @@ class StepLaw:
         return compiled_closed_loop(self.law.model, self.outputs.gait.degree)
 
     def stepper(self, hc_on: float, friction: float, rtol: float, atol: float, plant=None,
-                max_cop: float = NO_LIMIT) -> Stepper:
+                max_cop: float = NO_LIMIT, max_torque: float = NO_LIMIT) -> Stepper:
         """Compiled DOP853 steps of the closed loop.
 
         Args:
@@ -236,20 +236,22 @@ class StepLaw:
             friction: mu_s of the friction event; rtol, atol: the tolerances.
             plant: the RobotParams of a plant that is not the controller's model (None: it is).
             max_cop: the foot: u3 is clipped to |u3| <= max_cop F_z (m; ``closed_loop.foot_limited``).
+            max_torque: the motors: every torque is held within +-max_torque (N m;
+                ``closed_loop.motor_limited``), before u3's clip.
         Returns:
             Stepper.
         """
-        cop = np.array([min(float(max_cop), NO_LIMIT)])
+        limits = (np.array([min(float(max_cop), NO_LIMIT)]), np.array([min(float(max_torque), NO_LIMIT)]))
         if plant is None:
             return Stepper(self._compiled(), self.outputs.path_params(), hc_on, self.law.kp, self.law.kd, friction,
-                           rtol, atol, (cop,))
+                           rtol, atol, limits)
         fns = compiled_foreign_closed_loop(self.law.model, self.outputs.gait.degree)
         return Stepper(fns, self.outputs.path_params(), hc_on, self.law.kp, self.law.kd, friction, rtol, atol,
-                       (param_vector(plant), cop))
+                       (param_vector(plant), *limits))
 
     def control(self, hc_on: float):
-        """u(q, qd, M, h) of the controller's compiled closed loop, whatever the plant's M, h (u3
-        unclipped: the plant's dynamics clip it, ``model.simulate.pinocchio_dynamics``).
+        """u(q, qd, M, h) of the controller's compiled closed loop, whatever the plant's M, h (the
+        torques unclipped: the plant's dynamics clip them, ``model.simulate.pinocchio_dynamics``).
 
         Args:
             hc_on: as ``stepper``.
@@ -257,15 +259,15 @@ class StepLaw:
             The control law, ``model.simulate.Control``.
         """
         f = FastCall(self._compiled()["closed_loop"])
-        f(np.zeros(18), self.outputs.path_params(), hc_on, self.law.kp, self.law.kd, NO_LIMIT)
+        f(np.zeros(18), self.outputs.path_params(), hc_on, self.law.kp, self.law.kd, NO_LIMIT, NO_LIMIT)
 
         def control(q, qd, M, h):
             return f(np.concatenate([q, qd]))[2].copy()
         return control
 
     def evaluator(self):
-        """(u, y) = f(q, qd) at measured states, h_c switched at the first theta past theta_c (u3
-        unclipped: the plant clips it with its measured force).
+        """(u, y) = f(q, qd) at measured states, h_c switched at the first theta past theta_c (the
+        torques unclipped: the plant clips them, u3 with its measured force).
 
         Returns:
             A function (q, qd, theta) -> (u (7,), y (7,)), the buffers of one compiled call (copy
@@ -274,12 +276,12 @@ class StepLaw:
         f = FastCall(self._compiled()["closed_loop"])
         P, kp, kd = self.outputs.path_params(), self.law.kp, self.law.kd
         state = {"hc": 1.0}
-        f(np.zeros(18), P, 1.0, kp, kd, NO_LIMIT)
+        f(np.zeros(18), P, 1.0, kp, kd, NO_LIMIT, NO_LIMIT)
 
         def evaluate(q, qd, theta):
             if state["hc"] and theta >= self.outputs.theta_c:
                 state["hc"] = 0.0
-                f(np.zeros(18), P, 0.0, kp, kd, NO_LIMIT)
+                f(np.zeros(18), P, 0.0, kp, kd, NO_LIMIT, NO_LIMIT)
             res = f(np.concatenate([q, qd]))
             return res[2], res[3]
         return evaluate

@@ -43,15 +43,17 @@ class StepRecord:
     y: np.ndarray | None = None  # (n, 7) outputs y of (6) at the samples, where the integrator gives them
 
 
-def pinocchio_dynamics(model: BipedModel, control: Control, max_cop: float = np.inf) -> Dynamics:
-    """The closed loop of (1) with Pinocchio's M, h and a control law, the ankle-roll torque u3
-    clipped to the foot: |u3| <= max_cop F_z under the plant's own ground force (the reference of
-    ``control.closed_loop.foot_limited``; inf: no clip)."""
+def pinocchio_dynamics(model: BipedModel, control: Control, max_cop: float = np.inf,
+                       max_torque: float = np.inf) -> Dynamics:
+    """The closed loop of (1) with Pinocchio's M, h and a control law, every torque held within
+    the motors' limit |u_i| <= max_torque (N m) and then the ankle-roll torque u3 clipped to the
+    foot: |u3| <= max_cop F_z under the plant's own ground force (m; the reference of
+    ``control.closed_loop.motor_limited`` and ``foot_limited``; inf: no clip)."""
     def terms(x):
         q, qd = x[:9], x[9:]
         M, h = model.extended_terms(q, qd)
         M9, h9 = M[3:, 3:], h[3:]
-        u = np.array(control(q, qd, M9, h9), float)
+        u = np.clip(np.array(control(q, qd, M9, h9), float), -max_torque, max_torque)
         X = np.linalg.solve(M9, np.column_stack([B_MATRIX, h9]))
         b, a = M[2, 3:] @ X[:, :7], h[2] - M[2, 3:] @ X[:, 7]  # F_z = a + b u
         fz = a + b @ u

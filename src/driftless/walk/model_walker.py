@@ -13,7 +13,9 @@ law in Python (nominal plant) or the controller's compiled u* (a foreign plant).
 The stance foot is the MJCF's plate: the stance ankle-roll torque u3 is clipped so that the lateral
 centre of pressure |u3| / F_z stays within ``max_cop`` under the plant's ground force, as MuJoCo's
 walker clips it with the measured force (``control.closed_loop.foot_limited``; the unpushed library
-needs at most 0.048 m, so the clip acts only on pushed or perturbed walks).
+needs at most 0.048 m, so the clip acts only on pushed or perturbed walks). Before that clip every
+torque is held within the MJCF motors' limit ``max_torque`` (150 N m; ``closed_loop.motor_limited``;
+the library's orbits peak at about 30 N m), as MuJoCo's motors hold them.
 
 A swing-toe touchdown is an impact when theta has covered at least ``min_touchdown_progress`` of
 the step's range [theta+, theta-] (earlier: a fall, "clearance"), the toe moves down into the
@@ -36,7 +38,7 @@ from ..errors import GaitFailure
 from ..model.chain import THETA_GRAD
 from ..model.impact import ImpactResult, impact
 from ..model.mirror import S_MIRROR
-from ..model.mjcf import PLATE_HALF_M
+from ..model.mjcf import PLATE_HALF_M, TORQUE_LIMIT_NM
 from ..model.robot import BipedModel
 from ..model.simulate import pinocchio_dynamics, simulate_phase
 from .course import Course, after_push, at_touchdown
@@ -98,19 +100,21 @@ def pelvis_velocity_jump(model: BipedModel, q, impulse, frame: Frame) -> np.ndar
     return np.linalg.solve(model.mass_matrix(q), J.T @ P)
 
 
-def predictor(law: HZDLaw, friction: float, min_touchdown_progress: float, max_cop: float) -> "ModelWalker":
+def predictor(law: HZDLaw, friction: float, min_touchdown_progress: float, max_cop: float,
+              max_torque: float = TORQUE_LIMIT_NM) -> "ModelWalker":
     """The walker of the controller's predictions: ``law`` on its own model, at the integrator
     tolerance ``[recovery] predict_rtol`` (atol a tenth of it), no samples
     (``ModelWalker.finish_step``).
 
     Args:
-        law: the controller (with its reaction); friction, min_touchdown_progress, max_cop: as
-            ``ModelWalker``'s.
+        law: the controller (with its reaction); friction, min_touchdown_progress, max_cop,
+            max_torque: as ``ModelWalker``'s.
     Returns:
         ModelWalker.
     """
     rtol = law.reaction.config.predict_rtol
-    return ModelWalker(law.model, law, friction, rtol, rtol / 10, 0, "compiled", min_touchdown_progress, max_cop)
+    return ModelWalker(law.model, law, friction, rtol, rtol / 10, 0, "compiled", min_touchdown_progress, max_cop,
+                       max_torque)
 
 
 class ModelWalker(OwnState):
@@ -124,18 +128,21 @@ class ModelWalker(OwnState):
         backend: "compiled" or "pinocchio" (module docstring).
         min_touchdown_progress: the least progress in theta for a touchdown to be an impact.
         max_cop: the foot's largest lateral centre of pressure |u3| / F_z (m; module docstring).
+        max_torque: the motors' limit on every torque (N m; module docstring).
     """
 
     supports = frozenset({"push", "set_state"})
 
     def __init__(self, plant: BipedModel, law: HZDLaw, friction: float = 0.7, rtol: float = 5e-10,
                  atol: float = 5e-11, n_samples: int = 0, backend: str = "compiled",
-                 min_touchdown_progress: float = 0.5, max_cop: float = PLATE_HALF_M):
+                 min_touchdown_progress: float = 0.5, max_cop: float = PLATE_HALF_M,
+                 max_torque: float = TORQUE_LIMIT_NM):
         if backend not in BACKENDS:
             raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
         self.plant, self.law, self.backend = plant, law, backend
         self.friction, self.rtol, self.atol, self.n_samples = friction, rtol, atol, n_samples
         self.min_touchdown_progress, self.max_cop = min_touchdown_progress, float(max_cop)
+        self.max_torque = float(max_torque)
         self.foreign = law.model.params != plant.params  # a plant that is not the controller's model
         self._predictor: ModelWalker | None = None
         self._course: Course | None = None
@@ -213,13 +220,14 @@ class ModelWalker(OwnState):
     def _phases(self, step: StepLaw) -> list[dict]:
         """The integrator's closed loop on [theta+, theta_c] and after."""
         if self.backend == "pinocchio" and not self.foreign:
-            dyn = pinocchio_dynamics(self.plant, step.reference(), self.max_cop)
+            dyn = pinocchio_dynamics(self.plant, step.reference(), self.max_cop, self.max_torque)
             return [dict(dynamics=dyn), dict(dynamics=dyn)]
         if self.backend == "pinocchio":
-            return [dict(dynamics=pinocchio_dynamics(self.plant, step.control(on), self.max_cop)) for on in (1.0, 0.0)]
+            return [dict(dynamics=pinocchio_dynamics(self.plant, step.control(on), self.max_cop, self.max_torque))
+                    for on in (1.0, 0.0)]
         plant = self.plant.params if self.foreign else None
-        return [dict(dynamics=None, stepper=step.stepper(on, self.friction, self.rtol, self.atol, plant, self.max_cop))
-                for on in (1.0, 0.0)]
+        return [dict(dynamics=None, stepper=step.stepper(on, self.friction, self.rtol, self.atol, plant, self.max_cop,
+                                                         self.max_torque)) for on in (1.0, 0.0)]
 
     def _step(self, step: StepLaw, q, qd, frame, t0, records, k, push: Push | None):
         """One step until touchdown: (its last StepRecord, max |y|, the PushRecord or None, the
@@ -280,7 +288,8 @@ class ModelWalker(OwnState):
 
     def _prediction(self) -> "ModelWalker":
         if self._predictor is None:
-            self._predictor = predictor(self.law, self.friction, self.min_touchdown_progress, self.max_cop)
+            self._predictor = predictor(self.law, self.friction, self.min_touchdown_progress, self.max_cop,
+                                        self.max_torque)
         return self._predictor
 
     def forecast(self, step: StepLaw, q, qd) -> Forecast:

@@ -8,8 +8,8 @@ Each step is today's controller step, in the same order: the model's (q, qd) fro
 for right stance; qd from the tibia's angular velocity and the joint rates: exact, where the loop in
 Python took central differences of the map), the touchdown test on the swing plate's normal force,
 the switch of h_c at theta_c, the law (the CasADi-generated C of the controller's closed loop,
-compiled into the same library), the motor map with the stance ankle-roll saturation and the swing
-foot's hold, and the fall tests. Each step is MuJoCo's ``mj_step1`` (positions and velocities:
+compiled into the same library), the motor map with the motors' limit, the stance ankle-roll saturation and the
+swing foot's hold, and the fall tests. Each step is MuJoCo's ``mj_step1`` (positions and velocities:
 the kinematics the measurement reads), the controller, then ``mj_step2`` (forces, integration):
 MuJoCo's own split for control, so the state is measured once per step. The state of the loop (steps taken, the settle
 measurement, the unloaded time, h_c's switch) lives in a ``Loop`` structure that Python owns.
@@ -66,7 +66,8 @@ class Loop(ctypes.Structure):
         ("plate_half", ctypes.c_double), ("leg_length", ctypes.c_double),
         ("stance", ctypes.c_int), ("P", ctypes.c_double * MAX_P), ("kp", ctypes.c_double), ("kd", ctypes.c_double),
         ("theta_c", ctypes.c_double), ("earliest", ctypes.c_double), ("touchdown_n", ctypes.c_double),
-        ("cop_margin", ctypes.c_double), ("foot_hold_kp", ctypes.c_double), ("fall_height", ctypes.c_double),
+        ("cop_margin", ctypes.c_double), ("max_torque", ctypes.c_double), ("foot_hold_kp", ctypes.c_double),
+        ("fall_height", ctypes.c_double),
         ("slip_m", ctypes.c_double), ("lift_s", ctypes.c_double), ("step_timeout_s", ctypes.c_double),
         ("settle", ctypes.c_int), ("sample_every", ctypes.c_int), ("push_at", ctypes.c_double),
         ("n", ctypes.c_int), ("hc", ctypes.c_int), ("unloaded", ctypes.c_double), ("settled", ctypes.c_int),
@@ -114,7 +115,8 @@ typedef struct {
   int tibia[2], foot[2], plate[2], torso;
   int act[14]; double act_sign[14]; int hold_act[6], hold_qadr[6];
   double plate_half, leg_length;
-  int stance; double P[%(MAX_P)d]; double kp, kd, theta_c, earliest, touchdown_n, cop_margin, foot_hold_kp;
+  int stance; double P[%(MAX_P)d]; double kp, kd, theta_c, earliest, touchdown_n, cop_margin, max_torque;
+  double foot_hold_kp;
   double fall_height, slip_m, lift_s, step_timeout_s; int settle, sample_every; double push_at;
   int n, hc; double unloaded; int settled; double toe0[2]; double force[2]; int forces_known;
   double q[9], qd[9], u[7], y[7], theta, t_before, qd_settled[9], ymax, slide;
@@ -183,10 +185,11 @@ static void measure(const mjModel* m, const mjData* d, Loop* L) {  /* after mj_s
 static void apply(const mjModel* m, mjData* d, Loop* L, const double* u, const double* Rt) {
   int st = L->stance, sw = 1 - st;
   mju_zero(d->ctrl, m->nu);
-  double lim = L->cop_margin * L->plate_half * L->force[st];
+  double lim = L->cop_margin * L->plate_half * L->force[st], um = L->max_torque;
+  if (lim > um) lim = um;
   double u3 = u[0] < -lim ? -lim : (u[0] > lim ? lim : u[0]);
   for (int k = 0; k < 7; k++) {
-    double v = k == 0 ? u3 : u[k];
+    double v = k == 0 ? u3 : (u[k] < -um ? -um : (u[k] > um ? um : u[k]));
     d->ctrl[L->act[7 * st + k]] = L->act_sign[7 * st + k] * v;
     L->u[k] = v;
   }

@@ -7,7 +7,8 @@ simulation step the walker:
 2. evaluates the step's law (``control.law.StepLaw.evaluator``: u* plus PD of the controller's
    compiled closed loop, h_c switched at theta_c) and applies it to the motors; the stance
    ankle-roll torque u3 is saturated so the centre of pressure stays on the plate
-   (``[mujoco] cop_margin``); the swing foot's three joints are held level by PD
+   (``[mujoco] cop_margin``) and every torque within the motors' limit (``[execute] max_torque_nm``,
+   at most the MJCF motors' own 150 N m); the swing foot's three joints are held level by PD
    (``[mujoco] foot_hold_*``), the stance foot's yaw and pitch get no torque;
 3. switches stance when the swing plate's contact normal force exceeds ``[mujoco] touchdown_n``
    after the step's least progress in theta: the law of the next step (h_c) is built from our
@@ -114,8 +115,8 @@ class MujocoWalker(OwnState):
         self.law, self.config = law, config
         self.min_progress = loop.min_touchdown_progress
         # the prediction's foot is the one this loop clips u3 to (cop_margin of the plate)
-        self._predictor = (predictor(law, loop.friction, loop.min_touchdown_progress, self.foot_cop_m(config))
-                           if law.reaction is not None else None)
+        self._predictor = (predictor(law, loop.friction, loop.min_touchdown_progress, self.foot_cop_m(config),
+                                     loop.max_torque_nm) if law.reaction is not None else None)
         self._course, self._steady = None, 0
         self.kin = law.model if plant_params == law.model.params else BipedModel(plant_params)
         self.plant = MujocoBiped(plant_params)
@@ -123,6 +124,7 @@ class MujocoWalker(OwnState):
         c = config
         L = self._loop
         L.touchdown_n, L.cop_margin, L.foot_hold_kp = c.touchdown_n, c.cop_margin, c.foot_hold_kp
+        L.max_torque = loop.max_torque_nm
         L.fall_height, L.slip_m, L.lift_s, L.step_timeout_s = c.fall_height_fraction, c.slip_m, c.lift_s, c.step_timeout_s
         L.sample_every = c.sample_every
         self._samples = Samples(L, int(c.step_timeout_s / self.plant.m.opt.timestep) // c.sample_every + 1)

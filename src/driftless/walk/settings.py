@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ..model.mjcf import PLATE_HALF_M
+from ..model.mjcf import PLATE_HALF_M, TORQUE_LIMIT_NM
 from ..schema import Section, bounded
 
 
@@ -19,7 +19,9 @@ class ExecConfig(Section):
     least progress in theta (fraction of the step) at which a swing-toe touchdown is an impact (a
     shorter step), not a fall, and the stance foot's largest lateral centre of pressure |u3| / F_z
     on our model (m; u3 is clipped there, ``control.closed_loop.foot_limited``; at most the MJCF
-    plate's half-width, the foot the robot has)."""
+    plate's half-width, the foot the robot has), and the motors' limit on every torque in both
+    engines (N m; ``control.closed_loop.motor_limited``, and MuJoCo's loop; at most the MJCF
+    motors' 150 N m, the motors the robot has)."""
 
     kp: float = bounded(100.0, 0.0, 1e4)
     kd: float = bounded(20.0, 0.0, 1e3)
@@ -29,6 +31,7 @@ class ExecConfig(Section):
     samples_per_phase: int = bounded(8, 1, 1000)
     min_touchdown_progress: float = bounded(0.5, 0.0, 1.0)  # a touchdown before this fraction of the step is a fall
     max_cop_m: float = bounded(PLATE_HALF_M, 0.0, PLATE_HALF_M, lo_open=True)
+    max_torque_nm: float = bounded(TORQUE_LIMIT_NM, 0.0, TORQUE_LIMIT_NM, lo_open=True)
 
 
 @dataclass(frozen=True)

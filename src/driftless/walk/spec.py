@@ -96,4 +96,4 @@ class WalkerSpec:
         n = self.loop.samples_per_phase if self.samples is None else self.samples
         c = self.loop
         return ModelWalker(model, law, c.friction, c.rtol, c.atol, n, self.backend, c.min_touchdown_progress,
-                           c.max_cop_m)
+                           c.max_cop_m, c.max_torque_nm)
