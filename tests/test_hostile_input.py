@@ -137,6 +137,7 @@ CONFIG_CASES = [
     ("execute_max_cop_zero", "[execute]\nmax_cop_m = 0\n", "max_cop_m", "execute"),
     ("execute_max_torque_beyond_the_motors", "[execute]\nmax_torque_nm = 200\n", "max_torque_nm", "execute"),
     ("execute_max_torque_zero", "[execute]\nmax_torque_nm = 0\n", "max_torque_nm", "execute"),
+    ("gaits_max_torque_beyond_the_motors", "[gaits]\nmax_torque_nm = 151\n", "max_torque_nm", "drift"),
     ("recovery_detect_negative", "[recovery]\ndetect_rad_s = -1\n", "detect_rad_s", "execute"),
     ("recovery_corr_frac_2", "[recovery]\ncorr_frac = 2\n", "corr_frac", "execute"),
     ("recovery_enabled_a_string", "[recovery]\nenabled = \"yes\"\n", "enabled", "execute"),

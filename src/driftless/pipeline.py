@@ -50,7 +50,8 @@ __all__ = ["Pipeline", "RunConfig", "stage_key", "STAGE_SECTIONS", "artifact_dir
 
 # What each computed attribute of a Pipeline depends on ("section" or "section.field"):
 # ``with_config`` keeps an attribute when none of them changed.
-_CLOSED_LOOP = tuple(f"execute.{f}" for f in ("kp", "kd", "rtol", "atol", "friction", "min_touchdown_progress"))
+_CLOSED_LOOP = tuple(f"execute.{f}" for f in ("kp", "kd", "rtol", "atol", "friction", "min_touchdown_progress",
+                                               "max_cop_m", "max_torque_nm"))
 _DEPENDS = {
     "model": ("robot",),
     "library": ("robot", "gaits"),

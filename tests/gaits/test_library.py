@@ -101,7 +101,7 @@ def test_other_primitive_sets_from_config(model, tmp_path):
     assert [prob.beta_of(p, betas) for p in range(5)] == [0.0, 0.05, -0.05, 0.17, -0.17]
     v = np.concatenate([template.alpha[:, 1:].ravel(), betas, [0.0]])  # hs_aux = 0
     ev = prob.evaluate(v)
-    assert len(ev.cons) == len(prob.cons_names) == 14 * 5 + 3
+    assert len(ev.cons) == len(prob.cons_names) == 15 * 5 + 3
     assert ev.turn_deg[1] == pytest.approx(-ev.turn_deg[2], abs=1e-8) and ev.turn_deg[3] > ev.turn_deg[1] > 0
 
 

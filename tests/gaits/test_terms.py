@@ -54,6 +54,24 @@ def test_a_terms_scale_is_its_setting(problem):
     assert heavy.evaluate_from(v, starts).cost < 1e-9 < base.cost  # the cost is its three scaled terms
 
 
+def test_the_torque_constraint_is_the_share_of_the_motors_left(problem):
+    """The shipped optimum's peak torque (22-30 N m) leaves most of the 150 N m motors: each
+    primitive's torque constraint is 1 - peak / 150, and with the limit set below the peak the
+    constraint is violated (negative), so an optimum cannot need more than the motors give."""
+    from driftless.model.mjcf import TORQUE_LIMIT_NM
+    prob, v, cfg = problem
+    starts = [np.array(z) for z in load_library().fixed_points]
+    ev = prob.evaluate_from(v, starts)
+    peaks = [max(r.peak_torque_nm) for r in load_library().reports]
+    assert cfg.max_torque_nm == TORQUE_LIMIT_NM == 150.0
+    for name, peak in zip(cfg.names, peaks):
+        assert ev.cons[prob.cons_names.index(f"{name}:torque")] == pytest.approx(1 - peak / 150.0, abs=1e-6)
+        assert 10.0 < peak < 40.0
+    weak = GaitProblem(prob.model, prob.template, dataclasses.replace(cfg, max_torque_nm=0.5 * min(peaks)), prob.z0,
+                       prob.margin).evaluate_from(v, starts)
+    assert all(weak.cons[prob.cons_names.index(f"{n}:torque")] < -0.5 for n in cfg.names)
+
+
 def test_evaluate_terms_averages_the_costs_over_the_primitives(problem):
     from driftless.gaits.terms import Orbit
     prob, _, cfg = problem

@@ -36,7 +36,7 @@ from ..control.surface import build_surface
 from ..errors import ConfigError, DriftlessError, GaitFailure
 from ..model.impact import impact
 from ..model.params import RobotParams
-from ..model.mjcf import PLATE_HALF_M
+from ..model.mjcf import PLATE_HALF_M, TORQUE_LIMIT_NM
 from ..model.robot import BipedModel
 from ..schema import SEED_MAX, Section, bounded, dataclass_dict
 from ..sweep import Engine, memo
@@ -55,6 +55,9 @@ class GaitOptConfig(Section):
     max_friction: friction-ratio limit for the design (below the simulation's mu_s = 0.7).
     min_knee_rad, min_toe_distance_m, max_cop_m: knee bend (rad), toe separation (m), lateral CoP
         offset |u3|/F_z (m).
+    max_torque_nm: the largest |u_i| along the orbit (N m): at most the motors the MJCF writes
+        (150 N m), for every robot (the motors do not grow with it); the constraint is the
+        fraction of the motors left, 1 - peak / max_torque_nm.
     min_thetadot: least theta' along the whole step (rad/s), a margin against falling back.
     turn_aux: also optimise the ratio hs_aux of h_s on a second output (``GaitParams``), a freedom
         that brings the fixed points of the turning primitives together.
@@ -96,6 +99,7 @@ class GaitOptConfig(Section):
     min_knee_rad: float = bounded(0.02, 0.0, 1.0)
     min_toe_distance_m: float = bounded(0.08, 0.0, 1.0)
     max_cop_m: float = bounded(PLATE_HALF_M, 0.0, 1.0, lo_open=True)
+    max_torque_nm: float = bounded(TORQUE_LIMIT_NM, 0.0, TORQUE_LIMIT_NM, lo_open=True)
     min_thetadot: float = bounded(0.3, 0.0, 10.0)
     turn_aux: bool = True  # optimise the second turning coefficient hs_aux (on output hs_aux_index)
     max_fixed_point_spread: float = bounded(0.015, 0.0, 1.0, lo_open=True)  # rad/s, all pairs of z*_p

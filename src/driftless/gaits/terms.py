@@ -107,6 +107,7 @@ CONSTRAINTS = (
     Constraint("liftoff", lambda o, c: o.least("liftoff_velocity")),
     Constraint("min_thetadot", lambda o, c: o.least("min_thetadot") - c.min_thetadot),
     Constraint("cop", lambda o, c: c.max_cop_m - o.most("max_cop_offset")),
+    Constraint("torque", lambda o, c: 1.0 - float(np.max(_peaks(o, c))) / c.max_torque_nm),
     # feasibility at the corners of z* +- domain_margin (a gait whose map is defined only at its
     # fixed point leaves no room for the certificate and the AWAF mesh)
     Constraint("margin_thetadot", lambda o, c: _corners(o, min, "min_thetadot", finite_or=-1.0)
