@@ -179,19 +179,26 @@ def _push_section(rep: Report, r: Reproduction, out: Path):
     """The push-recovery section: the largest push each primitive survives, by direction."""
     first = r.polar[0]
     rep.h("Push recovery: the largest push each primitive survives")
+    search = (f"by bisection on [0, {first.max_ns:g}] N s to {first.tol:g} N s" if first.search == "bisect" else
+              f"scanned in steps of {first.tol:g} N s up to {first.max_ns:g} N s (every push up to it survived)")
     rep.p(f"An impulse on the pelvis at {first.phases} phases of a step (k / {first.phases} of its theta range), "
           f"then {first.strides} strides of the same primitive on the full-order model; the largest impulse with no "
-          f"fall at any phase, by bisection on [0, {first.max_ns:g}] N s to {first.tol:g} N s "
-          "(driftless push runs one impulse at K phases and D directions).")
+          f"fall at any phase, {search} (driftless push runs one impulse at K phases and D directions).")
     rep.table(["primitive"] + [f"{d:.0f} deg" for d in first.directions_deg] + ["least [N s]"],
               [[s.primitive] + [f"{x:.2f}" for x in s.survivable_ns] + [f"{min(s.survivable_ns):.2f}"] for s in r.polar]
               + [[f"{s.primitive} bound"] + [_bound(x, s.max_ns) for x in s.bound_ns] + [""] for s in r.polar
                  if s.bound_ns])
+    ratios = [x / b for s in r.polar for x, b in zip(s.survivable_ns, s.bound_ns) if np.isfinite(b) and b > 0]
+    measured = (f" Where the bound is finite, the measured push here is {min(ratios):.2f}-{max(ratios):.2f} times it: "
+                "the reaction within the step ([recovery]) re-targets the gait's constraints, so their bound does "
+                "not hold the walker; where it falls short the walk fails in the steps after the push (a slip, a "
+                "stance foot unloaded), not for want of the energy the bound counts."
+                if ratios else "")
     rep.p("The bound (walk.bound): the largest push in that direction with which the gait's own zero dynamics "
           "still carries the robot over its stance toe, through the touchdown into the next step (the least "
-          "over the phases); '-' where the push has no backward component. Early in a step the measured push "
-          "matches it; late in a step the walk falls below it by other means (the swing toe scuffs, the impact "
-          "slips), which only a change of the step can help.")
+          "over the phases); '-' where the push has no backward component." + measured + " Beyond what the "
+          "re-targeted steps carry at the step's start, only a step that moves the toe behind it (a step back, "
+          "not built yet: docs/push_recovery.md) could help.")
     plot_survivable_push(r.polar).save(out / "push_polar.png")
     rep.img("push_polar.png", "Largest survivable push by direction (0 deg: forward, 90 deg: the robot's left)")
 
