@@ -112,21 +112,20 @@ def test_the_motors_hold_every_torque_within_their_limit():
     from driftless.model.mjcf import TORQUE_LIMIT_NM
     from driftless.walk.push import Push
     push = Push(0, 3 / 8, (10.0, 0.0))
-    limited = WalkerSpec(LIB.robot, ExecConfig(), samples=0).build()
-    assert limited.max_torque == TORQUE_LIMIT_NM == 150.0
-    assert _peak_torque(limited, push) <= TORQUE_LIMIT_NM * (1 + 1e-12)
-    free = WalkerSpec(LIB.robot, ExecConfig(), samples=0).build()
+    w = WalkerSpec(LIB.robot, ExecConfig(), samples=0).build()  # (specs memoise: one walker, its limit lifted below)
+    assert w.max_torque == TORQUE_LIMIT_NM == 150.0
+    assert _peak_torque(w, push) <= TORQUE_LIMIT_NM * (1 + 1e-12)
+    g = LIB.gaits[0]
+    st = w.reset(g, LIB.fixed_points[0])
+    orbit = w.stride_from(g, st)
     try:
-        free.max_torque = 1e9
-        free._predictor = None  # the predictions' motors are the walker's
-        assert _peak_torque(free, push) > 1.05 * TORQUE_LIMIT_NM
-        g = LIB.gaits[0]
-        st = free.reset(g, LIB.fixed_points[0])
-        unlimited = free.stride_from(g, st)
+        w.max_torque = 1e9
+        w._predictor = None  # the predictions' motors are the walker's
+        assert _peak_torque(w, push) > 1.05 * TORQUE_LIMIT_NM
+        unlimited = w.stride_from(g, st)
     finally:
-        free.max_torque, free._predictor = TORQUE_LIMIT_NM, None
-    orbit = limited.stride_from(g, st)
-    assert np.array_equal(orbit.z_next, unlimited.z_next) and 15 < _peak_torque(limited, None, 1) < 40
+        w.max_torque, w._predictor = TORQUE_LIMIT_NM, None
+    assert np.array_equal(orbit.z_next, unlimited.z_next) and 15 < _peak_torque(w, None, 1) < 40
     tight = ExecConfig(rtol=1e-11, atol=1e-12, max_torque_nm=20.0)
     a = WalkerSpec(LIB.robot, tight, samples=0).build().stride_from(g, st)
     b = WalkerSpec(LIB.robot, tight, samples=0, backend="pinocchio").build().stride_from(g, st)

@@ -101,7 +101,7 @@ def pelvis_velocity_jump(model: BipedModel, q, impulse, frame: Frame) -> np.ndar
 
 
 def predictor(law: HZDLaw, friction: float, min_touchdown_progress: float, max_cop: float,
-              max_torque: float = TORQUE_LIMIT_NM) -> "ModelWalker":
+              max_torque: float) -> "ModelWalker":
     """The walker of the controller's predictions: ``law`` on its own model, at the integrator
     tolerance ``[recovery] predict_rtol`` (atol a tenth of it), no samples
     (``ModelWalker.finish_step``).

@@ -8,9 +8,9 @@ Each step is today's controller step, in the same order: the model's (q, qd) fro
 for right stance; qd from the tibia's angular velocity and the joint rates: exact, where the loop in
 Python took central differences of the map), the touchdown test on the swing plate's normal force,
 the switch of h_c at theta_c, the law (the CasADi-generated C of the controller's closed loop,
-compiled into the same library), the motor map with the motors' limit, the stance ankle-roll saturation and the
-swing foot's hold, and the fall tests. Each step is MuJoCo's ``mj_step1`` (positions and velocities:
-the kinematics the measurement reads), the controller, then ``mj_step2`` (forces, integration):
+compiled into the same library), the motor map with the motors' limit, the stance ankle-roll
+saturation and the swing foot's hold, and the fall tests. Each step is MuJoCo's ``mj_step1``
+(positions and velocities: the kinematics the measurement reads), the controller, then ``mj_step2`` (forces, integration):
 MuJoCo's own split for control, so the state is measured once per step. The state of the loop (steps taken, the settle
 measurement, the unloaded time, h_c's switch) lives in a ``Loop`` structure that Python owns.
 
