@@ -162,6 +162,8 @@ CONFIG_CASES = [
     ("recovery_max_tracking_error_a_string", "[recovery]\nmax_tracking_error_rad = \"0.08\"\n", "max_tracking_error_rad",
      "execute"),
     ("recovery_forecast_steps_fractional", "[recovery]\nforecast_steps = 2.5\n", "forecast_steps", "execute"),
+    ("recovery_step_back_a_string", "[recovery]\nstep_back = \"on\"\n", "step_back", "execute"),
+    ("recovery_step_back_mu_zero", "[recovery]\nstep_back_mu = 0\n", "step_back_mu", "execute"),
     ("reduced_steps_per_step_1e8", "[reduced]\nsteps_per_step = 100000000\n", "steps_per_step", "drift"),
     ("fit_mesh_n_1e5", "[fit]\nmesh_n = 100000\n", "mesh_n", "drift"),
     ("planner_max_iter_0", "[planner]\nmax_iter = 0\n", "max_iter", "drift"),
@@ -915,6 +917,18 @@ def test_29_a_first_horizon_is_not_executed_and_a_static_scene_not_studied(cache
 ], ids=["robustness_engine", "robustness_policy", "push_engine"])
 def test_30_bad_robustness_plant_or_policy_is_one_line(args, says, cache, tmp_path):
     r = run_cli([*args, "--quiet"], cache)
+    check_hostile(r, tmp_path, limit_s=30, max_lines=1)
+    assert says in r.stderr, r.describe()
+
+
+@pytest.mark.parametrize("text,args,says", [
+    ("[recovery]\nstep_back = true\n", ["push", "--engine", "mujoco"], "step_back"),
+    ("[recovery]\nstep_back = true\nstep_back_mu = 0.9\n", ["push"], "step_back_mu"),
+], ids=["in_mujoco", "more_friction_than_the_ground"])
+def test_28_a_step_back_that_cannot_run_is_one_line(text, args, says, cache, tmp_path):
+    cfg = tmp_path / "step_back.toml"
+    cfg.write_text(text)
+    r = run_cli([*args, "--config", cfg, "--quiet"], cache)
     check_hostile(r, tmp_path, limit_s=30, max_lines=1)
     assert says in r.stderr, r.describe()
 

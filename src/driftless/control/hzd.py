@@ -44,6 +44,21 @@ class StepOutputs:
         return cls._matched(gait, surf.theta_plus, surf.theta_minus, q, qd, sign)
 
     @classmethod
+    def on_path(cls, gait: GaitParams, theta_plus: float, theta_minus: float, q: np.ndarray, qd: np.ndarray,
+                sign: float) -> "StepOutputs":
+        """Outputs on ``gait``'s path over [theta_plus, theta_minus] with h_c matched to (q, qd) at
+        its theta (a step that starts inside its range: the step back's re-step,
+        ``walk.step_back``).
+
+        Args:
+            gait: the path (its alpha, h_s, corr_frac); theta_plus, theta_minus: its range (rad);
+            q, qd: the state (theta' > 0); sign: the step's sign.
+        Returns:
+            StepOutputs.
+        """
+        return cls._matched(gait, theta_plus, theta_minus, q, qd, sign)
+
+    @classmethod
     def _matched(cls, gait: GaitParams, theta_plus: float, theta_minus: float, q, qd, sign: float):
         th = theta_of(q)
         thd = float(THETA_GRAD @ qd)

@@ -33,6 +33,7 @@ import numpy as np
 from ..control.gait import GaitParams
 from ..control.hzd import theta_of
 from ..control.law import Forecast, HZDLaw, StepLaw
+from ..control.step_back import StepBackConfig, plan_step_back
 from ..control.surface import Surface
 from ..errors import GaitFailure
 from ..model.chain import THETA_GRAD
@@ -44,6 +45,7 @@ from ..model.simulate import pinocchio_dynamics, simulate_phase
 from .course import Course, after_push, at_touchdown
 from .outcome import Frame, PushRecord, StrideOutcome, WalkState
 from .push import Push
+from .step_back import restep_law, run_catch
 from .walker import OwnState
 
 BACKENDS = ("compiled", "pinocchio")
@@ -247,6 +249,7 @@ class ModelWalker(OwnState):
             i = 0 if th_p <= step.theta_c else 1
             segments.insert(i, (i, th_p, True))
         phases = self._phases(step)
+        start = (step, q, qd)  # the step's own law and post-impact state: the step back's target
         ymax, t, r, rec, course = 0.0, t0, None, None, None
         while segments:
             phase, th_stop, pushed = segments.pop(0)
@@ -269,7 +272,40 @@ class ModelWalker(OwnState):
                     step, course = after_push(step, reacted, q, before, qd, self.predict)
                     phases = self._phases(step)
                     segments = [(0, step.theta_c, False), (1, None, False)]
+                if self._steps_back(step, q, qd):
+                    step, q, qd, t = self._step_back(start, step, q, qd, frame, t, records)
+                    phases = self._phases(step)
+                    segments = [(0, step.theta_c, False), (1, None, False)]
         return r, ymax, rec, course
+
+    def _steps_back(self, step: StepLaw, q, qd) -> bool:
+        """Whether the walker takes a step back from the pushed state (q, qd): ``[recovery]
+        step_back`` is on and the controller's model predicts that the step, on the law the
+        reaction picked, falls before its touchdown."""
+        reaction = self.law.reaction
+        return reaction is not None and reaction.config.step_back and self.predict(step, q, qd) is None
+
+    def _step_back(self, start, step: StepLaw, q, qd, frame: Frame, t: float, records: list):
+        """Plan a step back from (q, qd) to the step's unpushed pre-impact state (the controller's
+        prediction of its own law from its post-impact state ``start``), run its catch and double
+        support on the plant and return (the re-step's law, the release state, its time)
+        (``control.step_back``, ``walk.step_back``)."""
+        law0, q0, qd0 = start
+        samples: list = []
+        try:
+            unpushed = self._prediction()._step(law0, q0, qd0, Frame(np.zeros(3), False), 0.0, samples, 0, None)[0]
+        except GaitFailure as e:
+            raise GaitFailure("step_back", f"no target: the unpushed step falls on the controller's model ({e})") from e
+        ts = np.concatenate([rec.t for _, rec in samples])
+        keep = np.concatenate([[True], np.diff(ts) > 1e-9])
+        cfg = StepBackConfig(mu=self.law.reaction.config.step_back_mu)
+        plan = plan_step_back(self.law.model.params, q, qd, unpushed.q_end, unpushed.qd_end, ts[keep],
+                              np.vstack([rec.q for _, rec in samples])[keep],
+                              np.vstack([rec.qd for _, rec in samples])[keep], self.max_cop, self.max_torque, cfg)
+        q, qd, t, record = run_catch(self.plant, self.law.model, plan, q, qd, t, self.friction, self.max_cop,
+                                     self.max_torque, cfg)
+        records.append((frame, record))
+        return restep_law(self.law, step.surface, step.gait, plan, q, qd, step.outputs.sign, cfg), q, qd, t
 
     def predict(self, step: StepLaw, q, qd):
         """The controller's prediction of a step's pre-impact state (foot placement,

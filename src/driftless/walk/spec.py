@@ -20,6 +20,7 @@ from ..artifacts import content_hash
 from ..control.event_feedback import EventFeedback
 from ..control.law import HZDLaw
 from ..control.reaction import Reaction, RecoveryConfig
+from ..errors import ConfigError
 from ..model.params import RobotParams
 from ..model.robot import BipedModel
 from ..schema import check_choice
@@ -68,6 +69,14 @@ class WalkerSpec:
     def __post_init__(self):
         check_choice("engine", self.engine, ENGINES)
         check_choice("backend", self.backend, BACKENDS)
+        if self.recovery.enabled and self.recovery.step_back:
+            if self.engine == "mujoco":
+                raise ConfigError("recovery.step_back runs on our model only: MuJoCo's walker has no "
+                                  "double-support controller yet (docs/push_recovery.md)", "recovery.step_back", True)
+            if self.recovery.step_back_mu > self.loop.friction:
+                raise ConfigError(f"recovery.step_back_mu = {self.recovery.step_back_mu} exceeds the ground's "
+                                  f"execute.friction = {self.loop.friction}: a plan cannot count on friction the "
+                                  "ground does not give", "recovery.step_back_mu", self.recovery.step_back_mu)
 
     def with_plant(self, plant: RobotParams | None) -> "WalkerSpec":
         """The same walker on another plant (None: the controller's robot)."""

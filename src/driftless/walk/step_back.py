@@ -1,0 +1,139 @@
+"""A step back on our model (``control.step_back``; docs/push_recovery.md): the catch and the
+double support integrated on the plant, the re-step handed back to the walker as an HZD step.
+
+Every period (``StepBackConfig.period_s``) the controller reads the plant's state, evaluates the plan at that time and asks
+the contact QP (``control.contact_qp``, on the controller's model) for torques that give the
+plan's q'' plus PD terms on its q and q' (in double support on the front chain q1..q6, which
+with the held rear toe sets the rear leg), within the friction pyramids, the plate and the motors;
+the plant's dynamics (its own model: single support pinned at the stance toe, double support with
+the rear toe held by the force that holds it) are integrated by RK4 under those torques, held over
+the period. The catch ends when the swing toe reaches the ground. The plan lands it at rest; a toe
+that comes down slower than ``soft_ms`` is held from there on without an impulse (a rigid contact
+gives none without a normal approach speed, and Coulomb's law bounds the tangential impulse by the
+normal one), what is left of its speed taken by the rear toe's force, in its friction cone as
+every period checks; a faster one lands in an impact with both toes held (front pinned, rear
+stopped), whose impulse must press on the ground at the rear within the friction cone, and at the
+front pull by no more than the front toe's load returns in ``pull_tol_s``. The walk falls ("step_back") where no torques meet the limits, where the stance
+toe's force leaves its friction cone or unloads, where the rear toe's does in double support, or
+where the swing toe does not come down within 0.1 s of the plan's catch. At the plan's release the
+walker continues with ``restep_law``: the plan's own Bezier outputs, h_c matched to the measured
+state.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from ..control.contact_qp import ContactTerms, contact_torques
+from ..control.gait import GaitParams
+from ..control.hzd import StepOutputs
+from ..control.law import HZDLaw, StepLaw
+from ..control.step_back import StepBackConfig, StepBackPlan
+from ..control.surface import Surface
+from ..errors import GaitFailure
+from ..model.robot import BipedModel
+from ..model.simulate import StepRecord
+
+
+def _step(plant: BipedModel, q, qd, u, hold, c: StepBackConfig):
+    """One RK4 step of the plant under torques u held over the period (single support: hold None)."""
+    def f(x):
+        return np.concatenate([x[9:], ContactTerms.at(plant, x[:9], x[9:]).accelerations(u, hold, c.hold_gains)[0]])
+    dt = c.period_s
+    x = np.concatenate([q, qd])
+    k1 = f(x)
+    k2 = f(x + dt / 2 * k1)
+    k3 = f(x + dt / 2 * k2)
+    k4 = f(x + dt * k3)
+    x = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    return x[:9], x[9:]
+
+
+def _catch_impact(terms: ContactTerms, qd, friction: float, pull_tol_s: float):
+    """q' after the swing toe's touchdown with both toes held; a fall where the rear impulse
+    pulls or leaves the cone, or the front pulls more than its load returns in ``pull_tol_s``."""
+    K = np.block([[terms.M, -terms.J.T], [terms.J, np.zeros((3, 3))]])
+    sol = np.linalg.solve(K, np.concatenate([terms.M @ qd, np.zeros(3)]))
+    after, rear = sol[:9], sol[9:]
+    front = terms.Mf @ (after - qd) - rear
+    load = terms.stance_force(np.zeros(9), np.zeros(3))[2]  # the front's static load at the state (N)
+    if rear[2] < 0 or np.hypot(*rear[:2]) > friction * rear[2]:
+        raise GaitFailure("step_back", f"the catch's impulse {np.round(rear, 3)} N s is outside the friction cone")
+    if front[2] < -pull_tol_s * max(load, 0.0):
+        raise GaitFailure("step_back", f"the catch pulls the front toe off the ground ({front[2]:.3f} N s)")
+    return after
+
+
+def run_catch(plant: BipedModel, controller: BipedModel, plan: StepBackPlan, q, qd, t0: float, friction: float,
+              max_cop: float, max_torque: float, config: StepBackConfig):
+    """The plan's catch and double support from the pushed state (q, qd) at time t0.
+
+    Args:
+        plant: the robot simulated; controller: the controller's model (the QP's).
+        plan: the step back; q, qd: the state the push left; t0: its time (s).
+        friction: mu_s of the ground (the plant's cones); max_cop: the plate's lateral CoP (m);
+        max_torque: the motors' limit (N m); config: the step back's settings (the QP's
+        friction coefficient ``mu``, the period, gains and catch rules).
+    Returns:
+        (q, qd at the release, the release time (s), StepRecord of the samples; its y the
+        tracking error q_a - q_a,plan).
+    Raises:
+        GaitFailure: a fall (module docstring), kind "step_back", "friction" or "normal_force".
+    """
+    c = config
+    q, qd = np.asarray(q, float).copy(), np.asarray(qd, float).copy()
+    t, hold, k = 0.0, None, 0
+    rear_leg = np.array([1.0] * 6 + [c.rear_leg_weight] * 3)
+    rows: list = []
+    while t < plan.release_s - 1e-12:
+        _, qr, vr, ar, _, _ = plan.reference(t)
+        w = np.ones(9) if hold is None else rear_leg
+        want = ar + c.kp * (qr - q) + c.kd * (vr - qd)
+        out = contact_torques(ContactTerms.at(controller, q, qd), [(np.diag(w), w * want, 1.0)], hold, c.mu, max_cop,
+                              max_torque, hold_gains=c.hold_gains)
+        if out is None:
+            raise GaitFailure("step_back", f"no torques within the limits at t = {t0 + t:.3f} s", at=t0 + t)
+        u = out[0]
+        terms = ContactTerms.at(plant, q, qd)
+        qdd, lam = terms.accelerations(u, hold, c.hold_gains)
+        F = terms.stance_force(qdd, lam)
+        if F[2] <= 0:
+            raise GaitFailure("normal_force", f"stance normal force reached 0 at t = {t0 + t:.4f} s", at=t0 + t)
+        if np.hypot(*F[:2]) > friction * F[2]:
+            raise GaitFailure("friction", f"friction ratio exceeded {friction} at t = {t0 + t:.4f} s", at=t0 + t)
+        if hold is not None and (lam[2] <= 0 or np.hypot(*lam[:2]) > friction * lam[2]):
+            raise GaitFailure("step_back", f"the rear toe slips or unloads at t = {t0 + t:.4f} s", at=t0 + t)
+        if k % c.sample_every == 0:
+            rows.append((t0 + t, q.copy(), qd.copy(), u.copy(), F.copy(), q[2:] - qr[2:]))
+        q, qd = _step(plant, q, qd, u, hold, c)
+        t, k = t + c.period_s, k + 1
+        if hold is None:
+            toe = ContactTerms.at(plant, q, qd)
+            if toe.p[2] <= 0.0 and t > 0.5 * plan.durations[0]:
+                if -toe.v[2] > c.soft_ms:
+                    qd = _catch_impact(toe, qd, friction, c.pull_tol_s)
+                hold = toe.p.copy()
+            elif t > plan.durations[0] + 0.1:
+                raise GaitFailure("step_back", f"the swing toe did not come down by t = {t0 + t:.3f} s", at=t0 + t)
+    ts, Q, V, U, F, Y = (np.array(col) for col in zip(*rows))
+    return q, qd, t0 + t, StepRecord(ts, Q, V, U, F, t0 + t, q.copy(), qd.copy(), False, None, Y)
+
+
+def restep_law(law: HZDLaw, surface: Surface, gait: GaitParams, plan: StepBackPlan, q, qd, sign: float,
+               config: StepBackConfig) -> StepLaw:
+    """The re-step's law from the measured release state: the plan's Bezier outputs on
+    [theta_start, theta_end] (no turning term: the plan's coefficients are the whole path), h_c
+    matched to (q, qd) and vanishing at ``config.restep_corr_frac`` of the re-step.
+
+    Args:
+        law: the controller; surface: the step's switching surface (its touchdown rule);
+        gait: the primitive; plan: the step back; q, qd: the state at the release;
+        sign: the step's sign (+1 left, -1 right); config: the step back's settings.
+    Returns:
+        StepLaw.
+    """
+    path = dataclasses.replace(gait, alpha=plan.alpha, beta=0.0, corr_frac=config.restep_corr_frac,
+                               name=f"{gait.name} step back")
+    return StepLaw(law, surface, StepOutputs.on_path(path, plan.theta_start, plan.theta_end, q, qd, sign), gait)

@@ -1,0 +1,67 @@
+"""The step back's plan (R1 pushed backward by 3 N s at its step's start, above the bound): its
+dynamics are Pinocchio's, it keeps every limit of the robot at its nodes, the catch lands at rest
+on the ground behind the stance toe, and the re-step runs on its own virtual constraints from
+double support's end onto the unpushed step's pre-impact state."""
+
+import numpy as np
+import pytest
+
+from driftless.control.bezier import bezier_np
+from driftless.control.contact_qp import ContactTerms
+from driftless.control.step_back import StepBackConfig
+from driftless.model.chain import THETA_GRAD
+from driftless.model.robot import B_MATRIX
+from tests.step_backs import plan, pushed_back
+
+CFG = StepBackConfig()
+
+
+@pytest.fixture(scope="module")
+def planned():
+    return plan(3.0), pushed_back(3.0)
+
+
+def test_it_starts_at_the_pushed_state_and_each_phase_lasts_within_its_bounds(planned):
+    p, (w, g, q0, qd0, *_) = planned
+    _, q, qd, *_ = p.reference(0.0)
+    assert np.allclose(q, q0, atol=1e-9) and np.allclose(qd, qd0, atol=1e-9)
+    for T, (lo, hi) in zip(p.durations, CFG.durations):
+        assert lo - 1e-9 <= T <= hi + 1e-9
+
+
+def test_the_plan_obeys_pinocchios_dynamics_and_the_robots_limits_at_every_node(planned):
+    p, (w, *_) = planned
+    m = w.plant
+    for i, P in enumerate(p.nodes):
+        for k in range(P["q"].shape[1]):
+            q, qd, qdd, u, lam = (P[key][:, k] for key in ("q", "qd", "qdd", "u", "lam"))
+            T = ContactTerms.at(m, q, qd)
+            residual = T.M @ qdd + T.h - B_MATRIX @ u - T.J.T @ lam
+            assert np.max(np.abs(residual)) < 1e-6, (i, k)
+            F = T.stance_force(qdd, lam)
+            assert F[2] >= CFG.min_force_n - 1e-6 and np.hypot(*F[:2]) <= CFG.mu * F[2] + 1e-6
+            assert abs(u[0]) <= CFG.cop_fraction * 0.06 * F[2] + 1e-6 and np.max(np.abs(u)) <= 150.0 + 1e-6
+            if i == 1:  # double support: the rear toe pressed on the ground at the catch point
+                assert lam[2] >= CFG.min_force_n - 1e-6 and np.hypot(*lam[:2]) <= CFG.mu * lam[2] + 1e-6
+                assert np.allclose(T.p, p.catch_point, atol=1e-6)
+            else:
+                assert T.p[2] >= -1e-6 and not lam.any()
+
+
+def test_the_catch_lands_at_rest_on_the_ground_behind_the_stance_toe(planned):
+    p, (w, *_) = planned
+    _, q, qd, *_ = p.reference(p.durations[0])
+    T = ContactTerms.at(w.plant, q, qd)
+    assert abs(p.catch_point[2]) < 1e-9 and p.catch_point[0] < -0.1  # on the ground, behind
+    assert np.allclose(T.p, p.catch_point, atol=1e-6) and np.max(np.abs(T.v)) < 1e-6
+
+
+def test_the_re_step_runs_on_its_own_path_from_double_supports_end_onto_the_target(planned):
+    p, (w, g, q0, qd0, unpushed, _) = planned
+    _, q, qd, *_ = p.reference(p.release_s)
+    assert p.theta_start == pytest.approx(float(THETA_GRAD @ q), abs=1e-9)
+    assert np.allclose(bezier_np(p.alpha, 0.0), q[2:], atol=1e-8)  # the path starts where double support ends
+    assert p.theta_end == pytest.approx(float(THETA_GRAD @ unpushed.q_end), abs=1e-12)
+    assert np.allclose(bezier_np(p.alpha, 1.0), unpushed.q_end[2:], atol=1e-8)  # and ends on the target
+    slope = bezier_np(p.alpha, 1.0, 1) / (p.theta_end - p.theta_start)
+    assert np.allclose(slope * float(THETA_GRAD @ unpushed.qd_end), unpushed.qd_end[2:], atol=1e-6)

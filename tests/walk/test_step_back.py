@@ -1,0 +1,65 @@
+"""A step back on our model's walker (``[recovery] step_back``): R1 of the shipped library pushed
+backward by 3 N s at its step's start, above its bound, falls without it and with it puts the
+swing foot down behind the stance toe, stands on both feet and re-steps onto its orbit, every
+ground force within the friction cone and the plate; an unpushed walk is the same with it on."""
+
+import numpy as np
+import pytest
+
+from driftless.control.reaction import RecoveryConfig
+from driftless.errors import GaitFailure
+from driftless.experiments.push import gait_bound
+from driftless.gaits import load_library
+from driftless.walk import ExecConfig, Push, WalkerSpec
+
+LIB = load_library()
+PUSH = Push(0, 0.0, (-3.0, 0.0))  # 3 N s backward at the first step's start
+ON = WalkerSpec(LIB.robot, ExecConfig(), samples=0, recovery=RecoveryConfig(step_back=True))
+OFF = WalkerSpec(LIB.robot, ExecConfig(), samples=0)
+
+
+def test_the_push_is_above_the_bound_and_falls_without_the_step_back():
+    g, z = LIB.gaits[0], LIB.fixed_points[0]
+    assert gait_bound(OFF, g, z).at(0.0, 180.0) < 3.0
+    w = OFF.build()
+    w.reset(g, z)
+    with pytest.raises(GaitFailure):
+        for k in range(3):
+            w.stride(g, PUSH if k == 0 else None)
+
+
+@pytest.fixture(scope="module")
+def stepped_back():
+    g, z = LIB.gaits[0], LIB.fixed_points[0]
+    w = ON.build()
+    w.reset(g, z)
+    outs = [w.stride(g, PUSH if k == 0 else None) for k in range(3)]
+    return w, outs, np.asarray(z, float)
+
+
+def test_with_the_step_back_the_walk_goes_back_onto_its_orbit(stepped_back):
+    w, outs, z = stepped_back
+    errors = [float(np.linalg.norm(o.z_next - z)) for o in outs]
+    assert errors[0] < 1e-2 and errors[-1] < 1e-4, errors
+
+
+def test_the_swing_foot_lands_behind_the_stance_toe_and_every_force_is_within_the_foot(stepped_back):
+    w, outs, _ = stepped_back
+    # the catch's record ends at the release, the swing toe on the ground (a phase that ends at
+    # theta_c has it in the air)
+    catches = [r for _, r in outs[0].records if not r.touchdown and abs(w.plant.swing_toe(r.q_end)[2]) < 1e-3]
+    assert len(catches) == 1
+    c = catches[0]
+    assert w.plant.swing_toe(c.q_end)[0] < -0.1  # behind the stance toe
+    assert np.max(np.abs(c.y)) < 0.05  # the plan is tracked
+    for _, r in outs[0].records:
+        F = r.grf
+        assert np.all(F[:, 2] > 0) and np.all(np.hypot(F[:, 0], F[:, 1]) <= 0.7 * F[:, 2])
+        assert np.all(np.abs(r.u[:, 0]) <= 0.06 * F[:, 2] + 1e-9) and np.max(np.abs(r.u)) <= 150.0
+
+
+def test_an_unpushed_walk_is_the_same_with_the_step_back_on():
+    g, z = LIB.gaits[1], LIB.fixed_points[1]
+    a, b = ON.build(), OFF.build()
+    za, zb = a.stride_from(g, a.reset(g, z)).z_next, b.stride_from(g, b.reset(g, z)).z_next
+    assert np.array_equal(za, zb)
