@@ -42,6 +42,8 @@ TABLE = [
     ("the reaction's pick where no path stands (R1, 3 N s backward at the step's start: every h_c length and "
      "landing shift, and the step's own law, each predicted for `[recovery] forecast_steps` steps; all fall in this one)", "{strides.reaction_pick_all_paths_ms:.0f} ms for "
      "{strides.reaction_pick_all_paths_predictions} paths", ""),
+    ("the step back's plan from there (`[recovery] step_back`: IPOPT on 12 + 6 + 25 Hermite-Simpson intervals)",
+     "{strides.step_back_plan_s:.0f} s, for a {strides.step_back_transition_s:.1f} s transition", ""),
     ("a stride of a perturbed plant (+-5 % mass, +-2 % length): its compiled closed loop, against "
      "Pinocchio + SciPy under the compiled controller",
      "{peers.perturbed_stride_ms:.1f} ms against {peers.perturbed_pinocchio_stride_ms:.0f} ms, equal to "

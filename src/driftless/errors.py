@@ -37,9 +37,9 @@ class GaitFailure(DriftlessError):
     """A walking step could not be completed: fall, friction, clearance, monotonicity, integration.
 
     ``kind`` is one of ``normal_force``, ``friction``, ``impact_friction``, ``clearance``,
-    ``theta_monotonic``, ``liftoff``, ``scuff``, ``integration``, ``no_impact``, and in MuJoCo
-    ``fall`` and ``slip``; ``where`` says when (time or
-    theta, and the step index).
+    ``theta_monotonic``, ``liftoff``, ``scuff``, ``integration``, ``no_impact``, ``step_back`` (a
+    step back not found or not tracked, ``walk.step_back``), and in MuJoCo ``fall`` and ``slip``;
+    ``where`` says when (time or theta, and the step index).
     """
 
     def __init__(self, kind: str, message: str, step: int | None = None, at: float | None = None):

@@ -1,7 +1,8 @@
 """The step back's plan (R1 pushed backward by 3 N s at its step's start, above the bound): its
-dynamics are Pinocchio's, it keeps every limit of the robot at its nodes, the catch lands at rest
-on the ground behind the stance toe, and the re-step runs on its own virtual constraints from
-double support's end onto the unpushed step's pre-impact state."""
+dynamics are Pinocchio's, it keeps every limit of the robot at its nodes (the knees bending the
+way knees bend), the catch lands at rest on the ground behind the stance toe, and the re-step
+runs on its own virtual constraints from double support's end onto the unpushed step's
+pre-impact state."""
 
 import numpy as np
 import pytest
@@ -41,6 +42,7 @@ def test_the_plan_obeys_pinocchios_dynamics_and_the_robots_limits_at_every_node(
             F = T.stance_force(qdd, lam)
             assert F[2] >= CFG.min_force_n - 1e-6 and np.hypot(*F[:2]) <= CFG.mu * F[2] + 1e-6
             assert abs(u[0]) <= CFG.cop_fraction * 0.06 * F[2] + 1e-6 and np.max(np.abs(u)) <= 150.0 + 1e-6
+            assert q[3] >= CFG.knee_margin_rad - 1e-6 and q[8] <= -CFG.knee_margin_rad + 1e-6  # knees bend one way
             if i == 1:  # double support: the rear toe pressed on the ground at the catch point
                 assert lam[2] >= CFG.min_force_n - 1e-6 and np.hypot(*lam[:2]) <= CFG.mu * lam[2] + 1e-6
                 assert np.allclose(T.p, p.catch_point, atol=1e-6)
@@ -65,3 +67,9 @@ def test_the_re_step_runs_on_its_own_path_from_double_supports_end_onto_the_targ
     assert np.allclose(bezier_np(p.alpha, 1.0), unpushed.q_end[2:], atol=1e-8)  # and ends on the target
     slope = bezier_np(p.alpha, 1.0, 1) / (p.theta_end - p.theta_start)
     assert np.allclose(slope * float(THETA_GRAD @ unpushed.qd_end), unpushed.qd_end[2:], atol=1e-6)
+
+
+def test_the_re_steps_knees_never_bend_backwards(planned):
+    p, _ = planned
+    path = np.array([bezier_np(p.alpha, s) for s in np.linspace(0.0, 1.0, 201)])
+    assert np.all(path[:, 1] > 0) and np.all(path[:, 6] < 0)  # q4 (stance knee) > 0, q9 (swing knee) < 0

@@ -18,10 +18,13 @@ ON = WalkerSpec(LIB.robot, ExecConfig(), samples=0, recovery=RecoveryConfig(step
 OFF = WalkerSpec(LIB.robot, ExecConfig(), samples=0)
 
 
-def test_the_push_is_above_the_bound_and_falls_without_the_step_back():
+@pytest.mark.parametrize("spec", [OFF, WalkerSpec(LIB.robot, ExecConfig(), samples=0,
+                                                  recovery=RecoveryConfig(enabled=False))],
+                         ids=["reaction_on", "recovery_off"])
+def test_the_push_is_above_the_bound_and_falls_without_the_step_back(spec):
     g, z = LIB.gaits[0], LIB.fixed_points[0]
     assert gait_bound(OFF, g, z).at(0.0, 180.0) < 3.0
-    w = OFF.build()
+    w = spec.build()
     w.reset(g, z)
     with pytest.raises(GaitFailure):
         for k in range(3):

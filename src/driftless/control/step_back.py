@@ -14,22 +14,27 @@ behind it. The plan has three phases, in the pushed step's model coordinates (st
    degree-M Bezier polynomials in theta (an HZD step, ``hzd.StepOutputs``), and lands on the
    step's unpushed pre-impact state, so the library walks on from its own orbit.
 
-Hermite-Simpson collocation in time of the pinned dynamics (1), M q'' + h = B u + J_rear^T lambda
-(``symbolic.rnea``: the toes' forces from Newton-Euler), solved by IPOPT (CasADi). At every node
-and midpoint: each toe's force within a friction cone of ``mu`` (below the walker's mu_s, a margin
-for tracking) and above ``min_force_n``; the stance ankle-roll torque within the plate, |u3| <=
-``cop_fraction`` max_cop F_z; every torque within the motors' limit; the swing toe above the
-ground in single support (``clearance_m`` above it inside the catch and the re-step,
-``mid_clearance_m`` in the re-step's middle); theta' >= ``min_thetadot`` through the re-step (its
-phase variable must advance). The cost is the integral of 1e-2 |u|^2 + ``accel_weight`` |q''|^2 +
-``speed_weight`` |q'|^2 (smooth, slow motions a tracking controller can follow).
+Hermite-Simpson collocation in time, solved by IPOPT (CasADi). The catch and double support
+collocate all nine coordinates under the pinned dynamics (1), M q'' + h = B u + J_rear^T lambda
+(``symbolic.rnea``: the toes' forces from Newton-Euler); the re-step collocates its zero
+dynamics in (q1, s), q_a = b(s) and theta = theta_start + s (theta_end - theta_start), with
+u = tau[2:] and tau[:2] = 0 (q1, q2 unactuated), joined to double support's end at s = 0 and
+ending on the target at s = 1. At every node and midpoint: each toe's force within a friction
+cone of ``mu`` (below the walker's mu_s, a margin for tracking) and above ``min_force_n``; the
+stance ankle-roll torque within the plate, |u3| <= ``cop_fraction`` max_cop F_z; every torque
+within the motors' limit; the swing toe above the ground in single support (``clearance_m``
+above it inside the catch and the re-step, ``mid_clearance_m`` in the re-step's middle). At every
+node the knees bend the way a knee bends, at least ``knee_margin_rad`` from straight (the stance
+knee q4 > 0, the swing knee q9 < 0; without it the optimiser bends the rear knee backwards), and
+theta' >= ``min_thetadot`` through the re-step (its phase variable must advance). The cost is the
+integral of 1e-2 |u|^2 + ``accel_weight`` |q''|^2 + ``speed_weight`` |q'|^2 (smooth, slow
+motions a tracking controller can follow).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 from functools import lru_cache
-from math import comb
 
 import casadi as ca
 import numpy as np
@@ -38,6 +43,7 @@ from ..errors import GaitFailure
 from ..model.chain import THETA_GRAD, build_chain
 from ..model.params import RobotParams
 from ..model.robot import B_MATRIX
+from .bezier import bernstein, bezier
 from .symbolic import rnea
 
 PHASES = ("catch", "double support", "re-step")
@@ -47,11 +53,13 @@ PHASES = ("catch", "double support", "re-step")
 class StepBackConfig:
     """The step back's optimisation (module docstring): the planned friction coefficient, the
     fraction of the foot's lateral CoP it may use, the least normal force at a toe (N), the
-    swing toe's clearances (m), the re-step's least theta' (rad/s) and Bezier degree, the nodes
+    swing toe's clearances (m), how far from straight the knees stay on the side they bend to
+    (rad), the re-step's least theta' (rad/s) and Bezier degree, the nodes
     and the (least, most) duration (s) of each phase, the cost weights and IPOPT's iteration
     limit; and its execution (``walk.step_back``): the controller's period (s), its PD gains on
-    q (1/s^2, 1/s), the weight of the rear leg's joints in double support (the front chain
-    q1..q6 sets them), the held toe's drift correction (1/s^2, 1/s), the downward speed below
+    q and on the swing toe (1/s^2, 1/s), the weight of the rear leg's joints in double support
+    (the front chain q1..q6 sets them) and of the swing toe's path in the catch (against 1 for
+    the joints), the held toe's drift correction (1/s^2, 1/s), the downward speed below
     which the catch lands without impact (m/s), the front toe's pull allowed at an impact (its load over
     that long, s), the samples recorded (every so many periods) and where the re-step's h_c
     vanishes (fraction of the re-step)."""
@@ -61,6 +69,7 @@ class StepBackConfig:
     min_force_n: float = 10.0
     clearance_m: float = 0.005
     mid_clearance_m: float = 0.02
+    knee_margin_rad: float = 0.02
     min_thetadot: float = 0.2
     degree: int = 5
     nodes: tuple[int, int, int] = (12, 6, 25)
@@ -72,6 +81,7 @@ class StepBackConfig:
     kp: float = 400.0
     kd: float = 40.0
     rear_leg_weight: float = 0.01
+    toe_weight: float = 100.0
     hold_gains: tuple[float, float] = (200.0, 20.0)
     soft_ms: float = 0.05
     pull_tol_s: float = 1e-3
@@ -149,10 +159,6 @@ def _clearance(c: StepBackConfig, phase: int, k: int, n: int) -> float | None:
     return max(z, c.mid_clearance_m) if phase == 2 and 0.3 * n <= k <= 0.7 * n else z
 
 
-def _bernstein(M: int, s):
-    return [comb(M, j) * s ** j * (1 - s) ** (M - j) for j in range(M + 1)]
-
-
 def plan_step_back(params: RobotParams, q0, qd0, q_end, qd_end, guess_t, guess_q, guess_qd, max_cop: float,
                    max_torque: float, config: StepBackConfig = StepBackConfig()) -> StepBackPlan:
     """Plan a step back (module docstring) from the pushed state (q0, qd0) to the step's unpushed
@@ -193,6 +199,11 @@ def plan_step_back(params: RobotParams, q0, qd0, q_end, qd_end, guess_t, guess_q
         elif clearance is not None:
             opti.subject_to(toe[2] >= clearance)
 
+    def knees(q):
+        """The knees bend one way: stance q4 >= margin, swing q9 <= -margin."""
+        opti.subject_to(q[3] >= c.knee_margin_rad)
+        opti.subject_to(q[8] <= -c.knee_margin_rad)
+
     # the catch and double support: all nine coordinates in time, u (and lambda) free
     cols, cost = [], 0
     catch = opti.variable(3)
@@ -207,6 +218,7 @@ def plan_step_back(params: RobotParams, q0, qd0, q_end, qd_end, guess_t, guess_q
         h = Ts[i] / n
         for k in range(n + 1):
             tau, force, toe, toe_v, J = f(P["q"][:, k], P["qd"][:, k], P["qdd"][:, k])
+            knees(P["q"][:, k])
             opti.subject_to(tau == B @ P["u"][:, k] + J.T @ P["lam"][:, k])
             limits(P["u"][:, k], force, P["lam"][:, k], toe, double, _clearance(c, i, k, n))
             if double:
@@ -241,17 +253,15 @@ def plan_step_back(params: RobotParams, q0, qd0, q_end, qd_end, guess_t, guess_q
     # zero dynamics in (q1, s) in time, u = tau[2:] and tau[:2] = 0 (q1, q2 unactuated)
     n3 = c.nodes[2]
     alpha = opti.variable(7, M + 1)
-    Z, Zd, Zdd, Zdd_mid = opti.variable(2, n3 + 1), opti.variable(2, n3 + 1), opti.variable(2, n3 + 1), opti.variable(2, n3)
+    Z, Zd, Zdd = (opti.variable(2, n3 + 1) for _ in range(3))
+    Zdd_mid = opti.variable(2, n3)
     q_ds, qd_ds = cols[1]["q"][:, -1], cols[1]["qd"][:, -1]
     th_start = ca.dot(g, q_ds)
     span = theta_end - th_start
 
     def manifold(z, zd, zdd):
         s, sd, sdd = z[1], zd[1], zdd[1]
-        b = sum(alpha[:, j] * w for j, w in enumerate(_bernstein(M, s)))
-        b1 = sum((alpha[:, j + 1] - alpha[:, j]) * M * w for j, w in enumerate(_bernstein(M - 1, s)))
-        b2 = sum((alpha[:, j + 2] - 2 * alpha[:, j + 1] + alpha[:, j]) * M * (M - 1) * w
-                 for j, w in enumerate(_bernstein(M - 2, s)))
+        b, b1, b2 = (bezier(alpha, s, d) for d in range(3))
         qa, qad, qadd = b, b1 * sd, b2 * sd ** 2 + b1 * sdd
         q = ca.vertcat(z[0], -(th_start + s * span) - qa[1] / 2, qa)
         qd = ca.vertcat(zd[0], -span * sd - qad[1] / 2, qad)
@@ -262,6 +272,7 @@ def plan_step_back(params: RobotParams, q0, qd0, q_end, qd_end, guess_t, guess_q
     h = Ts[2] / n3
     for k in range(n3 + 1):
         q, qd, qdd = manifold(Z[:, k], Zd[:, k], Zdd[:, k])
+        knees(q)
         tau, force, toe, _, _ = f(q, qd, qdd)
         opti.subject_to(tau[:2] == 0)
         limits(tau[2:], force, ca.DM.zeros(3), toe, False, _clearance(c, 2, k, n3))
@@ -340,7 +351,7 @@ def _initial_guess(opti, cols, Ts, catch, restep, c, q0, qd0, guess_t, guess_q, 
     th, thd = THETA_GRAD @ Q3, THETA_GRAD @ V3
     s = np.clip((th - th[0]) / (theta_end - th[0]), 0.0, 1.0)
     sd = thd / (theta_end - th[0])
-    opti.set_initial(alpha, np.linalg.lstsq(np.array(_bernstein(c.degree, s)).T, Q3[2:].T, rcond=None)[0].T)
+    opti.set_initial(alpha, np.linalg.lstsq(np.array(bernstein(c.degree, s)).T, Q3[2:].T, rcond=None)[0].T)
     opti.set_initial(Z, np.vstack([Q3[0], s]))
     opti.set_initial(Zd, np.vstack([V3[0], sd]))
     A3 = np.gradient(np.vstack([V3[0], sd]), T3 / n3, axis=1)

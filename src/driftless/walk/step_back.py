@@ -1,23 +1,27 @@
 """A step back on our model (``control.step_back``; docs/push_recovery.md): the catch and the
 double support integrated on the plant, the re-step handed back to the walker as an HZD step.
 
-Every period (``StepBackConfig.period_s``) the controller reads the plant's state, evaluates the plan at that time and asks
-the contact QP (``control.contact_qp``, on the controller's model) for torques that give the
-plan's q'' plus PD terms on its q and q' (in double support on the front chain q1..q6, which
-with the held rear toe sets the rear leg), within the friction pyramids, the plate and the motors;
-the plant's dynamics (its own model: single support pinned at the stance toe, double support with
-the rear toe held by the force that holds it) are integrated by RK4 under those torques, held over
-the period. The catch ends when the swing toe reaches the ground. The plan lands it at rest; a toe
-that comes down slower than ``soft_ms`` is held from there on without an impulse (a rigid contact
-gives none without a normal approach speed, and Coulomb's law bounds the tangential impulse by the
-normal one), what is left of its speed taken by the rear toe's force, in its friction cone as
-every period checks; a faster one lands in an impact with both toes held (front pinned, rear
-stopped), whose impulse must press on the ground at the rear within the friction cone, and at the
-front pull by no more than the front toe's load returns in ``pull_tol_s``. The walk falls ("step_back") where no torques meet the limits, where the stance
-toe's force leaves its friction cone or unloads, where the rear toe's does in double support, or
-where the swing toe does not come down within 0.1 s of the plan's catch. At the plan's release the
-walker continues with ``restep_law``: the plan's own Bezier outputs, h_c matched to the measured
-state.
+Every period (``StepBackConfig.period_s``) the controller reads the plant's state, evaluates the
+plan at that time and asks the contact QP (``control.contact_qp``, on the controller's model) for
+torques that give the plan's q'' plus PD terms on its q and q' (in the catch on the swing toe's
+path too; in double support on the front chain q1..q6, which with the held rear toe sets the rear
+leg), within the friction pyramids, the plate and the motors. The plant's dynamics (its own model:
+single support pinned at the stance toe, double support with the rear toe held by the force that
+holds it) are integrated by RK4 under those torques, held over the period.
+
+The catch ends when the swing toe reaches the ground. The plan lands it at rest. A toe that comes
+down slower than ``soft_ms`` is held from there on without an impulse (a rigid contact gives none
+without a normal approach speed, and Coulomb's law bounds the tangential impulse by the normal
+one); what is left of its speed is taken by the rear toe's force, in its friction cone as every
+period checks. A faster one lands in an impact with both toes held (front pinned, rear stopped),
+whose impulse must press on the ground at the rear within the friction cone, and at the front
+pull by no more than the front toe's load returns in ``pull_tol_s``.
+
+The walk falls ("step_back") where no torques meet the limits, where the rear toe's force leaves
+its friction cone or unloads in double support, or where the swing toe does not come down within
+0.1 s of the plan's catch; "friction" and "normal_force" where the stance toe's does. At the
+plan's release the walker continues with ``restep_law``: the plan's own Bezier outputs, h_c
+matched to the measured state.
 """
 
 from __future__ import annotations
@@ -89,10 +93,14 @@ def run_catch(plant: BipedModel, controller: BipedModel, plan: StepBackPlan, q, 
     rows: list = []
     while t < plan.release_s - 1e-12:
         _, qr, vr, ar, _, _ = plan.reference(t)
+        here = ContactTerms.at(controller, q, qd)
         w = np.ones(9) if hold is None else rear_leg
-        want = ar + c.kp * (qr - q) + c.kd * (vr - qd)
-        out = contact_torques(ContactTerms.at(controller, q, qd), [(np.diag(w), w * want, 1.0)], hold, c.mu, max_cop,
-                              max_torque, hold_gains=c.hold_gains)
+        tasks = [(np.diag(w), w * (ar + c.kp * (qr - q) + c.kd * (vr - qd)), 1.0)]
+        if hold is None:  # the catch: the swing toe on the plan's path to the catch point, above all
+            ref = ContactTerms.at(controller, qr, vr)
+            toe = ref.J @ ar + ref.Jdqd + c.kp * (ref.p - here.p) + c.kd * (ref.v - here.v)
+            tasks.append((here.J, toe - here.Jdqd, c.toe_weight))
+        out = contact_torques(here, tasks, hold, c.mu, max_cop, max_torque, hold_gains=c.hold_gains)
         if out is None:
             raise GaitFailure("step_back", f"no torques within the limits at t = {t0 + t:.3f} s", at=t0 + t)
         u = out[0]
@@ -100,9 +108,11 @@ def run_catch(plant: BipedModel, controller: BipedModel, plan: StepBackPlan, q, 
         qdd, lam = terms.accelerations(u, hold, c.hold_gains)
         F = terms.stance_force(qdd, lam)
         if F[2] <= 0:
-            raise GaitFailure("normal_force", f"stance normal force reached 0 at t = {t0 + t:.4f} s", at=t0 + t)
+            raise GaitFailure("normal_force", f"stance normal force reached 0 in the step back's catch at t = "
+                              f"{t0 + t:.4f} s", at=t0 + t)
         if np.hypot(*F[:2]) > friction * F[2]:
-            raise GaitFailure("friction", f"friction ratio exceeded {friction} at t = {t0 + t:.4f} s", at=t0 + t)
+            raise GaitFailure("friction", f"friction ratio exceeded {friction} in the step back's catch at t = "
+                              f"{t0 + t:.4f} s", at=t0 + t)
         if hold is not None and (lam[2] <= 0 or np.hypot(*lam[:2]) > friction * lam[2]):
             raise GaitFailure("step_back", f"the rear toe slips or unloads at t = {t0 + t:.4f} s", at=t0 + t)
         if k % c.sample_every == 0:
