@@ -66,3 +66,18 @@ def test_an_unpushed_walk_is_the_same_with_the_step_back_on():
     a, b = ON.build(), OFF.build()
     za, zb = a.stride_from(g, a.reset(g, z)).z_next, b.stride_from(g, b.reset(g, z)).z_next
     assert np.array_equal(za, zb)
+
+
+def test_a_push_an_eighth_into_the_step_is_caught_too():
+    """There the swing toe is off the ground already; the catch lands it (within ``catch_tol_m``)."""
+    g, z = LIB.gaits[0], LIB.fixed_points[0]
+    late = Push(0, 0.125, (-3.0, 0.0))
+    off = OFF.build()
+    off.reset(g, z)
+    with pytest.raises(GaitFailure):
+        for k in range(3):
+            off.stride(g, late if k == 0 else None)
+    w = ON.build()
+    w.reset(g, z)
+    outs = [w.stride(g, late if k == 0 else None) for k in range(2)]
+    assert float(np.linalg.norm(outs[-1].z_next - np.asarray(z, float))) < 1e-3

@@ -59,7 +59,7 @@ class StepBackConfig:
     limit; and its execution (``walk.step_back``): the controller's period (s), its PD gains on
     q and on the swing toe (1/s^2, 1/s), the weight of the rear leg's joints in double support
     (the front chain q1..q6 sets them) and of the swing toe's path in the catch (against 1 for
-    the joints), the held toe's drift correction (1/s^2, 1/s), the downward speed below
+    the joints), the height (m) within which a toe at the planned catch counts as landed, the held toe's drift correction (1/s^2, 1/s), the downward speed below
     which the catch lands without impact (m/s), the front toe's pull allowed at an impact (its load over
     that long, s), the samples recorded (every so many periods) and where the re-step's h_c
     vanishes (fraction of the re-step)."""
@@ -82,6 +82,7 @@ class StepBackConfig:
     kd: float = 40.0
     rear_leg_weight: float = 0.01
     toe_weight: float = 100.0
+    catch_tol_m: float = 0.001
     hold_gains: tuple[float, float] = (200.0, 20.0)
     soft_ms: float = 0.05
     pull_tol_s: float = 1e-3

@@ -9,7 +9,9 @@ leg), within the friction pyramids, the plate and the motors. The plant's dynami
 single support pinned at the stance toe, double support with the rear toe held by the force that
 holds it) are integrated by RK4 under those torques, held over the period.
 
-The catch ends when the swing toe reaches the ground. The plan lands it at rest. A toe that comes
+The catch ends when the swing toe reaches the ground. The plan lands it at rest; a toe that
+hovers within ``catch_tol_m`` of the ground once the planned catch is due counts as landed (the
+hold's drift correction takes the rest). A toe that comes
 down slower than ``soft_ms`` is held from there on without an impulse (a rigid contact gives none
 without a normal approach speed, and Coulomb's law bounds the tangential impulse by the normal
 one); what is left of its speed is taken by the rear toe's force, in its friction cone as every
@@ -121,10 +123,11 @@ def run_catch(plant: BipedModel, controller: BipedModel, plan: StepBackPlan, q, 
         t, k = t + c.period_s, k + 1
         if hold is None:
             toe = ContactTerms.at(plant, q, qd)
-            if toe.p[2] <= 0.0 and t > 0.5 * plan.durations[0]:
+            landed = toe.p[2] <= 0.0 or (t >= plan.durations[0] and toe.p[2] <= c.catch_tol_m)
+            if landed and t > 0.5 * plan.durations[0]:
                 if -toe.v[2] > c.soft_ms:
                     qd = _catch_impact(toe, qd, friction, c.pull_tol_s)
-                hold = toe.p.copy()
+                hold = np.array([toe.p[0], toe.p[1], 0.0])
             elif t > plan.durations[0] + 0.1:
                 raise GaitFailure("step_back", f"the swing toe did not come down by t = {t0 + t:.3f} s", at=t0 + t)
     ts, Q, V, U, F, Y = (np.array(col) for col in zip(*rows))
