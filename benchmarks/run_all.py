@@ -98,15 +98,8 @@ def bench_strides():
     out["reaction_pick_all_paths_ms"] = 1e3 * timeit(lambda: law.react(imp.q, imp.qd, pushed, forecast), 3, 1)
     out["reaction_pick_all_paths_predictions"] = len(asked) // 4  # timeit: one warm-up and 3 runs
     # the step back's plan from there ([recovery] step_back: one IPOPT solve; the push is above the bound)
-    from driftless.control.step_back import plan_step_back
-    samples: list = []
-    unpushed = pred._step(law, imp.q, imp.qd, Frame(np.zeros(3), False), 0.0, samples, 0, None)[0]
-    ts = np.concatenate([r.t for _, r in samples])
-    keep = np.concatenate([[True], np.diff(ts) > 1e-9])
     t0 = time.perf_counter()
-    sb = plan_step_back(pipe.cfg.robot, imp.q, pushed, unpushed.q_end, unpushed.qd_end, ts[keep],
-                        np.vstack([r.q for _, r in samples])[keep], np.vstack([r.qd for _, r in samples])[keep],
-                        reacting.max_cop, reacting.max_torque)
+    sb = reacting.step_back_plan((law, imp.q, imp.qd), imp.q, pushed)
     out["step_back_plan_s"] = time.perf_counter() - t0
     out["step_back_transition_s"] = float(sum(sb.durations))
     return out

@@ -23,9 +23,9 @@ def planned():
 
 
 def test_it_starts_at_the_pushed_state_and_each_phase_lasts_within_its_bounds(planned):
-    p, (w, g, q0, qd0, *_) = planned
+    p, (w, g, step, imp, qd0, _) = planned
     _, q, qd, *_ = p.reference(0.0)
-    assert np.allclose(q, q0, atol=1e-9) and np.allclose(qd, qd0, atol=1e-9)
+    assert np.allclose(q, imp.q, atol=1e-9) and np.allclose(qd, qd0, atol=1e-9)
     for T, (lo, hi) in zip(p.durations, CFG.durations):
         assert lo - 1e-9 <= T <= hi + 1e-9
 
@@ -59,14 +59,14 @@ def test_the_catch_lands_at_rest_on_the_ground_behind_the_stance_toe(planned):
 
 
 def test_the_re_step_runs_on_its_own_path_from_double_supports_end_onto_the_target(planned):
-    p, (w, g, q0, qd0, unpushed, _) = planned
+    p, (*_, unpushed) = planned
     _, q, qd, *_ = p.reference(p.release_s)
     assert p.theta_start == pytest.approx(float(THETA_GRAD @ q), abs=1e-9)
     assert np.allclose(bezier_np(p.alpha, 0.0), q[2:], atol=1e-8)  # the path starts where double support ends
-    assert p.theta_end == pytest.approx(float(THETA_GRAD @ unpushed.q_end), abs=1e-12)
-    assert np.allclose(bezier_np(p.alpha, 1.0), unpushed.q_end[2:], atol=1e-8)  # and ends on the target
+    assert p.theta_end == pytest.approx(float(THETA_GRAD @ unpushed.q), abs=1e-12)
+    assert np.allclose(bezier_np(p.alpha, 1.0), unpushed.q[2:], atol=1e-8)  # and ends on the target
     slope = bezier_np(p.alpha, 1.0, 1) / (p.theta_end - p.theta_start)
-    assert np.allclose(slope * float(THETA_GRAD @ unpushed.qd_end), unpushed.qd_end[2:], atol=1e-6)
+    assert np.allclose(slope * float(THETA_GRAD @ unpushed.qd), unpushed.qd[2:], atol=1e-6)
 
 
 def test_the_re_steps_knees_never_bend_backwards(planned):

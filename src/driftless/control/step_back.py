@@ -101,8 +101,8 @@ class StepBackPlan:
     nodes: tuple[dict, dict] = field(repr=False)
     catch_point: np.ndarray = field(repr=False)
     alpha: np.ndarray = field(repr=False)
-    theta_start: float = 0.0
-    theta_end: float = 0.0
+    theta_start: float
+    theta_end: float
 
     @property
     def release_s(self) -> float:

@@ -33,7 +33,7 @@ import numpy as np
 from ..control.gait import GaitParams
 from ..control.hzd import theta_of
 from ..control.law import Forecast, HZDLaw, StepLaw
-from ..control.step_back import StepBackConfig, plan_step_back
+from ..control.step_back import StepBackConfig, StepBackPlan, plan_step_back
 from ..control.surface import Surface
 from ..errors import GaitFailure
 from ..model.chain import THETA_GRAD
@@ -285,11 +285,26 @@ class ModelWalker(OwnState):
         reaction = self.law.reaction
         return reaction is not None and reaction.config.step_back and self.predict(step, q, qd) is None
 
-    def _step_back(self, start, step: StepLaw, q, qd, frame: Frame, t: float, records: list):
-        """Plan a step back from (q, qd) to the step's unpushed pre-impact state (the controller's
-        prediction of its own law from its post-impact state ``start``), run its catch and double
-        support on the plant and return (the re-step's law, the release state, its time)
-        (``control.step_back``, ``walk.step_back``)."""
+    @property
+    def step_back_config(self) -> StepBackConfig:
+        """The step back's settings: the module's defaults, the friction coefficient
+        ``[recovery] step_back_mu``."""
+        return StepBackConfig(mu=self.law.reaction.config.step_back_mu)
+
+    def step_back_plan(self, start, q, qd) -> StepBackPlan:
+        """A step back from the pushed state (q, qd) to the step's unpushed pre-impact state: the
+        controller's prediction of the step's own law from its post-impact state, its samples the
+        re-step's initial guess (``control.step_back``).
+
+        Args:
+            start: (the step's own law, its post-impact q, qd) (model coordinates).
+            q, qd: the state the push left.
+        Returns:
+            StepBackPlan.
+        Raises:
+            GaitFailure: kind "step_back": the unpushed step falls on the controller's model, or
+                IPOPT finds no plan.
+        """
         law0, q0, qd0 = start
         samples: list = []
         try:
@@ -298,10 +313,16 @@ class ModelWalker(OwnState):
             raise GaitFailure("step_back", f"no target: the unpushed step falls on the controller's model ({e})") from e
         ts = np.concatenate([rec.t for _, rec in samples])
         keep = np.concatenate([[True], np.diff(ts) > 1e-9])
-        cfg = StepBackConfig(mu=self.law.reaction.config.step_back_mu)
-        plan = plan_step_back(self.law.model.params, q, qd, unpushed.q_end, unpushed.qd_end, ts[keep],
+        return plan_step_back(self.law.model.params, q, qd, unpushed.q_end, unpushed.qd_end, ts[keep],
                               np.vstack([rec.q for _, rec in samples])[keep],
-                              np.vstack([rec.qd for _, rec in samples])[keep], self.max_cop, self.max_torque, cfg)
+                              np.vstack([rec.qd for _, rec in samples])[keep], self.max_cop, self.max_torque,
+                              self.step_back_config)
+
+    def _step_back(self, start, step: StepLaw, q, qd, frame: Frame, t: float, records: list):
+        """Plan a step back from (q, qd) (``step_back_plan``), run its catch and double support on
+        the plant and return (the re-step's law, the release state, its time) (``walk.step_back``)."""
+        cfg = self.step_back_config
+        plan = self.step_back_plan(start, q, qd)
         q, qd, t, record = run_catch(self.plant, self.law.model, plan, q, qd, t, self.friction, self.max_cop,
                                      self.max_torque, cfg)
         records.append((frame, record))

@@ -93,9 +93,10 @@ def run_catch(plant: BipedModel, controller: BipedModel, plan: StepBackPlan, q, 
     t, hold, k = 0.0, None, 0
     rear_leg = np.array([1.0] * 6 + [c.rear_leg_weight] * 3)
     rows: list = []
+    terms = ContactTerms.at(plant, q, qd)  # the plant's, at the state the period starts from
     while t < plan.release_s - 1e-12:
         _, qr, vr, ar, _, _ = plan.reference(t)
-        here = ContactTerms.at(controller, q, qd)
+        here = terms if controller is plant else ContactTerms.at(controller, q, qd)
         w = np.ones(9) if hold is None else rear_leg
         tasks = [(np.diag(w), w * (ar + c.kp * (qr - q) + c.kd * (vr - qd)), 1.0)]
         if hold is None:  # the catch: the swing toe on the plan's path to the catch point, above all
@@ -106,7 +107,6 @@ def run_catch(plant: BipedModel, controller: BipedModel, plan: StepBackPlan, q, 
         if out is None:
             raise GaitFailure("step_back", f"no torques within the limits at t = {t0 + t:.3f} s", at=t0 + t)
         u = out[0]
-        terms = ContactTerms.at(plant, q, qd)
         qdd, lam = terms.accelerations(u, hold, c.hold_gains)
         F = terms.stance_force(qdd, lam)
         if F[2] <= 0:
@@ -121,13 +121,14 @@ def run_catch(plant: BipedModel, controller: BipedModel, plan: StepBackPlan, q, 
             rows.append((t0 + t, q.copy(), qd.copy(), u.copy(), F.copy(), q[2:] - qr[2:]))
         q, qd = _step(plant, q, qd, u, hold, c)
         t, k = t + c.period_s, k + 1
+        terms = ContactTerms.at(plant, q, qd)
         if hold is None:
-            toe = ContactTerms.at(plant, q, qd)
-            landed = toe.p[2] <= 0.0 or (t >= plan.durations[0] and toe.p[2] <= c.catch_tol_m)
+            landed = terms.p[2] <= 0.0 or (t >= plan.durations[0] and terms.p[2] <= c.catch_tol_m)
             if landed and t > 0.5 * plan.durations[0]:
-                if -toe.v[2] > c.soft_ms:
-                    qd = _catch_impact(toe, qd, friction, c.pull_tol_s)
-                hold = np.array([toe.p[0], toe.p[1], 0.0])
+                if -terms.v[2] > c.soft_ms:
+                    qd = _catch_impact(terms, qd, friction, c.pull_tol_s)
+                    terms = ContactTerms.at(plant, q, qd)
+                hold = np.array([terms.p[0], terms.p[1], 0.0])
             elif t > plan.durations[0] + 0.1:
                 raise GaitFailure("step_back", f"the swing toe did not come down by t = {t0 + t:.3f} s", at=t0 + t)
     ts, Q, V, U, F, Y = (np.array(col) for col in zip(*rows))
