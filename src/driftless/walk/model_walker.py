@@ -45,7 +45,7 @@ from ..model.simulate import pinocchio_dynamics, simulate_phase
 from .course import Course, after_push, at_touchdown
 from .outcome import Frame, PushRecord, StrideOutcome, WalkState
 from .push import Push
-from .step_back import restep_law, run_catch
+from .step_back import restep_law, run_catch, takes_step_back
 from .walker import OwnState
 
 BACKENDS = ("compiled", "pinocchio")
@@ -272,18 +272,11 @@ class ModelWalker(OwnState):
                     step, course = after_push(step, reacted, q, before, qd, self.predict)
                     phases = self._phases(step)
                     segments = [(0, step.theta_c, False), (1, None, False)]
-                if self._steps_back(step, q, qd):
+                if takes_step_back(self.law, self.predict, step, q, qd):
                     step, q, qd, t = self._step_back(start, step, q, qd, frame, t, records)
                     phases = self._phases(step)
                     segments = [(0, step.theta_c, False), (1, None, False)]
         return r, ymax, rec, course
-
-    def _steps_back(self, step: StepLaw, q, qd) -> bool:
-        """Whether the walker takes a step back from the pushed state (q, qd): ``[recovery]
-        step_back`` is on and the controller's model predicts that the step, on the law the
-        reaction picked, falls before its touchdown."""
-        reaction = self.law.reaction
-        return reaction is not None and reaction.config.step_back and self.predict(step, q, qd) is None
 
     @property
     def step_back_config(self) -> StepBackConfig:

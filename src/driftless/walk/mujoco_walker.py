@@ -51,7 +51,9 @@ from .mujoco_loop import Event, Samples, as_array, compiled_loop
 from .mujoco_plant import MujocoBiped
 from .outcome import Frame, PushRecord, StrideOutcome, WalkState
 from .push import Push
+from .mujoco_step_back import run_catch_mujoco
 from .settings import ExecConfig, MujocoConfig
+from .step_back import restep_law, takes_step_back
 from .walker import OwnState
 
 BUDGET_ALL = 1 << 30  # steps a call of the C loop may take: unbounded (it returns at every event anyway)
@@ -217,6 +219,7 @@ class MujocoWalker(OwnState):
         cfg, pl, L = self.config, self.plant, self._loop
         dt = pl.m.opt.timestep
         walk = self._begin(step, push)
+        start = (step, self.q, self.qd)  # the step's own law and post-impact state: a step back's target
         rec, window, budget, pending = _StepRun(), None, BUDGET_ALL, False
         ptrs = (pl.m._address, pl.d._address)
         while True:
@@ -242,31 +245,56 @@ class MujocoWalker(OwnState):
                         if wait > 0:
                             pending, budget = True, wait
                         else:
-                            step = self._react(step, now, jump)
+                            step = self._react(start, step, now, jump)
                 elif pending:
                     pending, budget = False, BUDGET_ALL
-                    step = self._react(step, pl.model_state(self.stance, cfg.fd_step), jump)
+                    step = self._react(start, step, pl.model_state(self.stance, cfg.fd_step), jump)
                 continue
             raise self._failure(event)
 
-    def _react(self, step: StepLaw, state, jump: np.ndarray) -> StepLaw:
+    def _react(self, start, step: StepLaw, state, jump: np.ndarray) -> StepLaw:
         """After a push's force: the law's reaction (``StepLaw.react``) to ``jump``, the change of
         the measured qd across the force, from ``state`` = (q, qd), measured now, and that state
         less the jump (the same as the state before the force where the law reacts at once;
         ``react_after_s`` later, the walk now as it would be unpushed, to first order), landing
         where the foot placement puts it (``walk.course.after_push``, predicted on the controller's
-        model), loaded into the C loop; the step's law as it was when the law does not react."""
+        model), loaded into the C loop; the step's law as it was when the law does not react. Where
+        the controller's model predicts that the step falls anyway, a step back
+        (``walk.step_back.takes_step_back``, ``_step_back``) toward ``start`` = (the step's own law,
+        its post-impact q, qd)."""
         q, qd = state
         before = qd - jump
         reacted = step.react(q, before, qd, self._predictor.forecast if self._predictor else None)
-        if reacted is None:
-            return step
-        reacted, course = after_push(step, reacted, q, before, qd, self._predictor.finish_step)
-        self._course = course or self._course
-        L, P = self._loop, reacted.outputs.path_params()
+        if reacted is not None:
+            reacted, course = after_push(step, reacted, q, before, qd, self._predictor.finish_step)
+            self._course = course or self._course
+            step = self._load(reacted)
+        if self._predictor is not None and takes_step_back(self.law, self._predictor.finish_step, step, q, qd):
+            step = self._step_back(start, step, q, qd)
+        return step
+
+    def _load(self, step: StepLaw) -> StepLaw:
+        """Load the rest of a step's law (its path, h_c on until theta_c) into the C loop."""
+        L, P = self._loop, step.outputs.path_params()
         L.P[:len(P)] = P
-        L.theta_c, L.hc = reacted.theta_c, 1
-        return reacted
+        L.theta_c, L.hc = step.theta_c, 1
+        return step
+
+    def _step_back(self, start, step: StepLaw, q, qd) -> StepLaw:
+        """Plan a step back from the measured (q, qd) (``ModelWalker.step_back_plan`` on the
+        controller's model), run its catch and double support in MuJoCo
+        (``mujoco_step_back.run_catch_mujoco``) and load the re-step (``walk.step_back.restep_law``,
+        h_c matched to the state measured at the release) into the C loop, its timeout counted
+        from the release."""
+        pr, L = self._predictor, self._loop
+        cfg = pr.step_back_config
+        plan = pr.step_back_plan(start, q, qd)
+        q, qd = run_catch_mujoco(self.plant, L, self._samples, self.law.model, plan, cfg, self.config, pr.max_cop,
+                                 pr.max_torque)
+        L.n = L.settle + 1 if L.settled else 0
+        L.unloaded, L.forces_known = 0.0, 0
+        self.plant.hold_swing_foot(self.stance, self.config.foot_hold_kd)
+        return self._load(restep_law(self.law, step.surface, step.gait, plan, q, qd, step.outputs.sign, cfg))
 
     def _begin(self, step: StepLaw, push: Push | None):
         """Set the C loop up for ``step`` (the law's numbers, the touchdown rule, a push's phase);

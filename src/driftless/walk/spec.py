@@ -70,9 +70,6 @@ class WalkerSpec:
         check_choice("engine", self.engine, ENGINES)
         check_choice("backend", self.backend, BACKENDS)
         if self.recovery.enabled and self.recovery.step_back:
-            if self.engine == "mujoco":
-                raise ConfigError("recovery.step_back runs on our model only: MuJoCo's walker has no "
-                                  "double-support controller yet (docs/push_recovery.md)", "recovery.step_back", True)
             if self.recovery.step_back_mu > self.loop.friction:
                 raise ConfigError(f"recovery.step_back_mu = {self.recovery.step_back_mu} exceeds the ground's "
                                   f"execute.friction = {self.loop.friction}: a plan cannot count on friction the "

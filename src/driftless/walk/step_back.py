@@ -72,6 +72,55 @@ def _catch_impact(terms: ContactTerms, qd, friction: float, pull_tol_s: float):
     return after
 
 
+def takes_step_back(law: HZDLaw, predict, step: StepLaw, q, qd) -> bool:
+    """Whether a walker takes a step back from the pushed state (q, qd): ``[recovery] step_back``
+    is on and the controller's model predicts that the step, on the law the reaction picked, falls
+    before its touchdown.
+
+    Args:
+        law: the controller; predict: its prediction of the rest of a step (step, q, qd) ->
+            ``StepPrediction`` or None (``ModelWalker.finish_step``); step: the step's law;
+        q, qd: the state the push left (model coordinates).
+    Returns:
+        bool.
+    """
+    reaction = law.reaction
+    return reaction is not None and reaction.config.step_back and predict(step, q, qd) is None
+
+
+def tracking_torques(controller: BipedModel, here: ContactTerms, plan: StepBackPlan, t: float, q, qd,
+                     hold: np.ndarray | None, max_cop: float, max_torque: float, config: StepBackConfig,
+                     at_s: float):
+    """The step back's torques at time t of its plan (module docstring): the contact QP's, for the
+    plan's q'' plus PD terms on its q and q' (every joint in the catch, with the swing toe's path
+    above all; the front chain q1..q6 in double support, the rear leg's three joints weighted by
+    ``rear_leg_weight``).
+
+    Args:
+        controller: the controller's model; here: its terms at the measured state (q, qd);
+        plan: the step back; t: the time from the push (s); q, qd: the measured state;
+        hold: the rear toe's point in double support (model frame, m), None in the catch;
+        max_cop: the plate's lateral CoP (m); max_torque: the motors' limit (N m);
+        config: the gains; at_s: the walk's time, for the error.
+    Returns:
+        (u (7), N m; the plan's q at t).
+    Raises:
+        GaitFailure: kind "step_back": no torques meet the limits.
+    """
+    c = config
+    _, qr, vr, ar, _, _ = plan.reference(t)
+    w = np.ones(9) if hold is None else np.array([1.0] * 6 + [c.rear_leg_weight] * 3)
+    tasks = [(np.diag(w), w * (ar + c.kp * (qr - q) + c.kd * (vr - qd)), 1.0)]
+    if hold is None:  # the catch: the swing toe on the plan's path to the catch point, above all
+        ref = ContactTerms.at(controller, qr, vr)
+        toe = ref.J @ ar + ref.Jdqd + c.kp * (ref.p - here.p) + c.kd * (ref.v - here.v)
+        tasks.append((here.J, toe - here.Jdqd, c.toe_weight))
+    out = contact_torques(here, tasks, hold, c.mu, max_cop, max_torque, hold_gains=c.hold_gains)
+    if out is None:
+        raise GaitFailure("step_back", f"no torques within the limits at t = {at_s:.3f} s", at=at_s)
+    return out[0], qr
+
+
 def run_catch(plant: BipedModel, controller: BipedModel, plan: StepBackPlan, q, qd, t0: float, friction: float,
               max_cop: float, max_torque: float, config: StepBackConfig):
     """The plan's catch and double support from the pushed state (q, qd) at time t0.
@@ -91,22 +140,11 @@ def run_catch(plant: BipedModel, controller: BipedModel, plan: StepBackPlan, q, 
     c = config
     q, qd = np.asarray(q, float).copy(), np.asarray(qd, float).copy()
     t, hold, k = 0.0, None, 0
-    rear_leg = np.array([1.0] * 6 + [c.rear_leg_weight] * 3)
     rows: list = []
     terms = ContactTerms.at(plant, q, qd)  # the plant's, at the state the period starts from
     while t < plan.release_s - 1e-12:
-        _, qr, vr, ar, _, _ = plan.reference(t)
         here = terms if controller is plant else ContactTerms.at(controller, q, qd)
-        w = np.ones(9) if hold is None else rear_leg
-        tasks = [(np.diag(w), w * (ar + c.kp * (qr - q) + c.kd * (vr - qd)), 1.0)]
-        if hold is None:  # the catch: the swing toe on the plan's path to the catch point, above all
-            ref = ContactTerms.at(controller, qr, vr)
-            toe = ref.J @ ar + ref.Jdqd + c.kp * (ref.p - here.p) + c.kd * (ref.v - here.v)
-            tasks.append((here.J, toe - here.Jdqd, c.toe_weight))
-        out = contact_torques(here, tasks, hold, c.mu, max_cop, max_torque, hold_gains=c.hold_gains)
-        if out is None:
-            raise GaitFailure("step_back", f"no torques within the limits at t = {t0 + t:.3f} s", at=t0 + t)
-        u = out[0]
+        u, qr = tracking_torques(controller, here, plan, t, q, qd, hold, max_cop, max_torque, c, t0 + t)
         qdd, lam = terms.accelerations(u, hold, c.hold_gains)
         F = terms.stance_force(qdd, lam)
         if F[2] <= 0:
