@@ -164,6 +164,8 @@ CONFIG_CASES = [
     ("recovery_forecast_steps_fractional", "[recovery]\nforecast_steps = 2.5\n", "forecast_steps", "execute"),
     ("recovery_step_back_a_string", "[recovery]\nstep_back = \"on\"\n", "step_back", "execute"),
     ("recovery_step_back_mu_zero", "[recovery]\nstep_back_mu = 0\n", "step_back_mu", "execute"),
+    ("recovery_step_back_below_negative", "[recovery]\nstep_back_below_rad_s = -0.2\n", "step_back_below_rad_s",
+     "push"),
     ("reduced_steps_per_step_1e8", "[reduced]\nsteps_per_step = 100000000\n", "steps_per_step", "drift"),
     ("fit_mesh_n_1e5", "[fit]\nmesh_n = 100000\n", "mesh_n", "drift"),
     ("planner_max_iter_0", "[planner]\nmax_iter = 0\n", "max_iter", "drift"),
@@ -922,9 +924,9 @@ def test_30_bad_robustness_plant_or_policy_is_one_line(args, says, cache, tmp_pa
 
 
 @pytest.mark.parametrize("text,args,says", [
-    ("[recovery]\nstep_back = true\n", ["push", "--engine", "mujoco"], "step_back"),
+    ("[recovery]\nstep_back = true\nstep_back_mu = 0.9\n", ["push", "--engine", "mujoco"], "step_back_mu"),
     ("[recovery]\nstep_back = true\nstep_back_mu = 0.9\n", ["push"], "step_back_mu"),
-], ids=["in_mujoco", "more_friction_than_the_ground"])
+], ids=["more_friction_than_the_ground_in_mujoco", "more_friction_than_the_ground"])
 def test_28_a_step_back_that_cannot_run_is_one_line(text, args, says, cache, tmp_path):
     cfg = tmp_path / "step_back.toml"
     cfg.write_text(text)

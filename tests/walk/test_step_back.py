@@ -81,3 +81,20 @@ def test_a_push_an_eighth_into_the_step_is_caught_too():
     w.reset(g, z)
     outs = [w.stride(g, late if k == 0 else None) for k in range(2)]
     assert float(np.linalg.norm(outs[-1].z_next - np.asarray(z, float))) < 1e-3
+
+
+def test_the_walker_steps_back_where_the_model_predicts_a_fall_or_a_near_stall():
+    """``takes_step_back``: a predicted fall always; a step predicted to pass with theta' below
+    ``step_back_below_rad_s`` only with that threshold; nothing with the step back off."""
+    from driftless.walk.model_walker import StepPrediction
+    from driftless.walk.step_back import takes_step_back
+
+    slow = StepPrediction(np.zeros(9), np.zeros(9), 1.0, None, 0.15, 0.0)
+    laws = {below: WalkerSpec(LIB.robot, ExecConfig(), samples=0, recovery=RecoveryConfig(
+        step_back=True, step_back_below_rad_s=below)).build().law for below in (0.0, 0.2)}
+    q = np.zeros(9)
+    assert takes_step_back(laws[0.0], lambda *a: None, None, q, q)
+    assert not takes_step_back(laws[0.0], lambda *a: slow, None, q, q)
+    assert takes_step_back(laws[0.2], lambda *a: slow, None, q, q)
+    assert not takes_step_back(laws[0.2], lambda *a: slow._replace(least_thetadot=0.25), None, q, q)
+    assert not takes_step_back(OFF.build().law, lambda *a: None, None, q, q)

@@ -198,7 +198,7 @@ def _push_section(rep: Report, r: Reproduction, out: Path):
           "still carries the robot over its stance toe, through the touchdown into the next step (the least "
           "over the phases); '-' where the push has no backward component." + measured + " Beyond what the "
           "re-targeted steps carry at the step's start, only a step that moves the toe behind it helps: the step "
-          "back ([recovery] step_back, off by default and so not in this table; our model only; "
+          "back ([recovery] step_back, off by default and so not in this table; on our model and in MuJoCo; "
           "docs/push_recovery.md).")
     plot_survivable_push(r.polar).save(out / "push_polar.png")
     rep.img("push_polar.png", "Largest survivable push by direction (0 deg: forward, 90 deg: the robot's left)")

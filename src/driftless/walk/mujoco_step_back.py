@@ -4,8 +4,8 @@ goes back to the C loop (``mujoco_loop``) as an HZD step.
 
 Every ``StepBackConfig.period_s`` the loop measures the model's (q, qd) from MuJoCo's state
 (``MujocoBiped.model_state``) and asks the contact QP on the controller's model for the torques
-(``walk.step_back.tracking_torques``, as on our model), clipped to the motors and applied through
-the same motor map as the C loop's. In the catch the swing plate is held level by its PD, as in a
+(``walk.step_back.tracking_torques``, as on our model), clipped to the motors, u3 to the plate
+on the stance plate's measured load, and applied through the same motor map as the C loop's. In the catch the swing plate is held level by its PD, as in a
 step; once it carries more than ``[mujoco] touchdown_n`` (after half the planned catch) it is the
 rear foot of double support, and its three ankle joints get no torque and no damping, so that it
 bears on the ground like the model's point toe. MuJoCo's contact takes the landing.
@@ -96,6 +96,8 @@ def run_catch_mujoco(plant: MujocoBiped, L: Loop, samples: Samples, controller: 
         here = ContactTerms.at(controller, q, qd)
         u, qr = tracking_torques(controller, here, plan, t, q, qd, hold, max_cop, max_torque, c, t0 + t)
         u = np.clip(u, -max_torque, max_torque)
+        lim = min(max_cop * plant.plate_force(stance), max_torque)  # the plate, on the measured load
+        u[0] = min(max(u[0], -lim), lim)
         if hold is None and t > 0.5 * plan.durations[0] and plant.plate_force(swing) > mj.touchdown_n:
             hold, rear_at = np.array([here.p[0], here.p[1], 0.0]), d.xpos[plant.body[f"{swing}_foot"]][:2].copy()
             _free_rear_foot(plant, swing)

@@ -129,7 +129,10 @@ class MujocoWalker(OwnState):
         L.max_torque = loop.max_torque_nm
         L.fall_height, L.slip_m, L.lift_s, L.step_timeout_s = c.fall_height_fraction, c.slip_m, c.lift_s, c.step_timeout_s
         L.sample_every = c.sample_every
-        self._samples = Samples(L, int(c.step_timeout_s / self.plant.m.opt.timestep) // c.sample_every + 1)
+        longest = c.step_timeout_s  # a step's samples: its timeout; with a step back, the catch and the re-step's too
+        if law.reaction is not None and law.reaction.config.step_back:
+            longest = 2 * c.step_timeout_s + sum(hi for _, hi in self._predictor.step_back_config.durations[:2])
+        self._samples = Samples(L, int(longest / self.plant.m.opt.timestep) // c.sample_every + 1)
 
     @staticmethod
     def foot_cop_m(config: MujocoConfig) -> float:

@@ -75,7 +75,9 @@ def _catch_impact(terms: ContactTerms, qd, friction: float, pull_tol_s: float):
 def takes_step_back(law: HZDLaw, predict, step: StepLaw, q, qd) -> bool:
     """Whether a walker takes a step back from the pushed state (q, qd): ``[recovery] step_back``
     is on and the controller's model predicts that the step, on the law the reaction picked, falls
-    before its touchdown.
+    before its touchdown or passes with its least theta' below ``[recovery]
+    step_back_below_rad_s`` (a step that nearly stalls on the model may stall on a plant the
+    model does not describe exactly).
 
     Args:
         law: the controller; predict: its prediction of the rest of a step (step, q, qd) ->
@@ -85,7 +87,10 @@ def takes_step_back(law: HZDLaw, predict, step: StepLaw, q, qd) -> bool:
         bool.
     """
     reaction = law.reaction
-    return reaction is not None and reaction.config.step_back and predict(step, q, qd) is None
+    if reaction is None or not reaction.config.step_back:
+        return False
+    rest = predict(step, q, qd)
+    return rest is None or rest.least_thetadot < reaction.config.step_back_below_rad_s
 
 
 def tracking_torques(controller: BipedModel, here: ContactTerms, plan: StepBackPlan, t: float, q, qd,

@@ -1,0 +1,57 @@
+"""A step back in MuJoCo (``walk.mujoco_step_back``): R1 of the shipped library pushed backward by
+3 N s at its step's start, above its bound, slips without it; with it MuJoCo's robot puts the
+swing plate down behind the stance plate, stands on both, re-steps, and walks on its orbit."""
+
+import numpy as np
+import pytest
+
+from driftless.control.reaction import RecoveryConfig
+from driftless.errors import GaitFailure
+from driftless.gaits import load_library
+from driftless.walk import ExecConfig, Push, WalkerSpec
+
+pytest.importorskip("mujoco")
+
+LIB = load_library()
+PUSH = Push(0, 0.0, (-3.0, 0.0))  # 3 N s backward at the first step's start
+ON = WalkerSpec(LIB.robot, ExecConfig(), engine="mujoco", samples=0, recovery=RecoveryConfig(step_back=True))
+OFF = WalkerSpec(LIB.robot, ExecConfig(), engine="mujoco", samples=0)
+
+
+def test_the_push_fells_mujocos_robot_without_the_step_back():
+    g, z = LIB.gaits[0], LIB.fixed_points[0]
+    w = OFF.build()
+    w.reset(g, z)
+    with pytest.raises(GaitFailure):
+        for k in range(3):
+            w.stride(g, PUSH if k == 0 else None)
+
+
+@pytest.fixture(scope="module")
+def stepped_back():
+    g, z = LIB.gaits[0], LIB.fixed_points[0]
+    w = ON.build()
+    w.reset(g, z)
+    outs = [w.stride(g, PUSH if k == 0 else None) for k in range(3)]
+    return w, outs
+
+
+def test_the_swing_plate_lands_behind_the_stance_plate_and_the_walk_goes_on(stepped_back):
+    w, outs = stepped_back
+    first = outs[0].records[0][1]  # the pushed step: the catch and double support are in its samples
+    toe = np.array([w.law.model.swing_toe(q) for q in first.q])
+    down = toe[:, 2] < 2e-3
+    assert np.any(down & (toe[:, 0] < -0.1)), "the swing toe never rested behind the stance toe"
+    # the walk is back on MuJoCo's own orbit: the next strides repeat z to within MuJoCo's noise
+    zs = np.array([o.z_next for o in outs])
+    assert np.linalg.norm(zs[0] - LIB.fixed_points[0]) < 0.05, zs
+    assert np.linalg.norm(zs[2] - zs[1]) < 0.02, zs
+
+
+def test_every_torque_is_within_the_motors_and_u3_within_the_plate(stepped_back):
+    _, outs = stepped_back
+    for _, r in outs[0].records:
+        F = r.grf[:, 2]
+        assert np.max(np.abs(r.u)) <= 150.0 + 1e-9
+        loaded = F > 1.0  # the clip is on the measured force (the stance plate's own)
+        assert np.all(np.abs(r.u[loaded, 0]) <= 0.9 * 0.06 * F[loaded] + 1e-6)
