@@ -53,5 +53,7 @@ def test_every_torque_is_within_the_motors_and_u3_within_the_plate(stepped_back)
     for _, r in outs[0].records:
         F = r.grf[:, 2]
         assert np.max(np.abs(r.u)) <= 150.0 + 1e-9
-        loaded = F > 1.0  # the clip is on the measured force (the stance plate's own)
-        assert np.all(np.abs(r.u[loaded, 0]) <= 0.9 * 0.06 * F[loaded] + 1e-6)
+        # u3 is clipped to 0.054 F_z on the load measured a simulation step before the sample's:
+        # within the whole plate's 0.06 F_z wherever the plate carries the robot
+        loaded = F > 50.0
+        assert np.all(np.abs(r.u[loaded, 0]) <= 0.06 * F[loaded])

@@ -85,16 +85,45 @@ def test_a_push_an_eighth_into_the_step_is_caught_too():
 
 def test_the_walker_steps_back_where_the_model_predicts_a_fall_or_a_near_stall():
     """``takes_step_back``: a predicted fall always; a step predicted to pass with theta' below
-    ``step_back_below_rad_s`` only with that threshold; nothing with the step back off."""
+    ``step_back_below_rad_s`` only with that threshold and before mid-stance; nothing with the
+    step back off."""
     from driftless.walk.model_walker import StepPrediction
     from driftless.walk.step_back import takes_step_back
 
     slow = StepPrediction(np.zeros(9), np.zeros(9), 1.0, None, 0.15, 0.0)
     laws = {below: WalkerSpec(LIB.robot, ExecConfig(), samples=0, recovery=RecoveryConfig(
         step_back=True, step_back_below_rad_s=below)).build().law for below in (0.0, 0.2)}
-    q = np.zeros(9)
-    assert takes_step_back(laws[0.0], lambda *a: None, None, q, q)
-    assert not takes_step_back(laws[0.0], lambda *a: slow, None, q, q)
-    assert takes_step_back(laws[0.2], lambda *a: slow, None, q, q)
-    assert not takes_step_back(laws[0.2], lambda *a: slow._replace(least_thetadot=0.25), None, q, q)
-    assert not takes_step_back(OFF.build().law, lambda *a: None, None, q, q)
+    early, late = np.zeros(9), np.zeros(9)
+    early[1], late[1] = 0.1, -0.1  # theta = -q2 - q4 / 2: -0.1 before mid-stance, 0.1 after it
+    assert takes_step_back(laws[0.0], lambda *a: None, None, early, early)
+    assert takes_step_back(laws[0.0], lambda *a: None, None, late, late)
+    assert not takes_step_back(laws[0.0], lambda *a: slow, None, early, early)
+    assert takes_step_back(laws[0.2], lambda *a: slow, None, early, early)
+    assert not takes_step_back(laws[0.2], lambda *a: slow, None, late, late)
+    assert not takes_step_back(laws[0.2], lambda *a: slow._replace(least_thetadot=0.25), None, early, early)
+    assert not takes_step_back(OFF.build().law, lambda *a: None, None, early, early)
+
+
+def test_a_catch_aimed_below_the_plan_pulls_the_swing_toe_down():
+    """``tracking_torques`` with ``toe_drop_m`` (MuJoCo's plate that hovers once the catch is due):
+    the toe's acceleration under the torques points further down than on the plan's own path."""
+    from driftless.control.contact_qp import ContactTerms
+    from driftless.control.step_back import StepBackConfig
+    from driftless.walk.step_back import tracking_torques
+
+    w = OFF.build()
+    g, z = LIB.gaits[0], LIB.fixed_points[0]
+    st = w.reset(g, z)
+    q, qd = st.q, np.zeros(9)  # at rest on the pre-impact posture, the swing toe on the ground
+
+    class AtRest:  # a plan that holds the posture: (phase, q, q', q'', u, lambda)
+        def reference(self, t):
+            return 0, q, qd, np.zeros(9), np.zeros(7), np.zeros(3)
+
+    here = ContactTerms.at(w.plant, q, qd)
+    down = []
+    for drop in (0.0, 0.01):
+        u, _ = tracking_torques(w.plant, here, AtRest(), 0.0, q, qd, None, 0.06, 150.0, StepBackConfig(), 0.0, drop)
+        qdd, _ = here.accelerations(u, None)
+        down.append(float((here.J @ qdd + here.Jdqd)[2]))
+    assert down[1] < down[0] - 1.0, down  # m/s^2: 400 (1/s^2) x 0.01 m and 40 (1/s) x 0.05 m/s

@@ -51,6 +51,18 @@ def xyz_angles(R: np.ndarray) -> tuple[float, float, float]:
     return -c, -b, -a
 
 
+def level_angles(R_tibia: np.ndarray, heading: float) -> tuple[float, float, float]:
+    """The (roll, pitch, yaw) joint angles that put a foot's plate level with yaw ``heading``
+    under its tibia's world orientation.
+
+    Args:
+        R_tibia: the tibia's rotation (world); heading: the plate's yaw (rad).
+    Returns:
+        The three angles (rad).
+    """
+    return xyz_angles(R_tibia.T @ _rz(heading))
+
+
 class MujocoBiped:
     """The MuJoCo plant: its model and data, the coordinate map, contact forces and motor commands.
 
@@ -162,7 +174,7 @@ class MujocoBiped:
         mujoco.mj_kinematics(self.m, sd)
         for leg in LEGS:
             Rt = sd.xmat[self.body[f"{leg}_tibia"]].reshape(3, 3)
-            c, dd, e = xyz_angles(Rt.T @ _rz(heading))
+            c, dd, e = level_angles(Rt, heading)
             qpos[a[f"{leg}_ankle_roll"]], qpos[a[f"{leg}_ankle_pitch"]], qpos[a[f"{leg}_ankle_yaw"]] = c, dd, e
         return qpos
 

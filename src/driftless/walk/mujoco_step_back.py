@@ -6,7 +6,9 @@ Every ``StepBackConfig.period_s`` the loop measures the model's (q, qd) from MuJ
 (``MujocoBiped.model_state``) and asks the contact QP on the controller's model for the torques
 (``walk.step_back.tracking_torques``, as on our model), clipped to the motors, u3 to the plate
 on the stance plate's measured load, and applied through the same motor map as the C loop's. In the catch the swing plate is held level by its PD, as in a
-step; once it carries more than ``[mujoco] touchdown_n`` (after half the planned catch) it is the
+step, and a plate still in the air once the planned catch is due (the plan lands it at rest, so
+it can hover a millimetre above the ground) is aimed down at ``soft_ms``; once it carries more than
+``[mujoco] touchdown_n`` (after half the planned catch) it is the
 rear foot of double support, and its three ankle joints get no torque and no damping, so that it
 bears on the ground like the model's point toe. MuJoCo's contact takes the landing.
 
@@ -27,7 +29,7 @@ from ..control.step_back import StepBackConfig, StepBackPlan
 from ..errors import GaitFailure
 from ..model.robot import BipedModel
 from .mujoco_loop import Loop, Samples
-from .mujoco_plant import OTHER_LEG, MujocoBiped, _rz, xyz_angles
+from .mujoco_plant import OTHER_LEG, MujocoBiped, level_angles
 from .settings import MujocoConfig
 from .step_back import tracking_torques
 
@@ -42,7 +44,7 @@ def _apply(plant: MujocoBiped, L: Loop, u, stance: int, hold_swing: bool, foot_h
     if hold_swing:
         sw = 1 - stance
         Rt = d.xmat[L.tibia[sw]].reshape(3, 3)
-        target = xyz_angles(Rt.T @ _rz(np.arctan2(Rt[1, 0], Rt[0, 0])))
+        target = level_angles(Rt, np.arctan2(Rt[1, 0], Rt[0, 0]))
         for j in range(3):
             err = (target[j] - d.qpos[L.hold_qadr[3 * sw + j]] + np.pi) % (2 * np.pi) - np.pi
             d.ctrl[L.hold_act[3 * sw + j]] = foot_hold_kp * err
@@ -94,7 +96,8 @@ def run_catch_mujoco(plant: MujocoBiped, L: Loop, samples: Samples, controller: 
     while t < plan.release_s - 1e-12:
         q, qd = plant.model_state(stance, mj.fd_step)
         here = ContactTerms.at(controller, q, qd)
-        u, qr = tracking_torques(controller, here, plan, t, q, qd, hold, max_cop, max_torque, c, t0 + t)
+        drop = c.soft_ms * max(0.0, t - plan.durations[0]) if hold is None else 0.0  # a plate that hovers
+        u, qr = tracking_torques(controller, here, plan, t, q, qd, hold, max_cop, max_torque, c, t0 + t, drop)
         u = np.clip(u, -max_torque, max_torque)
         lim = min(max_cop * plant.plate_force(stance), max_torque)  # the plate, on the measured load
         u[0] = min(max(u[0], -lim), lim)
@@ -130,7 +133,7 @@ def run_catch_mujoco(plant: MujocoBiped, L: Loop, samples: Samples, controller: 
 
 
 def _check(plant: MujocoBiped, mj: MujocoConfig, torso: int, foot: int, rest: np.ndarray, t: float):
-    """MuJoCo's falls in the step back's loop: the hips, the stance plate's slide and load."""
+    """MuJoCo's falls in the step back's loop: the hips' height, the stance plate's slide."""
     d = plant.d
     if d.xpos[torso][2] < mj.fall_height_fraction * plant.leg_length:
         raise GaitFailure("fall", f"mujoco: the hips fell to {d.xpos[torso][2]:.2f} m at t = {t:.3f} s")

@@ -21,7 +21,9 @@ The walker measures the state before the force and after it, and the law's react
 ``[mujoco] react_after_s`` of the touchdown is reacted to only then, from the state measured there:
 the stance plate bounces after a touchdown (its load falls below a tenth of the weight from about
 10 to 23 ms after it and lands again at about 25 ms), which the controller's model, pinned at its
-toe, does not describe.
+toe, does not describe. With ``[recovery] step_back`` on, where the controller's model then
+predicts the step to fall or nearly stall, the walker takes a step back: its catch and double
+support run in Python over MuJoCo's steps (``mujoco_step_back``), its re-step in the C loop.
 
 Falls: hips below ``fall_height_fraction`` of the leg, a stance plate that slides more than
 ``slip_m`` from where it rests once the impact has settled (``impact_settle_s``), a stance plate
@@ -49,9 +51,9 @@ from .course import after_push, at_touchdown
 from .model_walker import initial_state, predictor
 from .mujoco_loop import Event, Samples, as_array, compiled_loop
 from .mujoco_plant import MujocoBiped
+from .mujoco_step_back import run_catch_mujoco
 from .outcome import Frame, PushRecord, StrideOutcome, WalkState
 from .push import Push
-from .mujoco_step_back import run_catch_mujoco
 from .settings import ExecConfig, MujocoConfig
 from .step_back import restep_law, takes_step_back
 from .walker import OwnState

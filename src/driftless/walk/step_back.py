@@ -34,7 +34,7 @@ import numpy as np
 
 from ..control.contact_qp import ContactTerms, contact_torques
 from ..control.gait import GaitParams
-from ..control.hzd import StepOutputs
+from ..control.hzd import StepOutputs, theta_of
 from ..control.law import HZDLaw, StepLaw
 from ..control.step_back import StepBackConfig, StepBackPlan
 from ..control.surface import Surface
@@ -75,9 +75,10 @@ def _catch_impact(terms: ContactTerms, qd, friction: float, pull_tol_s: float):
 def takes_step_back(law: HZDLaw, predict, step: StepLaw, q, qd) -> bool:
     """Whether a walker takes a step back from the pushed state (q, qd): ``[recovery] step_back``
     is on and the controller's model predicts that the step, on the law the reaction picked, falls
-    before its touchdown or passes with its least theta' below ``[recovery]
-    step_back_below_rad_s`` (a step that nearly stalls on the model may stall on a plant the
-    model does not describe exactly).
+    before its touchdown, or, pushed before mid-stance (theta < 0: the hip behind the stance toe),
+    passes with its least theta' below ``[recovery] step_back_below_rad_s`` (a step that nearly
+    stalls on the model may stall on a plant the model does not describe exactly; past mid-stance
+    the swing foot is on its way to the next touchdown, and a step back there would undo it).
 
     Args:
         law: the controller; predict: its prediction of the rest of a step (step, q, qd) ->
@@ -90,12 +91,13 @@ def takes_step_back(law: HZDLaw, predict, step: StepLaw, q, qd) -> bool:
     if reaction is None or not reaction.config.step_back:
         return False
     rest = predict(step, q, qd)
-    return rest is None or rest.least_thetadot < reaction.config.step_back_below_rad_s
+    before_mid_stance = theta_of(q) < 0.0  # the hip still behind the stance toe
+    return rest is None or (before_mid_stance and rest.least_thetadot < reaction.config.step_back_below_rad_s)
 
 
 def tracking_torques(controller: BipedModel, here: ContactTerms, plan: StepBackPlan, t: float, q, qd,
                      hold: np.ndarray | None, max_cop: float, max_torque: float, config: StepBackConfig,
-                     at_s: float):
+                     at_s: float, toe_drop_m: float = 0.0):
     """The step back's torques at time t of its plan (module docstring): the contact QP's, for the
     plan's q'' plus PD terms on its q and q' (every joint in the catch, with the swing toe's path
     above all; the front chain q1..q6 in double support, the rear leg's three joints weighted by
@@ -106,7 +108,10 @@ def tracking_torques(controller: BipedModel, here: ContactTerms, plan: StepBackP
         plan: the step back; t: the time from the push (s); q, qd: the measured state;
         hold: the rear toe's point in double support (model frame, m), None in the catch;
         max_cop: the plate's lateral CoP (m); max_torque: the motors' limit (N m);
-        config: the gains; at_s: the walk's time, for the error.
+        config: the gains; at_s: the walk's time, for the error;
+        toe_drop_m: how far below the plan's the swing toe is aimed in the catch (m; it comes down
+            at ``soft_ms`` while it is not 0: MuJoCo's plate pressed onto the ground once the catch
+            is due).
     Returns:
         (u (7), N m; the plan's q at t).
     Raises:
@@ -118,7 +123,8 @@ def tracking_torques(controller: BipedModel, here: ContactTerms, plan: StepBackP
     tasks = [(np.diag(w), w * (ar + c.kp * (qr - q) + c.kd * (vr - qd)), 1.0)]
     if hold is None:  # the catch: the swing toe on the plan's path to the catch point, above all
         ref = ContactTerms.at(controller, qr, vr)
-        toe = ref.J @ ar + ref.Jdqd + c.kp * (ref.p - here.p) + c.kd * (ref.v - here.v)
+        down = np.array([0.0, 0.0, toe_drop_m]), np.array([0.0, 0.0, c.soft_ms if toe_drop_m > 0 else 0.0])
+        toe = ref.J @ ar + ref.Jdqd + c.kp * (ref.p - down[0] - here.p) + c.kd * (ref.v - down[1] - here.v)
         tasks.append((here.J, toe - here.Jdqd, c.toe_weight))
     out = contact_torques(here, tasks, hold, c.mu, max_cop, max_torque, hold_gains=c.hold_gains)
     if out is None:
