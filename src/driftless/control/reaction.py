@@ -58,14 +58,15 @@ class RecoveryConfig(Section):
     and of the ``placement_steps`` steps after it by the H-LIP law as well (``control.placement``,
     ``walk.course``), by at most ``max_shift_m`` per axis (m) and no nearer than ``min_width_m``
     (m) to the stance toe sideways; the controller's predictions are integrated to
-    ``predict_rtol``. ``step_back`` (off by default: each one is a trajectory
-    optimisation of tens of seconds to minutes) answers a push after which the model predicts the
-    step, on the picked path, to fall, or to pass with theta' below ``step_back_below_rad_s``
-    (rad/s; 0: only a predicted fall; measured, MuJoCo's walks pushed by 2 N s that the model
-    predicts to pass below 0.2 rad/s stall, and those above stand; docs/push_recovery.md):
-    a planned catch behind, double support and a re-step onto
-    the step's unpushed pre-impact state (``control.step_back``, ``walk.step_back``; in MuJoCo ``walk.mujoco_step_back``), its contact
-    forces planned within a friction cone of ``step_back_mu`` (at most the walker's mu_s)."""
+    ``predict_rtol``. ``step_back`` (off by default: each one is a trajectory optimisation of
+    tens of seconds to minutes) answers a push after which the model predicts the step, on the
+    picked path, to fall, or, pushed before mid-stance, to pass with theta' below
+    ``step_back_below_rad_s`` (rad/s; 0: only a predicted fall; measured, MuJoCo's walks pushed by
+    2 N s that the model predicts to pass below 0.2 rad/s stall, and those above stand;
+    docs/push_recovery.md): a planned catch behind, double support and a re-step onto the step's
+    unpushed pre-impact state (``control.step_back``, ``walk.step_back``; in MuJoCo
+    ``walk.mujoco_step_back``), its contact forces planned within a friction cone of
+    ``step_back_mu`` (at most the walker's mu_s)."""
 
     enabled: bool = True
     detect_rad_s: float = bounded(0.05, 0.0, 100.0, lo_open=True)

@@ -123,8 +123,9 @@ def tracking_torques(controller: BipedModel, here: ContactTerms, plan: StepBackP
     tasks = [(np.diag(w), w * (ar + c.kp * (qr - q) + c.kd * (vr - qd)), 1.0)]
     if hold is None:  # the catch: the swing toe on the plan's path to the catch point, above all
         ref = ContactTerms.at(controller, qr, vr)
-        down = np.array([0.0, 0.0, toe_drop_m]), np.array([0.0, 0.0, c.soft_ms if toe_drop_m > 0 else 0.0])
-        toe = ref.J @ ar + ref.Jdqd + c.kp * (ref.p - down[0] - here.p) + c.kd * (ref.v - down[1] - here.v)
+        drop_p = np.array([0.0, 0.0, toe_drop_m])  # aimed below the plan's toe, coming down at soft_ms
+        drop_v = np.array([0.0, 0.0, c.soft_ms if toe_drop_m > 0 else 0.0])
+        toe = ref.J @ ar + ref.Jdqd + c.kp * (ref.p - drop_p - here.p) + c.kd * (ref.v - drop_v - here.v)
         tasks.append((here.J, toe - here.Jdqd, c.toe_weight))
     out = contact_torques(here, tasks, hold, c.mu, max_cop, max_torque, hold_gains=c.hold_gains)
     if out is None:
