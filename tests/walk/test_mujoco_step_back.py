@@ -22,9 +22,10 @@ def test_the_push_fells_mujocos_robot_without_the_step_back():
     g, z = LIB.gaits[0], LIB.fixed_points[0]
     w = OFF.build()
     w.reset(g, z)
-    with pytest.raises(GaitFailure):
+    with pytest.raises(GaitFailure) as fell:
         for k in range(3):
             w.stride(g, PUSH if k == 0 else None)
+    assert fell.value.kind == "slip"
 
 
 @pytest.fixture(scope="module")

@@ -84,24 +84,24 @@ def test_a_push_an_eighth_into_the_step_is_caught_too():
 
 
 def test_the_walker_steps_back_where_the_model_predicts_a_fall_or_a_near_stall():
-    """``takes_step_back``: a predicted fall always; a step predicted to pass with theta' below
+    """``step_back_reason``: a predicted fall always; a step predicted to pass with theta' below
     ``step_back_below_rad_s`` only with that threshold and before mid-stance; nothing with the
     step back off."""
     from driftless.walk.model_walker import StepPrediction
-    from driftless.walk.step_back import takes_step_back
+    from driftless.walk.step_back import NEAR_STALL, step_back_reason
 
     slow = StepPrediction(np.zeros(9), np.zeros(9), 1.0, None, 0.15, 0.0)
     laws = {below: WalkerSpec(LIB.robot, ExecConfig(), samples=0, recovery=RecoveryConfig(
         step_back=True, step_back_below_rad_s=below)).build().law for below in (0.0, 0.2)}
     early, late = np.zeros(9), np.zeros(9)
     early[1], late[1] = 0.1, -0.1  # theta = -q2 - q4 / 2: -0.1 before mid-stance, 0.1 after it
-    assert takes_step_back(laws[0.0], lambda *a: None, None, early, early)
-    assert takes_step_back(laws[0.0], lambda *a: None, None, late, late)
-    assert not takes_step_back(laws[0.0], lambda *a: slow, None, early, early)
-    assert takes_step_back(laws[0.2], lambda *a: slow, None, early, early)
-    assert not takes_step_back(laws[0.2], lambda *a: slow, None, late, late)
-    assert not takes_step_back(laws[0.2], lambda *a: slow._replace(least_thetadot=0.25), None, early, early)
-    assert not takes_step_back(OFF.build().law, lambda *a: None, None, early, early)
+    assert step_back_reason(laws[0.0], lambda *a: None, None, early, early) == "fall"
+    assert step_back_reason(laws[0.0], lambda *a: None, None, late, late) == "fall"
+    assert step_back_reason(laws[0.0], lambda *a: slow, None, early, early) is None
+    assert step_back_reason(laws[0.2], lambda *a: slow, None, early, early) == NEAR_STALL
+    assert step_back_reason(laws[0.2], lambda *a: slow, None, late, late) is None
+    assert step_back_reason(laws[0.2], lambda *a: slow._replace(least_thetadot=0.25), None, early, early) is None
+    assert step_back_reason(OFF.build().law, lambda *a: None, None, early, early) is None
 
 
 def test_a_catch_aimed_below_the_plan_pulls_the_swing_toe_down():
@@ -127,3 +127,19 @@ def test_a_catch_aimed_below_the_plan_pulls_the_swing_toe_down():
         qdd, _ = here.accelerations(u, None)
         down.append(float((here.J @ qdd + here.Jdqd)[2]))
     assert down[1] < down[0] - 1.0, down  # m/s^2: 400 (1/s^2) x 0.01 m and 40 (1/s) x 0.05 m/s
+
+
+def test_a_near_stalls_step_back_without_a_plan_leaves_the_step_as_it_was(monkeypatch):
+    """Where the model predicts the step to pass (a near stall), a plan IPOPT does not find
+    leaves the walker on its step; where it predicts a fall, the failure is the walk's."""
+    w = ON.build()
+    g, z = LIB.gaits[0], LIB.fixed_points[0]
+    st = w.reset(g, z)
+
+    def no_plan(*args):
+        raise GaitFailure("step_back", "IPOPT: Restoration_Failed")
+    monkeypatch.setattr(w, "step_back_plan", no_plan)
+    step = w.law.begin_step(g, g, st.q, st.qd, 1.0)
+    assert w._step_back((step, st.q, st.qd), step, st.q, st.qd, None, 0.0, [], True) is None
+    with pytest.raises(GaitFailure, match="Restoration_Failed"):
+        w._step_back((step, st.q, st.qd), step, st.q, st.qd, None, 0.0, [], False)

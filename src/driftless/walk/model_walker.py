@@ -45,7 +45,7 @@ from ..model.simulate import pinocchio_dynamics, simulate_phase
 from .course import Course, after_push, at_touchdown
 from .outcome import Frame, PushRecord, StrideOutcome, WalkState
 from .push import Push
-from .step_back import restep_law, run_catch, takes_step_back
+from .step_back import NEAR_STALL, restep_law, run_catch, step_back_reason
 from .walker import OwnState
 
 BACKENDS = ("compiled", "pinocchio")
@@ -272,8 +272,10 @@ class ModelWalker(OwnState):
                     step, course = after_push(step, reacted, q, before, qd, self.predict)
                     phases = self._phases(step)
                     segments = [(0, step.theta_c, False), (1, None, False)]
-                if takes_step_back(self.law, self.predict, step, q, qd):
-                    step, q, qd, t = self._step_back(start, step, q, qd, frame, t, records)
+                why = step_back_reason(self.law, self.predict, step, q, qd)
+                backed = self._step_back(start, step, q, qd, frame, t, records, why == NEAR_STALL) if why else None
+                if backed is not None:
+                    step, q, qd, t = backed
                     phases = self._phases(step)
                     segments = [(0, step.theta_c, False), (1, None, False)]
         return r, ymax, rec, course
@@ -311,11 +313,17 @@ class ModelWalker(OwnState):
                               np.vstack([rec.qd for _, rec in samples])[keep], self.max_cop, self.max_torque,
                               self.step_back_config)
 
-    def _step_back(self, start, step: StepLaw, q, qd, frame: Frame, t: float, records: list):
+    def _step_back(self, start, step: StepLaw, q, qd, frame: Frame, t: float, records: list, optional: bool):
         """Plan a step back from (q, qd) (``step_back_plan``), run its catch and double support on
-        the plant and return (the re-step's law, the release state, its time) (``walk.step_back``)."""
+        the plant and return (the re-step's law, the release state, its time) (``walk.step_back``);
+        None where it is ``optional`` (a near stall) and no plan is found."""
         cfg = self.step_back_config
-        plan = self.step_back_plan(start, q, qd)
+        try:
+            plan = self.step_back_plan(start, q, qd)
+        except GaitFailure:
+            if optional:
+                return None
+            raise
         q, qd, t, record = run_catch(self.plant, self.law.model, plan, q, qd, t, self.friction, self.max_cop,
                                      self.max_torque, cfg)
         records.append((frame, record))

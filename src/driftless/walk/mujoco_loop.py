@@ -87,7 +87,8 @@ class Samples:
 
     Args:
         loop: the Loop whose pointers are set to these buffers.
-        cap: the most samples a step can take (its timeout's steps over ``sample_every``, plus one).
+        cap: the most samples a step can take (the walker's: its timeout's steps over
+            ``sample_every``, plus one; with a step back, its catch and re-step too).
     """
 
     WIDTHS = {"t": 1, "q": 9, "qd": 9, "u": 7, "y": 7, "grf": 3}

@@ -57,7 +57,9 @@ def _free_rear_foot(plant: MujocoBiped, swing: str):
 
 
 def _sample(samples: Samples, L: Loop, t: float, q, qd, u, grf, y):
-    """One row of the step's samples, written where the C loop writes its own."""
+    """One row of the step's samples, written where the C loop writes its own; its y is the
+    tracking error q_a - q_a,plan (the C loop's is the outputs'), its ground force that of the
+    last simulation step's contacts."""
     k = L.n_samples
     if k >= L.cap:
         return

@@ -55,7 +55,7 @@ from .mujoco_step_back import run_catch_mujoco
 from .outcome import Frame, PushRecord, StrideOutcome, WalkState
 from .push import Push
 from .settings import ExecConfig, MujocoConfig
-from .step_back import restep_law, takes_step_back
+from .step_back import NEAR_STALL, restep_law, step_back_reason
 from .walker import OwnState
 
 BUDGET_ALL = 1 << 30  # steps a call of the C loop may take: unbounded (it returns at every event anyway)
@@ -133,7 +133,7 @@ class MujocoWalker(OwnState):
         L.sample_every = c.sample_every
         longest = c.step_timeout_s  # a step's samples: its timeout; with a step back, the catch and the re-step's too
         if law.reaction is not None and law.reaction.config.step_back:
-            longest = 2 * c.step_timeout_s + sum(hi for _, hi in self._predictor.step_back_config.durations[:2])
+            longest = 2 * c.step_timeout_s + sum(hi for _, hi in self._predictor.step_back_config.durations)
         self._samples = Samples(L, int(longest / self.plant.m.opt.timestep) // c.sample_every + 1)
 
     @staticmethod
@@ -264,9 +264,9 @@ class MujocoWalker(OwnState):
         ``react_after_s`` later, the walk now as it would be unpushed, to first order), landing
         where the foot placement puts it (``walk.course.after_push``, predicted on the controller's
         model), loaded into the C loop; the step's law as it was when the law does not react. Where
-        the controller's model predicts that the step falls anyway, a step back
-        (``walk.step_back.takes_step_back``, ``_step_back``) toward ``start`` = (the step's own law,
-        its post-impact q, qd)."""
+        the controller's model then predicts that the step falls, or nearly stalls, a step back
+        (``walk.step_back.step_back_reason``, ``_step_back``) toward ``start`` = (the step's own
+        law, its post-impact q, qd)."""
         q, qd = state
         before = qd - jump
         reacted = step.react(q, before, qd, self._predictor.forecast if self._predictor else None)
@@ -274,9 +274,8 @@ class MujocoWalker(OwnState):
             reacted, course = after_push(step, reacted, q, before, qd, self._predictor.finish_step)
             self._course = course or self._course
             step = self._load(reacted)
-        if self._predictor is not None and takes_step_back(self.law, self._predictor.finish_step, step, q, qd):
-            step = self._step_back(start, step, q, qd)
-        return step
+        why = step_back_reason(self.law, self._predictor.finish_step, step, q, qd) if self._predictor else None
+        return self._step_back(start, step, q, qd, why == NEAR_STALL) if why else step
 
     def _load(self, step: StepLaw) -> StepLaw:
         """Load the rest of a step's law (its path, h_c on until theta_c) into the C loop."""
@@ -285,21 +284,50 @@ class MujocoWalker(OwnState):
         L.theta_c, L.hc = step.theta_c, 1
         return step
 
-    def _step_back(self, start, step: StepLaw, q, qd) -> StepLaw:
+    def _step_back(self, start, step: StepLaw, q, qd, optional: bool) -> StepLaw:
         """Plan a step back from the measured (q, qd) (``ModelWalker.step_back_plan`` on the
         controller's model), run its catch and double support in MuJoCo
-        (``mujoco_step_back.run_catch_mujoco``) and load the re-step (``walk.step_back.restep_law``,
+        (``mujoco_step_back.run_catch_mujoco``), load the re-step (``walk.step_back.restep_law``,
         h_c matched to the state measured at the release) into the C loop, its timeout counted
-        from the release."""
-        pr, L = self._predictor, self._loop
+        from the release and lengthened by the planned re-step's duration, and walk it until the
+        rear plate is off the ground (``_lift_rear_foot``). Where the step back is ``optional`` (a
+        near stall) and no plan is found, the step goes on as it was (MuJoCo's state has not moved)."""
+        pr, L, pl = self._predictor, self._loop, self.plant
         cfg = pr.step_back_config
-        plan = pr.step_back_plan(start, q, qd)
-        q, qd = run_catch_mujoco(self.plant, L, self._samples, self.law.model, plan, cfg, self.config, pr.max_cop,
+        try:
+            plan = pr.step_back_plan(start, q, qd)
+        except GaitFailure:
+            if optional:
+                return step
+            raise
+        q, qd = run_catch_mujoco(pl, L, self._samples, self.law.model, plan, cfg, self.config, pr.max_cop,
                                  pr.max_torque)
-        L.n = L.settle + 1 if L.settled else 0
-        L.unloaded, L.forces_known = 0.0, 0
-        self.plant.hold_swing_foot(self.stance, self.config.foot_hold_kd)
-        return self._load(restep_law(self.law, step.surface, step.gait, plan, q, qd, step.outputs.sign, cfg))
+        if not L.settled:  # pushed before the impact settled: the re-step's slide counts from here
+            foot = pl.d.xpos[pl.body[f"{self.stance}_foot"]]
+            L.toe0[0], L.toe0[1], L.settled = float(foot[0]), float(foot[1]), 1
+            as_array(L.qd_settled)[:] = np.nan
+        L.n, L.unloaded, L.forces_known = L.settle + 1, 0.0, 0
+        L.step_timeout_s = self.config.step_timeout_s + plan.durations[2]
+        pl.hold_swing_foot(self.stance, self.config.foot_hold_kd)
+        restep = self._load(restep_law(self.law, step.surface, step.gait, plan, q, qd, step.outputs.sign, cfg))
+        self._lift_rear_foot(restep)
+        return restep
+
+    def _lift_rear_foot(self, step: StepLaw):
+        """The re-step in the C loop, no touchdown taken, until the rear plate, loaded at the
+        release, carries less than ``touchdown_n`` (else its load would count as the touchdown once
+        theta passes the least progress)."""
+        pl, L = self.plant, self._loop
+        walk = compiled_loop(self.law.model, step.outputs.gait.degree)
+        earliest, L.earliest = L.earliest, float("inf")
+        ptrs = (pl.m._address, pl.d._address)
+        while True:
+            event = walk(*ptrs, ctypes.byref(L), 1)
+            if event != Event.BUDGET:
+                raise self._failure(event)
+            if L.force[1 - L.stance] < self.config.touchdown_n:
+                break
+        L.earliest = earliest
 
     def _begin(self, step: StepLaw, push: Push | None):
         """Set the C loop up for ``step`` (the law's numbers, the touchdown rule, a push's phase);
@@ -315,6 +343,7 @@ class MujocoWalker(OwnState):
         L.earliest = surf.theta_plus + self.min_progress * span
         L.push_at = float("nan") if push is None else surf.theta_plus + push.phase * span
         L.settle = max(1, int(round(cfg.impact_settle_s / pl.m.opt.timestep)))
+        L.step_timeout_s = cfg.step_timeout_s  # (a step back's re-step lengthens it)
         pl.hold_swing_foot(self.stance, cfg.foot_hold_kd)
         return compiled_loop(self.law.model, step.outputs.gait.degree)
 

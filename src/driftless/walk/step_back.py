@@ -72,27 +72,34 @@ def _catch_impact(terms: ContactTerms, qd, friction: float, pull_tol_s: float):
     return after
 
 
-def takes_step_back(law: HZDLaw, predict, step: StepLaw, q, qd) -> bool:
-    """Whether a walker takes a step back from the pushed state (q, qd): ``[recovery] step_back``
-    is on and the controller's model predicts that the step, on the law the reaction picked, falls
-    before its touchdown, or, pushed before mid-stance (theta < 0: the hip behind the stance toe),
-    passes with its least theta' below ``[recovery] step_back_below_rad_s`` (a step that nearly
-    stalls on the model may stall on a plant the model does not describe exactly; past mid-stance
-    the swing foot is on its way to the next touchdown, and a step back there would undo it).
+NEAR_STALL = "near stall"  # ``step_back_reason``: the model predicts the step to pass, slowly
+
+
+def step_back_reason(law: HZDLaw, predict, step: StepLaw, q, qd) -> str | None:
+    """Why a walker takes a step back from the pushed state (q, qd), or None: ``[recovery]
+    step_back`` is on and the controller's model predicts that the step, on the law the reaction
+    picked, falls before its touchdown ("fall"), or, pushed before mid-stance (theta < 0: the hip
+    behind the stance toe), passes with its least theta' below ``[recovery]
+    step_back_below_rad_s`` (``NEAR_STALL``: a step that nearly stalls on the model may stall on a
+    plant the model does not describe exactly; past mid-stance the swing foot is on its way to the
+    next touchdown, and a step back there would undo it). A near stall's step back is optional:
+    where no plan is found, the walker goes on with the step.
 
     Args:
         law: the controller; predict: its prediction of the rest of a step (step, q, qd) ->
             ``StepPrediction`` or None (``ModelWalker.finish_step``); step: the step's law;
         q, qd: the state the push left (model coordinates).
     Returns:
-        bool.
+        "fall", ``NEAR_STALL`` or None.
     """
     reaction = law.reaction
     if reaction is None or not reaction.config.step_back:
-        return False
+        return None
     rest = predict(step, q, qd)
+    if rest is None:
+        return "fall"
     before_mid_stance = theta_of(q) < 0.0  # the hip still behind the stance toe
-    return rest is None or (before_mid_stance and rest.least_thetadot < reaction.config.step_back_below_rad_s)
+    return NEAR_STALL if before_mid_stance and rest.least_thetadot < reaction.config.step_back_below_rad_s else None
 
 
 def tracking_torques(controller: BipedModel, here: ContactTerms, plan: StepBackPlan, t: float, q, qd,
