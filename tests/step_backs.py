@@ -31,3 +31,12 @@ def plan(impulse_ns: float):
     """The step back from R1 pushed back by ``impulse_ns`` at its step's start."""
     w, g, step, imp, qd0, _ = pushed_back(impulse_ns)
     return w.step_back_plan((step, imp.q, imp.qd), imp.q, qd0)
+
+
+def pushed_walk(spec: WalkerSpec, push, strides: int = 3):
+    """R1 of the shipped library on ``spec``'s walker from z*, pushed in the first stride and
+    walked ``strides`` strides: (walker, the StrideOutcomes). A fall is raised (``GaitFailure``)."""
+    g, z = LIB.gaits[0], LIB.fixed_points[0]
+    w = spec.build()
+    w.reset(g, z)
+    return w, [w.stride(g, push if k == 0 else None) for k in range(strides)]

@@ -9,6 +9,7 @@ from driftless.control.reaction import RecoveryConfig
 from driftless.errors import GaitFailure
 from driftless.gaits import load_library
 from driftless.walk import ExecConfig, Push, WalkerSpec
+from tests.step_backs import pushed_walk
 
 pytest.importorskip("mujoco")
 
@@ -19,22 +20,14 @@ OFF = WalkerSpec(LIB.robot, ExecConfig(), engine="mujoco", samples=0)
 
 
 def test_the_push_fells_mujocos_robot_without_the_step_back():
-    g, z = LIB.gaits[0], LIB.fixed_points[0]
-    w = OFF.build()
-    w.reset(g, z)
     with pytest.raises(GaitFailure) as fell:
-        for k in range(3):
-            w.stride(g, PUSH if k == 0 else None)
+        pushed_walk(OFF, PUSH)
     assert fell.value.kind == "slip"
 
 
 @pytest.fixture(scope="module")
 def stepped_back():
-    g, z = LIB.gaits[0], LIB.fixed_points[0]
-    w = ON.build()
-    w.reset(g, z)
-    outs = [w.stride(g, PUSH if k == 0 else None) for k in range(3)]
-    return w, outs
+    return pushed_walk(ON, PUSH)
 
 
 def test_the_swing_plate_lands_behind_the_stance_plate_and_the_walk_goes_on(stepped_back):

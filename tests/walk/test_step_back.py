@@ -11,6 +11,7 @@ from driftless.errors import GaitFailure
 from driftless.experiments.push import gait_bound
 from driftless.gaits import load_library
 from driftless.walk import ExecConfig, Push, WalkerSpec
+from tests.step_backs import pushed_walk
 
 LIB = load_library()
 PUSH = Push(0, 0.0, (-3.0, 0.0))  # 3 N s backward at the first step's start
@@ -24,20 +25,14 @@ OFF = WalkerSpec(LIB.robot, ExecConfig(), samples=0)
 def test_the_push_is_above_the_bound_and_falls_without_the_step_back(spec):
     g, z = LIB.gaits[0], LIB.fixed_points[0]
     assert gait_bound(OFF, g, z).at(0.0, 180.0) < 3.0
-    w = spec.build()
-    w.reset(g, z)
     with pytest.raises(GaitFailure):
-        for k in range(3):
-            w.stride(g, PUSH if k == 0 else None)
+        pushed_walk(spec, PUSH)
 
 
 @pytest.fixture(scope="module")
 def stepped_back():
-    g, z = LIB.gaits[0], LIB.fixed_points[0]
-    w = ON.build()
-    w.reset(g, z)
-    outs = [w.stride(g, PUSH if k == 0 else None) for k in range(3)]
-    return w, outs, np.asarray(z, float)
+    w, outs = pushed_walk(ON, PUSH)
+    return w, outs, np.asarray(LIB.fixed_points[0], float)
 
 
 def test_with_the_step_back_the_walk_goes_back_onto_its_orbit(stepped_back):

@@ -45,7 +45,7 @@ from ..model.simulate import pinocchio_dynamics, simulate_phase
 from .course import Course, after_push, at_touchdown
 from .outcome import Frame, PushRecord, StrideOutcome, WalkState
 from .push import Push
-from .step_back import NEAR_STALL, restep_law, run_catch, step_back_reason
+from .step_back import NEAR_STALL, plan_if_found, restep_law, run_catch, step_back_reason
 from .walker import OwnState
 
 BACKENDS = ("compiled", "pinocchio")
@@ -318,12 +318,9 @@ class ModelWalker(OwnState):
         the plant and return (the re-step's law, the release state, its time) (``walk.step_back``);
         None where it is ``optional`` (a near stall) and no plan is found."""
         cfg = self.step_back_config
-        try:
-            plan = self.step_back_plan(start, q, qd)
-        except GaitFailure:
-            if optional:
-                return None
-            raise
+        plan = plan_if_found(self.step_back_plan, start, q, qd, optional)
+        if plan is None:
+            return None
         q, qd, t, record = run_catch(self.plant, self.law.model, plan, q, qd, t, self.friction, self.max_cop,
                                      self.max_torque, cfg)
         records.append((frame, record))

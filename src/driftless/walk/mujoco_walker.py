@@ -55,7 +55,7 @@ from .mujoco_step_back import run_catch_mujoco
 from .outcome import Frame, PushRecord, StrideOutcome, WalkState
 from .push import Push
 from .settings import ExecConfig, MujocoConfig
-from .step_back import NEAR_STALL, restep_law, step_back_reason
+from .step_back import NEAR_STALL, plan_if_found, restep_law, step_back_reason
 from .walker import OwnState
 
 BUDGET_ALL = 1 << 30  # steps a call of the C loop may take: unbounded (it returns at every event anyway)
@@ -294,12 +294,9 @@ class MujocoWalker(OwnState):
         near stall) and no plan is found, the step goes on as it was (MuJoCo's state has not moved)."""
         pr, L, pl = self._predictor, self._loop, self.plant
         cfg = pr.step_back_config
-        try:
-            plan = pr.step_back_plan(start, q, qd)
-        except GaitFailure:
-            if optional:
-                return step
-            raise
+        plan = plan_if_found(pr.step_back_plan, start, q, qd, optional)
+        if plan is None:
+            return step
         q, qd = run_catch_mujoco(pl, L, self._samples, self.law.model, plan, cfg, self.config, pr.max_cop,
                                  pr.max_torque)
         if not L.settled:  # pushed before the impact settled: the re-step's slide counts from here

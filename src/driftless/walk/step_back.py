@@ -102,6 +102,26 @@ def step_back_reason(law: HZDLaw, predict, step: StepLaw, q, qd) -> str | None:
     return NEAR_STALL if before_mid_stance and rest.least_thetadot < reaction.config.step_back_below_rad_s else None
 
 
+def plan_if_found(step_back_plan, start, q, qd, optional: bool) -> StepBackPlan | None:
+    """``step_back_plan(start, q, qd)`` (``ModelWalker.step_back_plan``), or None where the step
+    back is ``optional`` (a near stall, ``step_back_reason``) and no plan is found.
+
+    Args:
+        step_back_plan: the walker's planner; start, q, qd: its arguments; optional: whether the
+            walk may go on without the step back.
+    Returns:
+        StepBackPlan, or None.
+    Raises:
+        GaitFailure: no plan for a step back that is not optional.
+    """
+    try:
+        return step_back_plan(start, q, qd)
+    except GaitFailure:
+        if optional:
+            return None
+        raise
+
+
 def tracking_torques(controller: BipedModel, here: ContactTerms, plan: StepBackPlan, t: float, q, qd,
                      hold: np.ndarray | None, max_cop: float, max_torque: float, config: StepBackConfig,
                      at_s: float, toe_drop_m: float = 0.0):
