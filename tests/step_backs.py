@@ -33,10 +33,11 @@ def plan(impulse_ns: float):
     return w.step_back_plan((step, imp.q, imp.qd), imp.q, qd0)
 
 
-def pushed_walk(spec: WalkerSpec, push, strides: int = 3):
-    """R1 of the shipped library on ``spec``'s walker from z*, pushed in the first stride and
-    walked ``strides`` strides: (walker, the StrideOutcomes). A fall is raised (``GaitFailure``)."""
-    g, z = LIB.gaits[0], LIB.fixed_points[0]
+def pushed_walk(spec: WalkerSpec, push, strides: int = 3, primitive: int = 0):
+    """A primitive of the shipped library (R1 by default) on ``spec``'s walker from z*, pushed in
+    the first stride and walked ``strides`` strides: (walker, the StrideOutcomes). A fall is
+    raised (``GaitFailure``)."""
+    g, z = LIB.gaits[primitive], LIB.fixed_points[primitive]
     w = spec.build()
     w.reset(g, z)
     return w, [w.stride(g, push if k == 0 else None) for k in range(strides)]

@@ -61,6 +61,23 @@ def test_bad_engine_options_are_config_errors(workers, scheduler):
         check_engine_options(workers, scheduler)
 
 
+def test_a_cluster_silences_the_event_loops_own_traceback_and_restores_it():
+    """An interrupt (Ctrl-C, SIGTERM) inside a call into the cluster makes distributed's event loop
+    log a traceback of its cancelled callback on ``tornado.application`` (seen on a robustness
+    run stopped by SIGTERM); the command reports the interrupt in one line, so that logger is
+    silenced while a cluster is open, and only then."""
+    import logging
+
+    import distributed  # noqa: F401 (its import sets the logger's level once, for the process)
+    log = logging.getLogger("tornado.application")
+    before = log.level
+    with Engine.open(workers=2):
+        assert not log.isEnabledFor(logging.ERROR)
+    assert log.level == before and log.isEnabledFor(logging.CRITICAL)
+    with Engine.open(workers=1):  # in this process: nothing to silence
+        assert log.level == before
+
+
 def test_cluster_map_keeps_order(cluster):
     assert cluster.distributed
     assert cluster.map(_square, [(i,) for i in range(30)], progress=False) == [i * i for i in range(30)]

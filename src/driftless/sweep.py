@@ -108,6 +108,11 @@ class Engine:
             yield cls()
             return
         from distributed import Client, LocalCluster
+        # an interrupted call into the cluster (Ctrl-C, SIGTERM) has distributed's event loop log a
+        # traceback of its own cancelled callback (``distributed.utils.sync``); the interrupt is reported
+        # by the command in one line (the level before the cluster's own ``silence_logs`` is restored)
+        tornado_log = logging.getLogger("tornado.application")
+        level = tornado_log.level
         cluster = None
         if scheduler is None:
             try:
@@ -124,12 +129,14 @@ class Engine:
                 why = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
                 raise ConfigError(f"scheduler: no Dask scheduler answers at {scheduler!r} within "
                                   f"{CONNECT_TIMEOUT_S:.0f} s ({why[:200]})", "scheduler", scheduler) from None
+        tornado_log.setLevel(logging.CRITICAL)
         try:
             yield cls(client, workers, scheduler, cluster)
         finally:
             client.close()
             if cluster is not None:
                 cluster.close()
+            tornado_log.setLevel(level)
 
     def map(self, fn: Callable, tasks: Sequence[tuple], shared: tuple = (), desc: str = "sweep",
             progress: bool = True, sizes: Sequence[int] | None = None, unit: str = "task") -> list:

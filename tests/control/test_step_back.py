@@ -4,6 +4,8 @@ way knees bend), the catch lands at rest on the ground behind the stance toe, an
 runs on its own virtual constraints from double support's end onto the unpushed step's
 pre-impact state."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -12,6 +14,7 @@ from driftless.control.contact_qp import ContactTerms
 from driftless.control.step_back import StepBackConfig
 from driftless.model.chain import THETA_GRAD
 from driftless.model.robot import B_MATRIX
+from driftless.walk.step_back import restep_stands
 from tests.step_backs import plan, pushed_back
 
 CFG = StepBackConfig()
@@ -73,3 +76,17 @@ def test_the_re_steps_knees_never_bend_backwards(planned):
     p, _ = planned
     path = np.array([bezier_np(p.alpha, s) for s in np.linspace(0.0, 1.0, 201)])
     assert np.all(path[:, 1] > 0) and np.all(path[:, 6] < 0)  # q4 (stance knee) > 0, q9 (swing knee) < 0
+
+
+def test_the_plans_re_step_stands_as_an_hzd_step_and_one_off_its_path_does_not(planned):
+    """``walk.step_back.restep_stands``: the plan's re-step, run as the walker runs it (the HZD
+    law on its Bezier outputs, h_c matched) from the plan's own release state, reaches its
+    touchdown on the controller's model; with its first output's path moved 0.3 rad after the
+    release it falls."""
+    p, (w, g, step, imp, qd0, _) = planned
+    start = (step, imp.q, imp.qd)
+    assert restep_stands(w.law, w.predict, start, p, CFG)
+    for shift in (-0.3, 0.3):
+        alpha = p.alpha.copy()
+        alpha[0, 1:] += shift
+        assert not restep_stands(w.law, w.predict, start, dataclasses.replace(p, alpha=alpha), CFG)

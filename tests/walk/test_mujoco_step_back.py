@@ -51,3 +51,41 @@ def test_every_torque_is_within_the_motors_and_u3_within_the_plate(stepped_back)
         # within the whole plate's 0.06 F_z wherever the plate carries the robot
         loaded = F > 50.0
         assert np.all(np.abs(r.u[loaded, 0]) <= 0.06 * F[loaded])
+
+
+def test_a_near_stall_steps_back_and_stands():
+    """R3 pushed back by 2 N s at its step's start: the model predicts the step to pass below 0.2
+    rad/s (a near stall). Without the step back MuJoCo's robot slips; with it the swing plate rests
+    behind the stance plate and the walk goes on. Its first plan, keeping 0.3 rad/s in the
+    re-step, needs the longest double support and is refused (``walk.step_back.stretched``); the
+    plan keeping 0.2 is taken."""
+    push = Push(0, 0.0, (-2.0, 0.0))
+    with pytest.raises(GaitFailure):
+        pushed_walk(OFF, push, primitive=2)
+    w, outs = pushed_walk(ON, push, primitive=2)
+    toe = np.array([w.law.model.swing_toe(q) for q in outs[0].records[0][1].q])
+    assert np.any((toe[:, 2] < 2e-3) & (toe[:, 0] < -0.1)), "no step back"
+    zs = np.array([o.z_next for o in outs])
+    assert np.linalg.norm(zs[2] - zs[1]) < 0.02, zs
+
+
+@pytest.mark.slow
+def test_a_plate_that_lands_early_and_bounces_off_is_caught_again(monkeypatch):
+    """R2 pushed back by 2 N s at its step's start, its re-step planned to keep 0.25 rad/s: the
+    swing plate touches the ground 37 ms before the planned catch's end and bounces off (the plan
+    gives it no force before double support). It is held level and aimed down again, lands a
+    second time and the walk goes on; before, it fell with "the rear foot lifted off before the
+    release". (Slow: one IPOPT plan, about 60 s.)"""
+    import dataclasses
+
+    from driftless.walk import model_walker, mujoco_step_back
+    monkeypatch.setattr(model_walker, "restep_floors",
+                        lambda config, recovery, near_stall: (dataclasses.replace(config, min_thetadot=0.25),))
+    landings = []
+    free = mujoco_step_back._free_rear_foot
+    monkeypatch.setattr(mujoco_step_back, "_free_rear_foot",
+                        lambda plant, swing: (landings.append(float(plant.d.time)), free(plant, swing)))
+    w, outs = pushed_walk(ON, Push(0, 0.0, (-2.0, 0.0)), primitive=1)
+    assert len(landings) == 2, landings
+    zs = np.array([o.z_next for o in outs])
+    assert np.linalg.norm(zs[2] - zs[1]) < 0.02, zs

@@ -138,3 +138,50 @@ def test_a_near_stalls_step_back_without_a_plan_leaves_the_step_as_it_was(monkey
     assert w._step_back((step, st.q, st.qd), step, st.q, st.qd, None, 0.0, [], True) is None
     with pytest.raises(GaitFailure, match="Restoration_Failed"):
         w._step_back((step, st.q, st.qd), step, st.q, st.qd, None, 0.0, [], False)
+
+
+def test_a_near_stalls_re_step_is_planned_to_keep_the_preferred_margin_then_its_own(monkeypatch):
+    """A step back after a predicted fall plans its re-step at the step back's own least theta'
+    (0.2 rad/s) and takes that plan; after a near stall first at ``[recovery]
+    prefer_thetadot_rad_s`` (0.3), and where that plan's double support is the longest allowed or
+    its re-step falls on the controller's model, at its own, whose re-step must stand too."""
+    import types
+
+    from driftless.control.step_back import StepBackConfig
+    from driftless.walk import model_walker
+    from driftless.walk.step_back import restep_floors, stretched
+
+    own = StepBackConfig()
+    assert restep_floors(own, RecoveryConfig(), False) == (own,)
+    assert [c.min_thetadot for c in restep_floors(own, RecoveryConfig(), True)] == [0.3, 0.2]
+    assert restep_floors(own, RecoveryConfig(prefer_thetadot_rad_s=0.2), True) == (own,)
+    low = RecoveryConfig(min_thetadot_rad_s=0.05, prefer_thetadot_rad_s=0.1)
+    assert restep_floors(own, low, True) == (own,)
+    longest = own.durations[1][1]
+    assert stretched(types.SimpleNamespace(durations=(0.3, longest, 1.0)), own)
+    assert not stretched(types.SimpleNamespace(durations=(0.3, longest - 0.01, 1.0)), own)
+
+    # the walker's planner hands the floors to the optimisation in turn
+    seen, plans, stands = [], [], []
+
+    def fake_plan(*args):
+        seen.append(args[-1].min_thetadot)
+        return types.SimpleNamespace(durations=(0.3, plans.pop(0), 1.0))
+    monkeypatch.setattr(model_walker, "plan_step_back", fake_plan)
+    monkeypatch.setattr(model_walker, "restep_stands", lambda *args: stands.pop(0))
+    w = ON.build()
+    g, z = LIB.gaits[0], LIB.fixed_points[0]
+    st = w.reset(g, z)
+    step = w.law.begin_step(g, g, st.q, st.qd, 1.0)
+    start = (step, st.q, st.qd)
+
+    def planned(near_stall, double_supports, standing):
+        seen.clear(), plans.extend(double_supports), stands.extend(standing)
+        return w.step_back_plan(start, st.q, st.qd, near_stall).durations[1]
+    assert planned(False, [longest], []) == longest and seen == [0.2]  # a fall's plan: taken as it is
+    assert planned(True, [0.1], [True]) == 0.1 and seen == [0.3]
+    assert planned(True, [0.1, 0.2], [False, True]) == 0.2 and seen == [0.3, 0.2]
+    assert planned(True, [longest, longest], [True]) == longest and seen == [0.3, 0.2]
+    with pytest.raises(GaitFailure, match="falls on the controller's model"):
+        planned(True, [0.1, 0.2], [False, False])
+    assert not plans and not stands

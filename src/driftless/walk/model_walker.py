@@ -45,7 +45,8 @@ from ..model.simulate import pinocchio_dynamics, simulate_phase
 from .course import Course, after_push, at_touchdown
 from .outcome import Frame, PushRecord, StrideOutcome, WalkState
 from .push import Push
-from .step_back import NEAR_STALL, plan_if_found, restep_law, run_catch, step_back_reason
+from .step_back import (NEAR_STALL, plan_if_found, restep_floors, restep_law, restep_stands, run_catch,
+                        step_back_reason, stretched)
 from .walker import OwnState
 
 BACKENDS = ("compiled", "pinocchio")
@@ -286,19 +287,24 @@ class ModelWalker(OwnState):
         ``[recovery] step_back_mu``."""
         return StepBackConfig(mu=self.law.reaction.config.step_back_mu)
 
-    def step_back_plan(self, start, q, qd) -> StepBackPlan:
+    def step_back_plan(self, start, q, qd, near_stall: bool = False) -> StepBackPlan:
         """A step back from the pushed state (q, qd) to the step's unpushed pre-impact state: the
         controller's prediction of the step's own law from its post-impact state, its samples the
-        re-step's initial guess (``control.step_back``).
+        re-step's initial guess (``control.step_back``). A ``near_stall``'s re-step is planned to
+        keep ``[recovery] prefer_thetadot_rad_s`` of theta', and where IPOPT finds no such plan,
+        its double support is the longest allowed (``walk.step_back.stretched``) or its re-step
+        falls on the controller's model (``walk.step_back.restep_stands``), to keep the step
+        back's own least theta' (``walk.step_back.restep_floors``), whose re-step must stand too.
 
         Args:
             start: (the step's own law, its post-impact q, qd) (model coordinates).
             q, qd: the state the push left.
+            near_stall: the step back answers a near stall (``step_back_reason``), not a fall.
         Returns:
             StepBackPlan.
         Raises:
             GaitFailure: kind "step_back": the unpushed step falls on the controller's model, or
-                IPOPT finds no plan.
+                IPOPT finds no plan (a near stall's: none whose re-step stands).
         """
         law0, q0, qd0 = start
         samples: list = []
@@ -308,10 +314,27 @@ class ModelWalker(OwnState):
             raise GaitFailure("step_back", f"no target: the unpushed step falls on the controller's model ({e})") from e
         ts = np.concatenate([rec.t for _, rec in samples])
         keep = np.concatenate([[True], np.diff(ts) > 1e-9])
-        return plan_step_back(self.law.model.params, q, qd, unpushed.q_end, unpushed.qd_end, ts[keep],
-                              np.vstack([rec.q for _, rec in samples])[keep],
-                              np.vstack([rec.qd for _, rec in samples])[keep], self.max_cop, self.max_torque,
-                              self.step_back_config)
+        guess = (ts[keep], np.vstack([rec.q for _, rec in samples])[keep],
+                 np.vstack([rec.qd for _, rec in samples])[keep])
+        failed, floors = None, restep_floors(self.step_back_config, self.law.reaction.config, near_stall)
+        for k, cfg in enumerate(floors):
+            try:
+                plan = plan_step_back(self.law.model.params, q, qd, unpushed.q_end, unpushed.qd_end, *guess,
+                                      self.max_cop, self.max_torque, cfg)
+            except GaitFailure as e:
+                failed = e
+                continue
+            if not near_stall:
+                return plan
+            if k < len(floors) - 1 and stretched(plan, cfg):
+                failed = GaitFailure("step_back", f"the plan keeping {cfg.min_thetadot:g} rad/s needs the longest "
+                                     "double support")
+                continue
+            if restep_stands(self.law, self._prediction().finish_step, start, plan, cfg):
+                return plan
+            failed = GaitFailure("step_back", f"the re-step planned to keep {cfg.min_thetadot:g} rad/s falls on "
+                                 "the controller's model from the plan's own release state")
+        raise failed
 
     def _step_back(self, start, step: StepLaw, q, qd, frame: Frame, t: float, records: list, optional: bool):
         """Plan a step back from (q, qd) (``step_back_plan``), run its catch and double support on

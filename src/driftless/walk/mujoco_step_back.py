@@ -10,7 +10,9 @@ step, and a plate still in the air once the planned catch is due (the plan lands
 it can hover a millimetre above the ground) is aimed down at ``soft_ms``; once it carries more than
 ``[mujoco] touchdown_n`` (after half the planned catch) it is the
 rear foot of double support, and its three ankle joints get no torque and no damping, so that it
-bears on the ground like the model's point toe. MuJoCo's contact takes the landing.
+bears on the ground like the model's point toe. MuJoCo's contact takes the landing. A plate that
+lands before the planned catch's end and bounces off for ``lift_s`` (the plan gives it no force
+before its double support) is in the air again: held level and aimed down as before.
 
 Falls are MuJoCo's: hips below ``fall_height_fraction`` of the leg ("fall"), a stance plate that
 slides more than ``slip_m`` from where it rested or a rear plate from where it landed ("slip"),
@@ -120,6 +122,11 @@ def run_catch_mujoco(plant: MujocoBiped, L: Loop, samples: Samples, controller: 
         _check(plant, mj, torso, foot, rest, t0 + t)
         for leg in (stance, swing) if hold is not None else (stance,):
             unloaded[leg] = unloaded[leg] + per * m.opt.timestep if plant.plate_force(leg) < 1e-6 else 0.0
+        if hold is not None and unloaded[swing] > mj.lift_s and t - unloaded[swing] < plan.durations[0]:
+            # landed before the planned catch's end and bounced off (the plan gives the rear toe no
+            # force before its double support): not yet a landing; held level and aimed down again
+            hold, unloaded[swing] = None, 0.0
+            plant.hold_swing_foot(stance, mj.foot_hold_kd)
         if unloaded[stance] > mj.lift_s:
             raise GaitFailure("liftoff", f"mujoco: the stance foot lifted off the ground in the step back at t = "
                               f"{d.time:.3f} s")

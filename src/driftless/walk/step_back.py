@@ -36,6 +36,7 @@ from ..control.contact_qp import ContactTerms, contact_torques
 from ..control.gait import GaitParams
 from ..control.hzd import StepOutputs, theta_of
 from ..control.law import HZDLaw, StepLaw
+from ..control.reaction import RecoveryConfig
 from ..control.step_back import StepBackConfig, StepBackPlan
 from ..control.surface import Surface
 from ..errors import GaitFailure
@@ -102,20 +103,78 @@ def step_back_reason(law: HZDLaw, predict, step: StepLaw, q, qd) -> str | None:
     return NEAR_STALL if before_mid_stance and rest.least_thetadot < reaction.config.step_back_below_rad_s else None
 
 
+def restep_floors(config: StepBackConfig, recovery: RecoveryConfig, near_stall: bool) -> tuple[StepBackConfig, ...]:
+    """The step back's settings to plan with, in the order tried, by the re-step's least theta'
+    (``StepBackConfig.min_thetadot``): after a push the model predicts to fall, the step back's
+    own (0.2 rad/s), where any re-step that passes is better than the fall; after a near stall
+    (``step_back_reason``) first ``[recovery] prefer_thetadot_rad_s`` (0.3 rad/s, the margin the
+    library's gaits keep), then the own. A near stall's step back is there to gain margin: a
+    re-step planned to pass at the near stall's own threshold gains none (in MuJoCo R1's, after 2 N
+    s backward at the step's start, stalled from a release state 0.07 rad off the plan at the rear
+    hip; docs/push_recovery.md). The walker takes the first plan whose re-step stands
+    (``restep_stands``).
+
+    Args:
+        config: the step back's settings; recovery: ``[recovery]``; near_stall: the step back
+            answers a near stall.
+    Returns:
+        One or two ``StepBackConfig``.
+    """
+    prefer = max(config.min_thetadot, recovery.prefer_thetadot_rad_s)
+    if not near_stall or prefer == config.min_thetadot:
+        return (config,)
+    return dataclasses.replace(config, min_thetadot=prefer), config
+
+
+def restep_stands(law: HZDLaw, predict, start, plan: StepBackPlan, config: StepBackConfig) -> bool:
+    """Whether the plan's re-step (``restep_law``), from the plan's own release state, reaches its
+    touchdown on the controller's model. The HZD law on the plan's Bezier outputs is not the
+    collocated re-step (whose forces are kept in the cone at its nodes only), and a re-step that
+    falls from the plan's own state leaves no margin for the plant's.
+
+    Args:
+        law: the controller; predict: its prediction of the rest of a step (step, q, qd) ->
+            ``StepPrediction`` or None (``ModelWalker.finish_step``); start: (the step's own law,
+            its post-impact q, qd); plan: the step back; config: its settings.
+    Returns:
+        bool.
+    """
+    own = start[0]
+    q, qd = plan.nodes[1]["q"][:, -1], plan.nodes[1]["qd"][:, -1]
+    step = restep_law(law, own.surface, own.gait, plan, q, qd, own.outputs.sign, config)
+    return predict(step, q, qd) is not None
+
+
+def stretched(plan: StepBackPlan, config: StepBackConfig) -> bool:
+    """Whether the plan's double support lasts its longest allowed (``config.durations[1]``, to 1
+    ms): the optimiser found no shorter way to push the CoM forward within the friction cone.
+    Measured: a near stall's plan with the preferred margin so stretched (1.0 s) fell in MuJoCo
+    wherever it was run (R2 and R3 pushed back-right by 3 N s at the step's start fell 0.3 s into
+    the re-step; R2's and R3's re-steps after 2 N s back fall on the model too), and their plans
+    with the step back's own margin stand; R1's, 0.05 s, stands (docs/push_recovery.md).
+
+    Args:
+        plan: the step back; config: its settings.
+    Returns:
+        bool.
+    """
+    return plan.durations[1] >= config.durations[1][1] - 1e-3
+
+
 def plan_if_found(step_back_plan, start, q, qd, optional: bool) -> StepBackPlan | None:
-    """``step_back_plan(start, q, qd)`` (``ModelWalker.step_back_plan``), or None where the step
-    back is ``optional`` (a near stall, ``step_back_reason``) and no plan is found.
+    """``step_back_plan(start, q, qd, optional)`` (``ModelWalker.step_back_plan``), or None where
+    the step back is ``optional`` (a near stall, ``step_back_reason``) and no plan is found.
 
     Args:
         step_back_plan: the walker's planner; start, q, qd: its arguments; optional: whether the
-            walk may go on without the step back.
+            walk may go on without the step back (a near stall: the planner's ``near_stall``).
     Returns:
         StepBackPlan, or None.
     Raises:
         GaitFailure: no plan for a step back that is not optional.
     """
     try:
-        return step_back_plan(start, q, qd)
+        return step_back_plan(start, q, qd, optional)
     except GaitFailure:
         if optional:
             return None
