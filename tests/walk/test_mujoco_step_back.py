@@ -53,12 +53,14 @@ def test_every_torque_is_within_the_motors_and_u3_within_the_plate(stepped_back)
         assert np.all(np.abs(r.u[loaded, 0]) <= 0.06 * F[loaded])
 
 
+@pytest.mark.slow
 def test_a_near_stall_steps_back_and_stands():
     """R3 pushed back by 2 N s at its step's start: the model predicts the step to pass below 0.2
     rad/s (a near stall). Without the step back MuJoCo's robot slips; with it the swing plate rests
     behind the stance plate and the walk goes on. Its first plan, keeping 0.3 rad/s in the
     re-step, needs the longest double support and is refused (``walk.step_back.stretched``); the
-    plan keeping 0.2 is taken."""
+    plan keeping 0.2 is taken. (Slow: two IPOPT plans, about 90 s; the planner's choices are
+    tested in ``tests/walk/test_step_back.py``.)"""
     push = Push(0, 0.0, (-2.0, 0.0))
     with pytest.raises(GaitFailure):
         pushed_walk(OFF, push, primitive=2)
