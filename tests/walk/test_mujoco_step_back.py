@@ -25,6 +25,18 @@ def test_the_push_fells_mujocos_robot_without_the_step_back():
     assert fell.value.kind == "slip"
 
 
+def rested_behind(w, outs) -> bool:
+    """Whether the swing plate's toe rested on the ground (within 2 mm) more than 0.1 m behind the
+    stance toe in the pushed step, whose samples hold the catch and double support."""
+    toe = np.array([w.law.model.swing_toe(q) for q in outs[0].records[0][1].q])
+    return bool(np.any((toe[:, 2] < 2e-3) & (toe[:, 0] < -0.1)))
+
+
+def settled(outs) -> bool:
+    """Whether the walk is on MuJoCo's own orbit: the last two strides' z within 0.02 (rad/s)."""
+    return bool(np.linalg.norm(outs[2].z_next - outs[1].z_next) < 0.02)
+
+
 @pytest.fixture(scope="module")
 def stepped_back():
     return pushed_walk(ON, PUSH)
@@ -32,14 +44,11 @@ def stepped_back():
 
 def test_the_swing_plate_lands_behind_the_stance_plate_and_the_walk_goes_on(stepped_back):
     w, outs = stepped_back
-    first = outs[0].records[0][1]  # the pushed step: the catch and double support are in its samples
-    toe = np.array([w.law.model.swing_toe(q) for q in first.q])
-    down = toe[:, 2] < 2e-3
-    assert np.any(down & (toe[:, 0] < -0.1)), "the swing toe never rested behind the stance toe"
+    assert rested_behind(w, outs), "the swing toe never rested behind the stance toe"
     # the walk is back on MuJoCo's own orbit: the next strides repeat z to within MuJoCo's noise
     zs = np.array([o.z_next for o in outs])
     assert np.linalg.norm(zs[0] - LIB.fixed_points[0]) < 0.05, zs
-    assert np.linalg.norm(zs[2] - zs[1]) < 0.02, zs
+    assert settled(outs), zs
 
 
 def test_every_torque_is_within_the_motors_and_u3_within_the_plate(stepped_back):
@@ -65,10 +74,8 @@ def test_a_near_stall_steps_back_and_stands():
     with pytest.raises(GaitFailure):
         pushed_walk(OFF, push, primitive=2)
     w, outs = pushed_walk(ON, push, primitive=2)
-    toe = np.array([w.law.model.swing_toe(q) for q in outs[0].records[0][1].q])
-    assert np.any((toe[:, 2] < 2e-3) & (toe[:, 0] < -0.1)), "no step back"
-    zs = np.array([o.z_next for o in outs])
-    assert np.linalg.norm(zs[2] - zs[1]) < 0.02, zs
+    assert rested_behind(w, outs), "no step back"
+    assert settled(outs), [o.z_next for o in outs]
 
 
 @pytest.mark.slow
@@ -89,5 +96,4 @@ def test_a_plate_that_lands_early_and_bounces_off_is_caught_again(monkeypatch):
                         lambda plant, swing: (landings.append(float(plant.d.time)), free(plant, swing)))
     w, outs = pushed_walk(ON, Push(0, 0.0, (-2.0, 0.0)), primitive=1)
     assert len(landings) == 2, landings
-    zs = np.array([o.z_next for o in outs])
-    assert np.linalg.norm(zs[2] - zs[1]) < 0.02, zs
+    assert settled(outs), [o.z_next for o in outs]

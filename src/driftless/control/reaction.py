@@ -64,10 +64,10 @@ class RecoveryConfig(Section):
     ``step_back_below_rad_s`` (rad/s; 0: only a predicted fall; measured, MuJoCo's walks pushed by
     2 N s that the model predicts to pass below 0.2 rad/s stall, and those above stand;
     docs/push_recovery.md): a planned catch behind, double support and a re-step onto the step's
-    unpushed pre-impact state (a near stall's re-step planned to keep ``prefer_thetadot_rad_s``
-    where such a plan passes its checks, ``walk.step_back.restep_floors``) (``control.step_back``, ``walk.step_back``; in MuJoCo
+    unpushed pre-impact state (``control.step_back``, ``walk.step_back``; in MuJoCo
     ``walk.mujoco_step_back``), its contact forces planned within a friction cone of
-    ``step_back_mu`` (at most the walker's mu_s)."""
+    ``step_back_mu`` (at most the walker's mu_s); a near stall's re-step is planned to keep
+    ``prefer_thetadot_rad_s`` where such a plan passes its checks (``walk.step_back.restep_floors``)."""
 
     enabled: bool = True
     detect_rad_s: float = bounded(0.05, 0.0, 100.0, lo_open=True)

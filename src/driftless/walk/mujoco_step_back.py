@@ -5,14 +5,15 @@ goes back to the C loop (``mujoco_loop``) as an HZD step.
 Every ``StepBackConfig.period_s`` the loop measures the model's (q, qd) from MuJoCo's state
 (``MujocoBiped.model_state``) and asks the contact QP on the controller's model for the torques
 (``walk.step_back.tracking_torques``, as on our model), clipped to the motors, u3 to the plate
-on the stance plate's measured load, and applied through the same motor map as the C loop's. In the catch the swing plate is held level by its PD, as in a
-step, and a plate still in the air once the planned catch is due (the plan lands it at rest, so
-it can hover a millimetre above the ground) is aimed down at ``soft_ms``; once it carries more than
-``[mujoco] touchdown_n`` (after half the planned catch) it is the
-rear foot of double support, and its three ankle joints get no torque and no damping, so that it
-bears on the ground like the model's point toe. MuJoCo's contact takes the landing. A plate that
-lands before the planned catch's end and bounces off for ``lift_s`` (the plan gives it no force
-before its double support) is in the air again: held level and aimed down as before.
+on the stance plate's measured load, and applied through the same motor map as the C loop's.
+In the catch the swing plate is held level by its PD, as in a step, and a plate still in the air
+once the planned catch is due (the plan lands it at rest, so it can hover a millimetre above the
+ground) is aimed down at ``soft_ms``; once it carries more than ``[mujoco] touchdown_n`` (after
+half the planned catch) it is the rear foot of double support, and its three ankle joints get no
+torque and no damping, so that it bears on the ground like the model's point toe. MuJoCo's
+contact takes the landing. A plate that lands before the planned catch's end and bounces off for
+``lift_s`` (the plan gives it no force before its double support) is in the air again: held level
+and aimed down as before.
 
 Falls are MuJoCo's: hips below ``fall_height_fraction`` of the leg ("fall"), a stance plate that
 slides more than ``slip_m`` from where it rested or a rear plate from where it landed ("slip"),
