@@ -44,6 +44,8 @@ TABLE = [
      "{strides.reaction_pick_all_paths_predictions} paths", ""),
     ("the step back's plan from there (`[recovery] step_back`: IPOPT on 12 + 6 + 25 Hermite-Simpson intervals)",
      "{strides.step_back_plan_s:.0f} s, for a {strides.step_back_transition_s:.1f} s transition", ""),
+    ("a second step back in the same process (4 N s; the problem built once, its states parameters)",
+     "{strides.step_back_plan_again_s:.0f} s", ""),
     ("a stride of a perturbed plant (+-5 % mass, +-2 % length): its compiled closed loop, against "
      "Pinocchio + SciPy under the compiled controller",
      "{peers.perturbed_stride_ms:.1f} ms against {peers.perturbed_pinocchio_stride_ms:.0f} ms, equal to "

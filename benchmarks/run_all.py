@@ -102,6 +102,11 @@ def bench_strides():
     sb = reacting.step_back_plan((law, imp.q, imp.qd), imp.q, pushed)
     out["step_back_plan_s"] = time.perf_counter() - t0
     out["step_back_transition_s"] = float(sum(sb.durations))
+    # a second one in the same process (4 N s): the problem is built, its states are parameters
+    harder = imp.qd + pelvis_velocity_jump(reacting.plant, imp.q, np.array([-4.0, 0.0, 0.0]), Frame(np.zeros(3), False))
+    t0 = time.perf_counter()
+    reacting.step_back_plan((law, imp.q, imp.qd), imp.q, harder)
+    out["step_back_plan_again_s"] = time.perf_counter() - t0
     return out
 
 

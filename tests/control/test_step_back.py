@@ -14,7 +14,8 @@ from driftless.control.contact_qp import ContactTerms
 from driftless.control.step_back import StepBackConfig
 from driftless.model.chain import THETA_GRAD
 from driftless.model.robot import B_MATRIX
-from driftless.walk.step_back import restep_stands
+from driftless.walk import model_walker
+from driftless.walk.step_back import restep_law, restep_stands
 from tests.step_backs import plan, pushed_back
 
 CFG = StepBackConfig()
@@ -90,3 +91,24 @@ def test_the_plans_re_step_stands_as_an_hzd_step_and_one_off_its_path_does_not(p
         alpha = p.alpha.copy()
         alpha[0, 1:] += shift
         assert not restep_stands(w.law, w.predict, start, dataclasses.replace(p, alpha=alpha), CFG)
+
+
+def test_a_built_problem_keeps_no_state_between_plans_and_its_floor_is_a_parameter(planned, monkeypatch):
+    """The problem is built once per robot and settings (``control.step_back._problem``), the
+    pushed and target states and the re-step's least theta' its parameters: a plan with the floor
+    at 0.3 rad/s keeps it on the HZD re-step (0.2's keeps only 0.2), and the same push planned
+    after it again gives the first plan, bit for bit."""
+    p, (w, g, step, imp, qd0, _) = planned
+    start = (step, imp.q, imp.qd)
+    higher = dataclasses.replace(CFG, min_thetadot=0.3)
+    monkeypatch.setattr(model_walker, "restep_floors", lambda config, recovery, near_stall: (higher,))
+    p3 = w.step_back_plan(start, imp.q, qd0)
+    monkeypatch.undo()
+    again = w.step_back_plan(start, imp.q, qd0)
+    assert again.durations == p.durations and np.array_equal(again.alpha, p.alpha)
+    for a, b in zip(again.nodes, p.nodes):
+        assert all(np.array_equal(a[k], b[k]) for k in a)
+    for each, floor in ((p, 0.2), (p3, 0.3)):
+        q, qd = each.nodes[1]["q"][:, -1], each.nodes[1]["qd"][:, -1]
+        law = restep_law(w.law, step.surface, step.gait, each, q, qd, step.outputs.sign, CFG)
+        assert floor - 0.005 <= w.predict(law, q, qd).least_thetadot < floor + 0.05

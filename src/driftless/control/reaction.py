@@ -35,39 +35,38 @@ from .placement import Placement
 
 @dataclass(frozen=True)
 class RecoveryConfig(Section):
-    """``[recovery]``: ``enabled`` turns the reaction within the step on (the default: it keeps
-    every paper figure, which are of unpushed walks); a jump of ||y'||_inf above
-    ``detect_rad_s`` (rad/s) is a push. The walker re-targets the rest of the pushed step with
-    a path picked by the controller's model: each of h_c vanishing at ``corr_frac`` of the rest of
-    the step and at each of ``alternatives``, then, with each of those h_c lengths, the step's
-    landing moved by each (dx, dy) of ``landing_dx_m`` x ``landing_dy_m`` but (0, 0) (m, forward and
-    lateral in the stance foot's frame, nearest first; ``control.placement.shifted_landings``;
-    empty lists: no shift), and last the step's own law as it was; the first that the model
-    predicts to stand for the rest of this step and the ``forecast_steps`` - 1 steps after it (each
-    the one the impact steadying would take) with theta' kept at or above
-    ``prefer_thetadot_rad_s`` (rad/s, a stall margin, judged on this step and the next: the
-    library's gaits are optimised to keep 0.3, ``[gaits] min_thetadot``) and its outputs within
-    ``max_tracking_error_rad`` (rad, over this step and the next: a path the model holds) is taken,
-    else the first tracked one that keeps ``min_thetadot_rad_s`` (rad/s, the least margin), else
-    the first untracked one that keeps the preferred margin, else the first untracked one that
-    keeps the least, else the one that stands with the most theta',
-    else the first that lands, else the latest fall (``control.law._pick``). So too at
-    the ``impact_steps`` impacts after a push, the gait's own step first. A push with less than ``min_rest`` of the
-    step's theta range left is left to the PD terms. ``placement`` (off by default: measured, it
-    does not help this robot; docs/push_recovery.md) moves the landing point of the pushed step
-    and of the ``placement_steps`` steps after it by the H-LIP law as well (``control.placement``,
-    ``walk.course``), by at most ``max_shift_m`` per axis (m) and no nearer than ``min_width_m``
-    (m) to the stance toe sideways; the controller's predictions are integrated to
-    ``predict_rtol``. ``step_back`` (off by default: each one is a trajectory optimisation of
-    tens of seconds to minutes) answers a push after which the model predicts the step, on the
-    picked path, to fall, or, pushed before mid-stance, to pass with theta' below
-    ``step_back_below_rad_s`` (rad/s; 0: only a predicted fall; measured, MuJoCo's walks pushed by
-    2 N s that the model predicts to pass below 0.2 rad/s stall, and those above stand;
-    docs/push_recovery.md): a planned catch behind, double support and a re-step onto the step's
-    unpushed pre-impact state (``control.step_back``, ``walk.step_back``; in MuJoCo
-    ``walk.mujoco_step_back``), its contact forces planned within a friction cone of
-    ``step_back_mu`` (at most the walker's mu_s); a near stall's re-step is planned to keep
-    ``prefer_thetadot_rad_s`` where such a plan passes its checks (``walk.step_back.restep_floors``)."""
+    """``[recovery]``: ``enabled`` turns the reaction within the step on (the default: it keeps every
+    paper figure, which are of unpushed walks); a jump of ||y'||_inf above ``detect_rad_s`` (rad/s) is
+    a push. The walker re-targets the rest of the pushed step with a path picked by the controller's
+    model: each of h_c vanishing at ``corr_frac`` of the rest of the step and at each of
+    ``alternatives``, then, with each of those h_c lengths, the step's landing moved by each (dx, dy)
+    of ``landing_dx_m`` x ``landing_dy_m`` but (0, 0) (m, forward and lateral in the stance foot's
+    frame, nearest first; ``control.placement.shifted_landings``; empty lists: no shift), and last the
+    step's own law as it was; the first that the model predicts to stand for the rest of this step and
+    the ``forecast_steps`` - 1 steps after it (each the one the impact steadying would take) with
+    theta' kept at or above ``prefer_thetadot_rad_s`` (rad/s, a stall margin, judged on this step and
+    the next: the library's gaits are optimised to keep 0.3, ``[gaits] min_thetadot``) and its outputs
+    within ``max_tracking_error_rad`` (rad, over this step and the next: a path the model holds) is
+    taken, else the first tracked one that keeps ``min_thetadot_rad_s`` (rad/s, the least margin), else
+    the first untracked one that keeps the preferred margin, else the first untracked one that keeps
+    the least, else the one that stands with the most theta', else the first that lands, else the
+    latest fall (``control.law._pick``). So too at the ``impact_steps`` impacts after a push, the
+    gait's own step first. A push with less than ``min_rest`` of the step's theta range left is left to
+    the PD terms. ``placement`` (off by default: measured, it does not help this robot;
+    docs/push_recovery.md) moves the landing point of the pushed step and of the ``placement_steps``
+    steps after it by the H-LIP law as well (``control.placement``, ``walk.course``), by at most
+    ``max_shift_m`` per axis (m) and no nearer than ``min_width_m`` (m) to the stance toe sideways; the
+    controller's predictions are integrated to ``predict_rtol``. ``step_back`` (off by default: each
+    one is a trajectory optimisation, about 40 s for a process's first, whose problem it builds, and
+    10-15 s for a later one) answers a push after which the model predicts the step, on the picked
+    path, to fall, or, pushed before mid-stance, to pass with theta' below ``step_back_below_rad_s``
+    (rad/s; 0: only a predicted fall; measured, MuJoCo's walks pushed by 2 N s that the model predicts
+    to pass below 0.2 rad/s stall, and those above stand; docs/push_recovery.md): a planned catch
+    behind, double support and a re-step onto the step's unpushed pre-impact state
+    (``control.step_back``, ``walk.step_back``; in MuJoCo ``walk.mujoco_step_back``), its contact
+    forces planned within a friction cone of ``step_back_mu`` (at most the walker's mu_s); a near
+    stall's re-step is planned to keep ``prefer_thetadot_rad_s`` where such a plan passes its checks
+    (``walk.step_back.restep_floors``)."""
 
     enabled: bool = True
     detect_rad_s: float = bounded(0.05, 0.0, 100.0, lo_open=True)

@@ -33,7 +33,8 @@ motions a tracking controller can follow).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import threading
+from dataclasses import dataclass, field, replace
 from functools import lru_cache
 
 import casadi as ca
@@ -163,7 +164,10 @@ def _clearance(c: StepBackConfig, phase: int, k: int, n: int) -> float | None:
 def plan_step_back(params: RobotParams, q0, qd0, q_end, qd_end, guess_t, guess_q, guess_qd, max_cop: float,
                    max_torque: float, config: StepBackConfig = StepBackConfig()) -> StepBackPlan:
     """Plan a step back (module docstring) from the pushed state (q0, qd0) to the step's unpushed
-    pre-impact state (q_end, qd_end), on the controller's robot.
+    pre-impact state (q_end, qd_end), on the controller's robot. The problem is built once per
+    robot, foot, motors and settings (``_problem``; its states and the re-step's least theta' are
+    parameters, so a second plan, or the same with another ``min_thetadot``, costs IPOPT's
+    iterations only).
 
     Args:
         params: the controller's robot.
@@ -178,15 +182,58 @@ def plan_step_back(params: RobotParams, q0, qd0, q_end, qd_end, guess_t, guess_q
     Raises:
         GaitFailure: IPOPT finds no plan (kind "step_back").
     """
-    c = config
+    pb = _problem(params, float(max_cop), float(max_torque), replace(config, min_thetadot=0.0))
+    opti, q_end, qd_end = pb.opti, np.asarray(q_end, float), np.asarray(qd_end, float)
+    theta_end = float(THETA_GRAD @ q_end)
+    with pb.lock:
+        for par, value in zip(pb.parameters, (q0, qd0, q_end, qd_end, config.min_thetadot)):
+            opti.set_value(par, np.asarray(value, float))
+        _initial_guess(opti, pb.cols, pb.Ts, pb.catch, pb.restep, config, np.asarray(q0, float),
+                       np.asarray(qd0, float), np.asarray(guess_t, float), np.asarray(guess_q, float),
+                       np.asarray(guess_qd, float), theta_end, _dynamics(params))
+        try:
+            sol = opti.solve()
+        except RuntimeError as e:
+            raise GaitFailure("step_back", f"no step back found: IPOPT stopped ({opti.stats()['return_status']})") from e
+        value = lambda X: np.array(sol.value(X), float).reshape(X.shape)  # noqa: E731
+        nodes = tuple({k: value(v) if isinstance(v, ca.MX) else np.zeros(v.shape) for k, v in P.items()}
+                      for P in pb.cols)
+        durations = tuple(float(sol.value(T)) for T in pb.Ts)
+        return StepBackPlan(durations, nodes, value(pb.catch).ravel(), value(pb.restep[0]),
+                            float(sol.value(pb.th_start)), theta_end)
+
+
+@dataclass(frozen=True)
+class _Problem:
+    """A step back's optimisation, built (``_problem``): the Opti, its parameters (q0, qd0,
+    q_end, qd_end, the re-step's least theta'), the catch's and double support's variables
+    (``cols``), the durations, the catch point, the re-step's (alpha, Z, Z', Z'', Z''_mid), theta
+    at the release, and a lock (one solve at a time: the Opti keeps its values)."""
+
+    opti: ca.Opti
+    parameters: tuple
+    cols: list
+    Ts: list
+    catch: ca.MX
+    restep: tuple
+    th_start: ca.MX
+    lock: threading.Lock = field(default_factory=threading.Lock)
+
+
+@lru_cache(maxsize=4)
+def _problem(params: RobotParams, max_cop: float, max_torque: float, c: StepBackConfig) -> _Problem:
+    """The step back's collocation (module docstring) for a robot, foot (max_cop, m), motors
+    (max_torque, N m) and settings ``c`` (its ``min_thetadot`` unused: a parameter), with the
+    solver set up; building it (CasADi's expansion and derivatives) is most of a first plan's
+    time (about 30 of 45 s for R1's on the 2-core EPYC)."""
     f = _dynamics(params)
     B, g, M = ca.DM(B_MATRIX), ca.DM(THETA_GRAD), c.degree
     opti = ca.Opti()
+    q0, qd0, q_end, qd_end = (opti.parameter(9) for _ in range(4))
+    min_thetadot = opti.parameter()
     Ts = [opti.variable() for _ in PHASES]
     cop = c.cop_fraction * max_cop
-    q_end, qd_end = np.asarray(q_end, float), np.asarray(qd_end, float)
-    theta_end = float(THETA_GRAD @ q_end)
-
+    theta_end = ca.dot(g, q_end)
     def limits(tau_u, force, lam, toe, double, clearance):
         """The contacts' and motors' limits at one point (module docstring)."""
         front = force - lam
@@ -247,8 +294,8 @@ def plan_step_back(params: RobotParams, q0, qd0, q_end, qd_end, guess_t, guess_q
     opti.subject_to(cols[0]["q"][:, -1] == cols[1]["q"][:, 0])
     opti.subject_to(cols[0]["qd"][:, -1] == cols[1]["qd"][:, 0])
     opti.subject_to(catch[2] == 0)
-    opti.subject_to(cols[0]["q"][:, 0] == np.asarray(q0, float))
-    opti.subject_to(cols[0]["qd"][:, 0] == np.asarray(qd0, float))
+    opti.subject_to(cols[0]["q"][:, 0] == q0)
+    opti.subject_to(cols[0]["qd"][:, 0] == qd0)
 
     # the re-step: an HZD step, q_a = b(s), theta = theta_start + s (theta_end - theta_start); its
     # zero dynamics in (q1, s) in time, u = tau[2:] and tau[:2] = 0 (q1, q2 unactuated)
@@ -277,7 +324,7 @@ def plan_step_back(params: RobotParams, q0, qd0, q_end, qd_end, guess_t, guess_q
         tau, force, toe, _, _ = f(q, qd, qdd)
         opti.subject_to(tau[:2] == 0)
         limits(tau[2:], force, ca.DM.zeros(3), toe, False, _clearance(c, 2, k, n3))
-        opti.subject_to(span * Zd[1, k] >= c.min_thetadot)
+        opti.subject_to(span * Zd[1, k] >= min_thetadot)
         w = 0.5 if k in (0, n3) else 1.0
         cost += h * w * (1e-2 * ca.sumsqr(tau[2:]) + c.accel_weight * ca.sumsqr(qdd)
                          + c.speed_weight * ca.sumsqr(qd)) / 2
@@ -301,23 +348,14 @@ def plan_step_back(params: RobotParams, q0, qd0, q_end, qd_end, guess_t, guess_q
     opti.subject_to(Z[1, -1] == 1)
     opti.subject_to(alpha[:, M] == q_end[2:])
     opti.subject_to(Zd[0, -1] == qd_end[0])
-    opti.subject_to(span * Zd[1, -1] == float(THETA_GRAD @ qd_end))
+    opti.subject_to(span * Zd[1, -1] == ca.dot(g, qd_end))
     opti.subject_to((alpha[:, M] - alpha[:, M - 1]) * M * Zd[1, -1] == qd_end[2:])
     opti.minimize(cost)
-    _initial_guess(opti, cols, Ts, catch, (alpha, Z, Zd, Zdd, Zdd_mid), c, np.asarray(q0, float),
-                   np.asarray(qd0, float), np.asarray(guess_t, float), np.asarray(guess_q, float),
-                   np.asarray(guess_qd, float), theta_end, f)
     opti.solver("ipopt", {"print_time": False, "expand": True},
                 {"max_iter": c.max_iter, "print_level": 0, "sb": "yes", "tol": 1e-6, "acceptable_tol": 1e-4,
                  "mu_strategy": "adaptive"})
-    try:
-        sol = opti.solve()
-    except RuntimeError as e:
-        raise GaitFailure("step_back", f"no step back found: IPOPT stopped ({opti.stats()['return_status']})") from e
-    value = lambda X: np.array(sol.value(X), float).reshape(X.shape)  # noqa: E731
-    nodes = tuple({k: value(v) if isinstance(v, ca.MX) else np.zeros(v.shape) for k, v in P.items()} for P in cols)
-    durations = tuple(float(sol.value(T)) for T in Ts)
-    return StepBackPlan(durations, nodes, value(catch).ravel(), value(alpha), float(sol.value(th_start)), theta_end)
+    return _Problem(opti, (q0, qd0, q_end, qd_end, min_thetadot), cols, Ts, catch, (alpha, Z, Zd, Zdd, Zdd_mid),
+                    th_start)
 
 
 def _initial_guess(opti, cols, Ts, catch, restep, c, q0, qd0, guess_t, guess_q, guess_qd, theta_end, f):
