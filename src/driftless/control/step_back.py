@@ -220,12 +220,14 @@ class _Problem:
     lock: threading.Lock = field(default_factory=threading.Lock)
 
 
-@lru_cache(maxsize=4)
+@lru_cache(maxsize=1)  # one kept: a built problem holds about 1 GB (its expanded graph)
 def _problem(params: RobotParams, max_cop: float, max_torque: float, c: StepBackConfig) -> _Problem:
     """The step back's collocation (module docstring) for a robot, foot (max_cop, m), motors
     (max_torque, N m) and settings ``c`` (its ``min_thetadot`` unused: a parameter), with the
     solver set up; building it (CasADi's expansion and derivatives) is most of a first plan's
-    time (about 30 of 45 s for R1's on the 2-core EPYC)."""
+    time (about 30 of 45 s for R1's on the 2-core EPYC). Not expanded, the build takes about 8 s
+    but each plan 30 s (IPOPT's evaluations on the MX graph), and the expanded solver saved to
+    disk is 2.7 GB, as slow to load as to build: neither is used."""
     f = _dynamics(params)
     B, g, M = ca.DM(B_MATRIX), ca.DM(THETA_GRAD), c.degree
     opti = ca.Opti()
