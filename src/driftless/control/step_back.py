@@ -236,6 +236,7 @@ def _problem(params: RobotParams, max_cop: float, max_torque: float, c: StepBack
     Ts = [opti.variable() for _ in PHASES]
     cop = c.cop_fraction * max_cop
     theta_end = ca.dot(g, q_end)
+
     def limits(tau_u, force, lam, toe, double, clearance):
         """The contacts' and motors' limits at one point (module docstring)."""
         front = force - lam
