@@ -183,14 +183,14 @@ def plan_step_back(params: RobotParams, q0, qd0, q_end, qd_end, guess_t, guess_q
         GaitFailure: IPOPT finds no plan (kind "step_back").
     """
     pb = _problem(params, float(max_cop), float(max_torque), replace(config, min_thetadot=0.0))
-    opti, q_end, qd_end = pb.opti, np.asarray(q_end, float), np.asarray(qd_end, float)
+    opti = pb.opti
+    q0, qd0, q_end, qd_end = (np.asarray(v, float) for v in (q0, qd0, q_end, qd_end))
     theta_end = float(THETA_GRAD @ q_end)
     with pb.lock:
         for par, value in zip(pb.parameters, (q0, qd0, q_end, qd_end, config.min_thetadot)):
-            opti.set_value(par, np.asarray(value, float))
-        _initial_guess(opti, pb.cols, pb.Ts, pb.catch, pb.restep, config, np.asarray(q0, float),
-                       np.asarray(qd0, float), np.asarray(guess_t, float), np.asarray(guess_q, float),
-                       np.asarray(guess_qd, float), theta_end, _dynamics(params))
+            opti.set_value(par, value)
+        _initial_guess(opti, pb.cols, pb.Ts, pb.catch, pb.restep, config, q0, qd0, np.asarray(guess_t, float),
+                       np.asarray(guess_q, float), np.asarray(guess_qd, float), theta_end, _dynamics(params))
         try:
             sol = opti.solve()
         except RuntimeError as e:

@@ -330,7 +330,7 @@ class ModelWalker(OwnState):
                 failed = GaitFailure("step_back", f"the plan keeping {cfg.min_thetadot:g} rad/s needs the longest "
                                      "double support")
                 continue
-            if restep_stands(self.law, self._prediction().finish_step, start, plan, cfg):
+            if restep_stands(self.law, self.predict, start, plan, cfg):
                 return plan
             failed = GaitFailure("step_back", f"the re-step planned to keep {cfg.min_thetadot:g} rad/s falls on "
                                  "the controller's model from the plan's own release state")
