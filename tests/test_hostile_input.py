@@ -202,6 +202,7 @@ CONFIG_CASES = [
     ("mujoco_cop_margin_2", "[mujoco]\ncop_margin = 2.0\n", "cop_margin", "drift"),
     ("mujoco_push_steps_0", "[mujoco]\npush_steps = 0\n", "push_steps", "drift"),
     ("mujoco_react_after_negative", "[mujoco]\nreact_after_s = -0.01\n", "react_after_s", "drift"),
+    ("mujoco_push_load_gate_negative", "[mujoco]\npush_load_gate_n = -1\n", "push_load_gate_n", "drift"),
     ("mujoco_sample_every_float", "[mujoco]\nsample_every = 2.5\n", "sample_every", "drift"),
     ("robustness_trials_0", "[robustness]\ntrials = 0\n", "trials", "drift"),
     ("robustness_policy_bogus", "[robustness]\npolicy = \"closed\"\n", "policy", "drift"),

@@ -300,17 +300,44 @@ BACK_START_18 = Push(0, 0.0, (-1.8, 0.0))  # 1.8 N s backward at the step's star
 def test_in_mujoco_a_push_in_the_touchdowns_bounce_is_reacted_to_after_it():
     """MuJoCo's stance plate bounces after a touchdown (tests/walk/test_mujoco_walker.py), and a
     state measured in the bounce is not one the controller's model, pinned at its toe, predicts
-    from. R1 pushed back by 1.8 N s at the step's start: reacting at once, the walk lifts off its
-    stance plate; reacting at ``[mujoco] react_after_s`` (0.08 s) it walks on. With the least stall
+    from. R1 pushed back by 1.8 N s at the step's start: reacting at once, the walk slips (and lifts
+    off its stance plate without the load gate, ``push_load_gate_n``, which then acts in the
+    bounce); reacting at ``[mujoco] react_after_s`` (0.08 s) it walks on. With the least stall
     margin alone (``prefer_thetadot_rad_s`` 0.2) even 1 N s falls reacting at once: the pick takes
     a path predicted to stand that slows to a crawl and slips a step later."""
     mj = dataclasses.replace(SPEC, engine="mujoco")
     assert mj.mujoco.react_after_s == 0.08
     at_once = dataclasses.replace(mj, mujoco=dataclasses.replace(mj.mujoco, react_after_s=0.0))
-    assert _walks(mj, BACK_START_18) == "" and _walks(at_once, BACK_START_18) == "liftoff"
+    assert _walks(mj, BACK_START_18) == "" and _walks(at_once, BACK_START_18) == "slip"
+    ungated = dataclasses.replace(at_once.mujoco, push_load_gate_n=0.0)
+    assert _walks(dataclasses.replace(at_once, mujoco=ungated), BACK_START_18) == "liftoff"
     least = dataclasses.replace(mj.recovery, prefer_thetadot_rad_s=mj.recovery.min_thetadot_rad_s)
     assert _walks(dataclasses.replace(mj, recovery=least), BACK_START_1) == ""
     assert _walks(dataclasses.replace(at_once, recovery=least), BACK_START_1) == "slip"
+
+
+FORWARD_LEFT_LATE = Push(0, 0.875, (2.0 * np.cos(np.pi / 4), 2.0 * np.sin(np.pi / 4)))  # 2 N s at 45 deg, 7/8
+
+
+def test_in_mujoco_the_reaction_torques_are_scaled_by_the_load_of_a_plate_the_push_unloaded():
+    """R2 pushed forward-left (45 deg) by 2 N s at 7/8 of its step, in MuJoCo. The force unloads
+    the stance plate (about 60 N against 264 N before it), which cannot pull as the model's pinned
+    toe does; the reaction's torques, computed for a toe the ground holds, then spin the stance
+    leg and the plate slips within 25 ms. Scaled by the plate's load below ``[mujoco]
+    push_load_gate_n`` (100 N) until the touchdown, the walk goes on. Unpushed, the gate changes
+    nothing (it acts only after a reaction)."""
+    mj = dataclasses.replace(SPEC, engine="mujoco")
+    assert mj.mujoco.push_load_gate_n == 100.0
+    ungated = dataclasses.replace(mj, mujoco=dataclasses.replace(mj.mujoco, push_load_gate_n=0.0))
+    assert _walks(mj, FORWARD_LEFT_LATE, primitive=1) == ""
+    assert _walks(ungated, FORWARD_LEFT_LATE, primitive=1) == "slip"
+    g, z = LIB.gaits[1], LIB.fixed_points[1]
+    ends = []
+    for spec in (mj, ungated):
+        w = spec.build()
+        w.reset(g, z)
+        ends.append(np.concatenate([w.stride(g).z_next for _ in range(2)]))
+    assert np.array_equal(ends[0], ends[1])
 
 
 FORWARD_LATE_R3 = Push(0, 0.75, (2.0, 0.0))  # 2 N s forward at 3/4 of R3's step

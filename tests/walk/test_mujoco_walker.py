@@ -54,7 +54,7 @@ def test_state_map_round_trip_and_plates(walker, mirrored):
         assert np.allclose(d.cvel[foot], 0, atol=1e-6)  # the stance plate keeps still
 
 
-def _steps(w, lib, mirrored, n, cop_margin=None, max_torque=None):
+def _steps(w, lib, mirrored, n, cop_margin=None, max_torque=None, load_gate=None):
     """The C loop set up on R1's first step from z*_1 (in right stance, mirrored, when asked), then
     ``n`` simulation steps; returns (the normal force on the stance plate before the last step,
     the loop)."""
@@ -74,6 +74,8 @@ def _steps(w, lib, mirrored, n, cop_margin=None, max_torque=None):
         L.cop_margin = cop_margin
     if max_torque is not None:
         L.max_torque = max_torque
+    if load_gate is not None:  # as after a push's reaction
+        L.load_gate, L.gate_on = load_gate, 1
     for _ in range(n):
         before = w.plant.plate_force(w.stance)
         w.measured = w.plant.d.qpos.copy(), w.plant.d.qvel.copy()  # the state the loop measures (its mj_step1)
@@ -177,6 +179,28 @@ def test_the_loop_holds_every_torque_within_the_motors_limit(walker):
     w._loop.max_torque = TORQUE_LIMIT_NM
     low = WalkerSpec(lib.robot, ExecConfig(max_torque_nm=40.0), engine="mujoco").build()
     assert low._loop.max_torque == 40.0 and low._predictor.max_torque == 40.0
+
+
+def test_after_a_reaction_the_loop_scales_the_torques_by_the_plate_load(walker):
+    """``[mujoco] push_load_gate_n``: once the walker has reacted to a push (``gate_on``), each
+    torque but u3 is the law's (within the motors) times F / gate where the stance plate carries F
+    less than the gate, and the law's as it is where it carries more; a new step turns it off."""
+    from driftless.model.mjcf import TORQUE_LIMIT_NM
+    from driftless.walk.mujoco_loop import as_array
+    w, lib = walker
+    assert w._loop.load_gate == CFG.push_load_gate_n == 100.0
+    for factor, scaled in ((4.0, True), (0.5, False)):
+        force = _steps(w, lib, False, 10)[0]
+        force, L = _steps(w, lib, False, 10, load_gate=factor * force)
+        law, applied = as_array(L.u_law), as_array(L.u)
+        gate = min(force / L.load_gate, 1.0)
+        assert force > 100 and (gate < 1.0) == scaled
+        assert np.allclose(applied[1:], gate * np.clip(law[1:], -TORQUE_LIMIT_NM, TORQUE_LIMIT_NM),
+                           atol=1e-12, rtol=0)
+        assert np.max(np.abs(law[1:])) > 1.0  # the torques are not all zero: the case tests something
+    w._begin(w.law.begin_step(lib.gaits[0], lib.gaits[0], w.q, w.qd, 1.0), None)
+    assert w._loop.gate_on == 0
+    w._loop.load_gate = CFG.push_load_gate_n
 
 
 @pytest.mark.parametrize("cop_margin", [0.5, CFG.cop_margin])

@@ -66,7 +66,9 @@ class Loop(ctypes.Structure):
         ("plate_half", ctypes.c_double), ("leg_length", ctypes.c_double),
         ("stance", ctypes.c_int), ("P", ctypes.c_double * MAX_P), ("kp", ctypes.c_double), ("kd", ctypes.c_double),
         ("theta_c", ctypes.c_double), ("earliest", ctypes.c_double), ("touchdown_n", ctypes.c_double),
-        ("cop_margin", ctypes.c_double), ("max_torque", ctypes.c_double), ("foot_hold_kp", ctypes.c_double),
+        ("cop_margin", ctypes.c_double), ("max_torque", ctypes.c_double),
+        ("load_gate", ctypes.c_double), ("gate_on", ctypes.c_int),  # the reaction's torques scaled by the plate's load
+        ("foot_hold_kp", ctypes.c_double),
         ("fall_height", ctypes.c_double),
         ("slip_m", ctypes.c_double), ("lift_s", ctypes.c_double), ("step_timeout_s", ctypes.c_double),
         ("settle", ctypes.c_int), ("sample_every", ctypes.c_int), ("push_at", ctypes.c_double),
@@ -117,6 +119,7 @@ typedef struct {
   int act[14]; double act_sign[14]; int hold_act[6], hold_qadr[6];
   double plate_half, leg_length;
   int stance; double P[%(MAX_P)d]; double kp, kd, theta_c, earliest, touchdown_n, cop_margin, max_torque;
+  double load_gate; int gate_on;
   double foot_hold_kp;
   double fall_height, slip_m, lift_s, step_timeout_s; int settle, sample_every; double push_at;
   int n, hc; double unloaded; int settled; double toe0[2]; double force[2]; int forces_known;
@@ -189,8 +192,11 @@ static void apply(const mjModel* m, mjData* d, Loop* L, const double* u, const d
   double lim = L->cop_margin * L->plate_half * L->force[st], um = L->max_torque;
   if (lim > um) lim = um;
   double u3 = u[0] < -lim ? -lim : (u[0] > lim ? lim : u[0]);
+  /* after a push's reaction, while the stance plate carries less than load_gate: the torques on a
+     leg the ground does not hold spin that leg, so they are scaled by its load (u3 is already) */
+  double gate = L->gate_on && L->force[st] < L->load_gate ? L->force[st] / L->load_gate : 1.0;
   for (int k = 0; k < 7; k++) {
-    double v = k == 0 ? u3 : (u[k] < -um ? -um : (u[k] > um ? um : u[k]));
+    double v = k == 0 ? u3 : gate * (u[k] < -um ? -um : (u[k] > um ? um : u[k]));
     d->ctrl[L->act[7 * st + k]] = L->act_sign[7 * st + k] * v;
     L->u[k] = v;
   }

@@ -21,7 +21,10 @@ The walker measures the state before the force and after it, and the law's react
 ``[mujoco] react_after_s`` of the touchdown is reacted to only then, from the state measured there:
 the stance plate bounces after a touchdown (its load falls below a tenth of the weight from about
 10 to 23 ms after it and lands again at about 25 ms), which the controller's model, pinned at its
-toe, does not describe. With ``[recovery] step_back`` on, where the controller's model then
+toe, does not describe. From the reaction to the pushed step's touchdown, every torque but the
+ankle roll's is scaled by the stance plate's load F / ``[mujoco] push_load_gate_n`` where F is less:
+a push's force can unload the plate, which cannot pull, and the law's torques, computed for a toe
+the ground holds, would then spin the stance leg. With ``[recovery] step_back`` on, where the controller's model then
 predicts the step to fall or nearly stall, the walker takes a step back: its catch and double
 support run in Python over MuJoCo's steps (``mujoco_step_back``), its re-step in the C loop.
 
@@ -128,7 +131,7 @@ class MujocoWalker(OwnState):
         c = config
         L = self._loop
         L.touchdown_n, L.cop_margin, L.foot_hold_kp = c.touchdown_n, c.cop_margin, c.foot_hold_kp
-        L.max_torque = loop.max_torque_nm
+        L.max_torque, L.load_gate = loop.max_torque_nm, c.push_load_gate_n
         L.fall_height, L.slip_m, L.lift_s, L.step_timeout_s = c.fall_height_fraction, c.slip_m, c.lift_s, c.step_timeout_s
         L.sample_every = c.sample_every
         longest = c.step_timeout_s  # a step's samples: its timeout; with a step back, the catch and the re-step's too
@@ -230,6 +233,7 @@ class MujocoWalker(OwnState):
         while True:
             event = walk(*ptrs, ctypes.byref(L), budget)
             if event == Event.TOUCHDOWN:
+                L.gate_on = 0  # the pushed step is over
                 if window is not None:
                     rec.push = window.finish(pl)
                 rec.ymax, rec.samples = L.ymax, self._samples.taken()
@@ -266,8 +270,10 @@ class MujocoWalker(OwnState):
         model), loaded into the C loop; the step's law as it was when the law does not react. Where
         the controller's model then predicts that the step falls, or nearly stalls, a step back
         (``walk.step_back.step_back_reason``, ``_step_back``) toward ``start`` = (the step's own
-        law, its post-impact q, qd)."""
+        law, its post-impact q, qd). From here to the touchdown the C loop scales the torques by
+        the stance plate's load where it carries less than ``[mujoco] push_load_gate_n``."""
         q, qd = state
+        self._loop.gate_on = int(self._predictor is not None)  # till the touchdown: torques by the load
         before = qd - jump
         reacted = step.react(q, before, qd, self._predictor.forecast if self._predictor else None)
         if reacted is not None:
@@ -334,6 +340,7 @@ class MujocoWalker(OwnState):
         span = surf.theta_minus - surf.theta_plus
         P = step.outputs.path_params()
         L.stance, L.n, L.hc, L.unloaded, L.settled, L.ymax = int(self.frame.mirrored), 0, 1, 0.0, 0, 0.0
+        L.gate_on = 0
         L.n_samples = 0
         L.P[:len(P)] = P
         L.kp, L.kd, L.theta_c = self.law.kp, self.law.kd, step.theta_c

@@ -51,6 +51,11 @@ class MujocoConfig(Section):
     after a touchdown the stance plate bounces (its load falls below a tenth of the weight from
     about 10 to 23 ms after it and lands again at about 25 ms), and a state measured within it is
     not one the controller's model, pinned at its toe, can predict from.
+    push_load_gate_n: from the reaction to a push until the pushed step's touchdown, while the
+    stance plate carries F less than this (N), every torque but the ankle roll's (clipped by the
+    load already) is scaled by F / push_load_gate_n; 0: off. A push's force can unload the plate
+    (the ground cannot pull), and torques on a leg the ground does not hold spin that leg rather
+    than the body (docs/push_recovery.md, "A pushed plate's load").
     fd_step: the step of the central differences of the coordinate map that give qd (the map is
     smooth; error ~1e-12).
     """
@@ -67,4 +72,5 @@ class MujocoConfig(Section):
     sample_every: int = bounded(20, 1, 100_000)
     push_steps: int = bounded(1, 1, 10_000)
     react_after_s: float = bounded(0.08, 0.0, 1.0)
+    push_load_gate_n: float = bounded(100.0, 0.0, 1e4)
     fd_step: float = bounded(1e-7, 1e-12, 1e-3)
