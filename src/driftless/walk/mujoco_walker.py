@@ -24,9 +24,10 @@ the stance plate bounces after a touchdown (its load falls below a tenth of the 
 toe, does not describe. From the reaction to the pushed step's touchdown, every torque but the
 ankle roll's is scaled by the stance plate's load F / ``[mujoco] push_load_gate_n`` where F is less:
 a push's force can unload the plate, which cannot pull, and the law's torques, computed for a toe
-the ground holds, would then spin the stance leg. With ``[recovery] step_back`` on, where the controller's model then
-predicts the step to fall or nearly stall, the walker takes a step back: its catch and double
-support run in Python over MuJoCo's steps (``mujoco_step_back``), its re-step in the C loop.
+the ground holds, would then spin the stance leg. With ``[recovery] step_back`` on, where the
+controller's model then predicts the step to fall or nearly stall, the walker takes a step back:
+its catch and double support run in Python over MuJoCo's steps (``mujoco_step_back``), its re-step
+in the C loop (the load gate still on there).
 
 Falls: hips below ``fall_height_fraction`` of the leg, a stance plate that slides more than
 ``slip_m`` from where it rests once the impact has settled (``impact_settle_s``), a stance plate
