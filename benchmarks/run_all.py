@@ -88,7 +88,11 @@ def bench_strides():
     reacting = WalkerSpec(pipe.cfg.robot, ExecConfig(), samples=0).build()
     pred = predictor(reacting.law, reacting.friction, reacting.min_touchdown_progress, reacting.max_cop,
                      reacting.max_torque)
-    pushed = imp.qd + pelvis_velocity_jump(reacting.plant, imp.q, np.array([-3.0, 0.0, 0.0]), Frame(np.zeros(3), False))
+
+    def pushed_back(impulse_ns):  # the post-impact velocities after a backward push on the pelvis
+        return imp.qd + pelvis_velocity_jump(reacting.plant, imp.q, np.array([-impulse_ns, 0.0, 0.0]),
+                                             Frame(np.zeros(3), False))
+    pushed = pushed_back(3.0)
     law = reacting.law.begin_step(g, g, imp.q, imp.qd, 1.0)
     asked = []
 
@@ -103,9 +107,8 @@ def bench_strides():
     out["step_back_plan_s"] = time.perf_counter() - t0
     out["step_back_transition_s"] = float(sum(sb.durations))
     # a second one in the same process (4 N s): the problem is built, its states are parameters
-    harder = imp.qd + pelvis_velocity_jump(reacting.plant, imp.q, np.array([-4.0, 0.0, 0.0]), Frame(np.zeros(3), False))
     t0 = time.perf_counter()
-    reacting.step_back_plan((law, imp.q, imp.qd), imp.q, harder)
+    reacting.step_back_plan((law, imp.q, imp.qd), imp.q, pushed_back(4.0))
     out["step_back_plan_again_s"] = time.perf_counter() - t0
     return out
 

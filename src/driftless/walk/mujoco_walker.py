@@ -234,7 +234,6 @@ class MujocoWalker(OwnState):
         while True:
             event = walk(*ptrs, ctypes.byref(L), budget)
             if event == Event.TOUCHDOWN:
-                L.gate_on = 0  # the pushed step is over
                 if window is not None:
                     rec.push = window.finish(pl)
                 rec.ymax, rec.samples = L.ymax, self._samples.taken()
@@ -341,7 +340,7 @@ class MujocoWalker(OwnState):
         span = surf.theta_minus - surf.theta_plus
         P = step.outputs.path_params()
         L.stance, L.n, L.hc, L.unloaded, L.settled, L.ymax = int(self.frame.mirrored), 0, 1, 0.0, 0, 0.0
-        L.gate_on = 0
+        L.gate_on = 0  # a pushed step's load gate ends with it (``_react`` turns it on)
         L.n_samples = 0
         L.P[:len(P)] = P
         L.kp, L.kd, L.theta_c = self.law.kp, self.law.kd, step.theta_c
