@@ -108,6 +108,23 @@ def test_a_late_backward_push_that_fells_the_robot_is_walked_off_with_the_reacti
     assert _walks(SPEC, BACK_LATE) == ""
 
 
+@pytest.mark.parametrize("engine", ["model", "mujoco"])
+def test_a_pushed_walk_keeps_both_knees_bent_the_way_a_knee_bends(engine):
+    """Neither our model nor the MJCF limits the knees, so a recovery could lean on a knee bent
+    backwards. R1 pushed forward by 2 N s at the step's start is the 8 x 8's walk (2 N s) with the
+    least knee bend (0.014 rad on our model, 0.016 in MuJoCo; the orbit keeps 0.030): at every
+    sample of its pushed stride and the three after, the stance knee q4 > 0 and the swing knee q9 <
+    0 (docs/push_recovery.md)."""
+    w = dataclasses.replace(SPEC, engine=engine, samples=50).build()
+    g = LIB.gaits[0]
+    w.reset(g, LIB.fixed_points[0])
+    q = []
+    for k in range(4):
+        q += [r.q for _, r in w.stride(g, Push(0, 0.0, (2.0, 0.0)) if k == 0 else None).records]
+    q = np.vstack(q)
+    assert q[:, 3].min() > 0.005 and q[:, 8].max() < -0.005
+
+
 def test_the_reaction_works_in_mujoco_too():
     mj = dataclasses.replace(SPEC, engine="mujoco")
     assert _walks(dataclasses.replace(mj, recovery=RecoveryConfig(enabled=False)), BACK_LATE) != ""
