@@ -88,13 +88,19 @@ def test_the_unpushed_walk_is_the_same_bits_with_the_reaction_on():
         sa, sb = oa.state, ob.state
 
 
-def _walks(spec, push: Push, strides: int = 4, primitive: int = 0) -> str:
+def _strides(spec, push: Push, strides: int = 4, primitive: int = 0):
+    """The outcomes of a walk from z* pushed in its first stride: a generator (a fall raises)."""
     w = spec.build()
     g = LIB.gaits[primitive]
     w.reset(g, LIB.fixed_points[primitive])
+    for k in range(strides):
+        yield w.stride(g, push if k == 0 else None)
+
+
+def _walks(spec, push: Push, strides: int = 4, primitive: int = 0) -> str:
     try:
-        for k in range(strides):
-            w.stride(g, push if k == 0 else None)
+        for _ in _strides(spec, push, strides, primitive):
+            pass
     except GaitFailure as exc:
         return exc.kind
     return ""
@@ -115,13 +121,8 @@ def test_a_pushed_walk_keeps_both_knees_bent_the_way_a_knee_bends(engine):
     least knee bend (0.014 rad on our model, 0.016 in MuJoCo; the orbit keeps 0.030): at every
     sample of its pushed stride and the three after, the stance knee q4 > 0 and the swing knee q9 <
     0 (docs/push_recovery.md)."""
-    w = dataclasses.replace(SPEC, engine=engine, samples=50).build()
-    g = LIB.gaits[0]
-    w.reset(g, LIB.fixed_points[0])
-    q = []
-    for k in range(4):
-        q += [r.q for _, r in w.stride(g, Push(0, 0.0, (2.0, 0.0)) if k == 0 else None).records]
-    q = np.vstack(q)
+    walk = _strides(dataclasses.replace(SPEC, engine=engine, samples=50), Push(0, 0.0, (2.0, 0.0)))
+    q = np.vstack([r.q for out in walk for _, r in out.records])
     assert q[:, 3].min() > 0.005 and q[:, 8].max() < -0.005
 
 
